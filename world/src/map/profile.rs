@@ -1,0 +1,76 @@
+//! Piecewise-linear profiles over distance (grade, curvature).
+
+/// A piecewise-linear function of distance: value at breakpoints `s` \[m\], linear in between,
+/// held constant before the first and after the last breakpoint. An empty profile is zero.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Profile {
+    /// Breakpoint positions \[m\], strictly increasing (checked on load).
+    s_m: Vec<f64>,
+    /// Values at the breakpoints (unit of the quantity, SI).
+    values: Vec<f64>,
+}
+
+impl Profile {
+    /// A profile from breakpoints; the caller guarantees `s_m` is strictly increasing and both
+    /// vectors have the same length (the map loader checks this).
+    pub(crate) fn new(s_m: Vec<f64>, values: Vec<f64>) -> Self {
+        debug_assert_eq!(s_m.len(), values.len());
+        Self { s_m, values }
+    }
+
+    /// A profile that is `value` everywhere.
+    pub fn constant(value: f64) -> Self {
+        Self::new(vec![0.0], vec![value])
+    }
+
+    /// Breakpoints as (s \[m\], value) pairs.
+    pub fn points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.s_m.iter().copied().zip(self.values.iter().copied())
+    }
+
+    /// The value at distance `s` \[m\] (same frame as the breakpoints).
+    pub fn at(&self, s: f64) -> f64 {
+        let n = self.s_m.len();
+        if n == 0 {
+            return 0.0;
+        }
+        if s <= self.s_m[0] {
+            return self.values[0];
+        }
+        if s >= self.s_m[n - 1] {
+            return self.values[n - 1];
+        }
+        // First breakpoint strictly greater than s; 1 <= i <= n-1 here.
+        let i = self.s_m.partition_point(|&x| x <= s);
+        let (s0, s1) = (self.s_m[i - 1], self.s_m[i]);
+        let (v0, v1) = (self.values[i - 1], self.values[i]);
+        v0 + (v1 - v0) * (s - s0) / (s1 - s0)
+    }
+
+    /// Largest absolute value over [a, b] (breakpoints inside plus the ends).
+    pub fn max_abs_over(&self, a: f64, b: f64) -> f64 {
+        let mut m = self.at(a).abs().max(self.at(b).abs());
+        for (s, v) in self.points() {
+            if s > a && s < b {
+                m = m.max(v.abs());
+            }
+        }
+        m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolates_and_holds_ends() {
+        let p = Profile::new(vec![0.0, 100.0, 300.0], vec![0.0, 2.0, -2.0]);
+        assert_eq!(p.at(-5.0), 0.0);
+        assert!((p.at(50.0) - 1.0).abs() < 1e-12);
+        assert!((p.at(200.0) - 0.0).abs() < 1e-12);
+        assert_eq!(p.at(400.0), -2.0);
+        assert_eq!(Profile::default().at(3.0), 0.0);
+        assert_eq!(p.max_abs_over(0.0, 150.0), 2.0);
+    }
+}

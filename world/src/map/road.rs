@@ -1,0 +1,108 @@
+//! Road queries: the road at a position, a preview ahead, signals ahead.
+
+use serde::Serialize;
+
+use super::{Map, SegmentKind, SignalState};
+
+/// The road at one position.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RoadPoint {
+    /// Position along the route \[m\].
+    pub s_m: f64,
+    /// Segment index.
+    pub segment: usize,
+    /// Segment kind.
+    pub kind: SegmentKind,
+    /// Number of lanes.
+    pub lanes: u8,
+    /// Speed limit [m/s].
+    pub speed_limit_mps: f64,
+    /// Grade \[rad\], positive uphill.
+    pub grade_rad: f64,
+    /// Curvature [1/m], positive turning left.
+    pub curvature_1pm: f64,
+}
+
+/// One sample of a road preview (same fields as [`RoadPoint`]).
+pub type RoadSample = RoadPoint;
+
+/// A signal ahead of a position, with its state at a given time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SignalAhead {
+    /// Index into [`Map::signals`].
+    pub id: usize,
+    /// Name.
+    pub name: String,
+    /// Stop-line position \[m\].
+    pub stop_line_m: f64,
+    /// Distance from the query position to the stop line \[m\].
+    pub distance_m: f64,
+    /// State at the query time.
+    pub state: SignalState,
+    /// Time until the state changes \[s\].
+    pub time_to_change_s: f64,
+    /// Cycle, green, yellow, offset (for planning past the next change).
+    pub plan: super::SignalPlan,
+}
+
+impl Map {
+    /// The road at `s` (clamped to the route).
+    pub fn road_at(&self, s: f64) -> RoadPoint {
+        let segment = self.segment_index_at(s);
+        let seg = &self.segments[segment];
+        let local = s - seg.start_m;
+        RoadPoint {
+            s_m: s,
+            segment,
+            kind: seg.kind,
+            lanes: seg.lanes,
+            speed_limit_mps: seg.speed_limit_mps,
+            grade_rad: seg.grade_rad.at(local),
+            curvature_1pm: seg.curvature_1pm.at(local),
+        }
+    }
+
+    /// The road sampled every `step_m` over `[s, s + horizon_m]` (both ends included; the last
+    /// sample is clamped to the route end). Returns at least one sample; a non-positive or
+    /// non-finite step yields just the sample at `s`.
+    pub fn preview(&self, s: f64, horizon_m: f64, step_m: f64) -> Vec<RoadSample> {
+        let end = (s + horizon_m.max(0.0)).min(self.length_m()).max(s);
+        let mut out = vec![self.road_at(s)];
+        if !(step_m.is_finite() && step_m > 0.0) {
+            return out;
+        }
+        let n = ((end - s) / step_m).ceil() as usize;
+        for k in 1..=n {
+            out.push(self.road_at((s + k as f64 * step_m).min(end)));
+        }
+        out
+    }
+
+    /// Signals whose stop line lies in `(s, s + range_m]`, nearest first, with their state at
+    /// time `t_s`.
+    pub fn signals_ahead(&self, s: f64, range_m: f64, t_s: f64) -> Vec<SignalAhead> {
+        let first = self.signals.partition_point(|g| g.stop_line_m <= s);
+        self.signals[first..]
+            .iter()
+            .take_while(|g| g.stop_line_m <= s + range_m)
+            .map(|g| {
+                let (state, time_to_change_s) = g.plan.state_at(t_s);
+                SignalAhead {
+                    id: g.id,
+                    name: g.name.clone(),
+                    stop_line_m: g.stop_line_m,
+                    distance_m: g.stop_line_m - s,
+                    state,
+                    time_to_change_s,
+                    plan: g.plan,
+                }
+            })
+            .collect()
+    }
+
+    /// The first signal whose stop line is strictly ahead of `s`, if any.
+    pub(crate) fn next_signal(&self, s: f64) -> Option<&super::Signal> {
+        let i = self.signals.partition_point(|g| g.stop_line_m <= s);
+        self.signals.get(i)
+    }
+}

@@ -1,0 +1,397 @@
+//! The traffic world: the map, the traffic on it, signals, and the ego as an obstacle.
+//!
+//! Storage: all traffic vehicles in one vector (creation order = id order); per lane a vector of
+//! indices into it, sorted by front position (ascending). A vehicle changing lanes is listed in
+//! both lanes. Leaders and followers are the neighbours in those lists (O(1) while sweeping a
+//! lane, O(log n) by binary search from an arbitrary position); the lists are re-sorted after
+//! each step by insertion sort, which is O(n) since order barely changes.
+
+mod boundary;
+mod model;
+mod queries;
+mod step;
+
+use crate::Ego;
+use crate::map::{Map, VehicleKind};
+use crate::rng::Rng;
+use crate::traffic::{TrafficParams, TrafficPreset, Vehicle, VehicleId};
+
+pub use boundary::{Sink, Source, SourceKind};
+
+/// Default step \[s\].
+pub const DEFAULT_STEP_S: f64 = 0.1;
+
+/// Errors from stepping the world with bad input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WorldError {
+    /// The step is not a positive finite time.
+    #[error("step dt = {dt_s} s is not allowed; allowed: a finite step > 0 and <= 1 s")]
+    BadStep {
+        /// The step given \[s\].
+        dt_s: f64,
+    },
+    /// A hand-placed vehicle is not possible.
+    #[error("cannot spawn vehicle: {problem}; allowed: {allowed}")]
+    BadSpawn {
+        /// What is wrong.
+        problem: String,
+        /// What would be accepted.
+        allowed: String,
+    },
+    /// The ego state has a non-finite value or an impossible lane.
+    #[error("ego state rejected: {problem}; allowed: {allowed}")]
+    BadEgo {
+        /// What is wrong.
+        problem: String,
+        /// What would be accepted.
+        allowed: String,
+    },
+}
+
+/// Counters over the world's life.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub struct WorldStats {
+    /// Steps taken.
+    pub steps: u64,
+    /// Σ over steps of traffic vehicles updated (the benchmark's unit).
+    pub vehicle_updates: u64,
+    /// Vehicles created (initial population, inflow, scripted).
+    pub spawned: u64,
+    /// Vehicles that left (downstream end, diverges, exits).
+    pub removed: u64,
+    /// Traffic lane changes begun.
+    pub lane_changes: u64,
+}
+
+/// The traffic world.
+#[derive(Debug, Clone)]
+pub struct World {
+    map: Map,
+    params: TrafficParams,
+    preset: TrafficPreset,
+    t_s: f64,
+    vehicles: Vec<Vehicle>,
+    /// Per lane: indices into `vehicles`, ascending front position.
+    lanes: Vec<Vec<u32>>,
+    sources: Vec<Source>,
+    sinks: Vec<Sink>,
+    rng: Rng,
+    next_id: u32,
+    ego: Option<Ego>,
+    stats: WorldStats,
+    /// Scratch: per-vehicle acceleration of the current step.
+    acc: Vec<f64>,
+    /// Scratch: vehicles to remove this step.
+    remove: Vec<bool>,
+}
+
+impl World {
+    /// A world on `map` with `preset` background traffic (ignored if the map has
+    /// `background_traffic = false`), all randomness from `seed`, default parameters.
+    pub fn new(map: &Map, preset: &TrafficPreset, seed: u64) -> World {
+        Self::with_params(map, preset, seed, TrafficParams::default())
+    }
+
+    /// As [`World::new`] with explicit traffic parameters.
+    pub fn with_params(
+        map: &Map,
+        preset: &TrafficPreset,
+        seed: u64,
+        params: TrafficParams,
+    ) -> World {
+        let preset = if map.background_traffic {
+            preset.clone()
+        } else {
+            TrafficPreset::none()
+        };
+        let lanes = vec![Vec::new(); map.max_lanes() as usize];
+        let mut w = World {
+            map: map.clone(),
+            params,
+            preset,
+            t_s: 0.0,
+            vehicles: Vec::new(),
+            lanes,
+            sources: Vec::new(),
+            sinks: Vec::new(),
+            rng: Rng::seed_from_u64(seed),
+            next_id: 0,
+            ego: None,
+            stats: WorldStats::default(),
+            acc: Vec::new(),
+            remove: Vec::new(),
+        };
+        w.build_boundaries();
+        w.spawn_scripted();
+        w.populate();
+        w
+    }
+
+    /// Adds a vehicle to the arena and its lane list (kept sorted).
+    fn push_vehicle(&mut self, mut v: Vehicle) -> VehicleId {
+        let id = VehicleId(self.next_id);
+        self.next_id += 1;
+        v.id = id;
+        let idx = self.vehicles.len() as u32;
+        let lane = v.lane as usize;
+        let s = v.s_m;
+        self.vehicles.push(v);
+        let list = &mut self.lanes[lane];
+        let pos = list.partition_point(|&j| self.vehicles[j as usize].s_m <= s);
+        list.insert(pos, idx);
+        self.stats.spawned += 1;
+        id
+    }
+
+    /// A new background vehicle for `lane` at front position `s_m` with random attributes.
+    fn random_vehicle(&mut self, lane: u8, s_m: f64) -> Vehicle {
+        let p = &self.params;
+        let is_truck = lane <= p.truck_max_lane && self.rng.bernoulli(self.preset.truck_share);
+        let z = self.rng.standard_normal().clamp(-2.0, 2.0);
+        let factor = (self.preset.desired_speed_factor_mean
+            + z * self.preset.desired_speed_factor_sd)
+            .max(0.3);
+        let (kind, idm, length_m, width_m, max_speed) = if is_truck {
+            (
+                VehicleKind::Truck,
+                p.truck_idm,
+                crate::map::TRUCK_LENGTH_M,
+                crate::map::TRUCK_WIDTH_M,
+                self.preset.truck_max_speed_mps,
+            )
+        } else {
+            let (a0, a1) = p.car_max_accel_range_mps2;
+            let (b0, b1) = p.car_comfortable_decel_range_mps2;
+            let idm = crate::traffic::IdmParams {
+                max_accel_mps2: self.rng.uniform_in(a0, a1),
+                comfortable_decel_mps2: self.rng.uniform_in(b0, b1),
+                ..p.car_idm
+            };
+            (
+                VehicleKind::Car,
+                idm,
+                crate::map::CAR_LENGTH_M,
+                crate::map::CAR_WIDTH_M,
+                f64::INFINITY,
+            )
+        };
+        Vehicle {
+            id: VehicleId(u32::MAX),
+            kind,
+            scripted: None,
+            s_m,
+            prev_s_m: s_m,
+            v_mps: 0.0,
+            a_mps2: 0.0,
+            lane,
+            lane_change: None,
+            length_m,
+            width_m,
+            idm,
+            desired_speed_factor: factor,
+            max_speed_mps: max_speed,
+            cooldown_s: 0.0,
+        }
+    }
+
+    /// Scripted vehicles from the map, at their start positions and initial scheduled speed.
+    fn spawn_scripted(&mut self) {
+        for (i, sv) in self.map.scripted.clone().iter().enumerate() {
+            let v = Vehicle {
+                id: VehicleId(u32::MAX),
+                kind: sv.kind,
+                scripted: Some(i),
+                s_m: sv.start_s_m,
+                prev_s_m: sv.start_s_m,
+                v_mps: sv.schedule.at(0.0),
+                a_mps2: 0.0,
+                lane: sv.lane,
+                lane_change: None,
+                length_m: sv.length_m,
+                width_m: sv.width_m,
+                idm: if sv.kind == VehicleKind::Truck {
+                    self.params.truck_idm
+                } else {
+                    self.params.car_idm
+                },
+                desired_speed_factor: 1.0,
+                max_speed_mps: f64::INFINITY,
+                cooldown_s: 0.0,
+            };
+            self.push_vehicle(v);
+        }
+    }
+
+    /// Initial population at the preset density: along every lane stretch, one vehicle per
+    /// spacing (jittered), clear of the ego's start and of scripted vehicles, each at a speed it
+    /// can hold behind the one ahead.
+    fn populate(&mut self) {
+        let Some(spacing) = self.preset.spacing_m else {
+            return;
+        };
+        let ego = self.map.ego_start;
+        let jitter = self.params.spacing_jitter;
+        for lane in 0..self.lanes.len() as u8 {
+            for iv in self.map.lane_intervals(lane).to_vec() {
+                // Walk downstream from the interval start.
+                let mut s = iv.start_m;
+                loop {
+                    let seg = self.map.segment_at(s);
+                    let sp = spacing.for_kind(seg.kind);
+                    s += sp * (1.0 + self.rng.uniform_in(-jitter, jitter));
+                    if s >= iv.end_m - 1.0 {
+                        break;
+                    }
+                    let mut v = self.random_vehicle(lane, s);
+                    let (lo, hi) = if lane == ego.lane {
+                        (
+                            ego.s_m - self.params.ego_clearance_behind_m,
+                            ego.s_m + self.params.ego_clearance_ahead_m,
+                        )
+                    } else {
+                        (
+                            ego.s_m - self.params.ego_clearance_side_m,
+                            ego.s_m + self.params.ego_clearance_side_m,
+                        )
+                    };
+                    if v.s_m > lo && v.rear_m() < hi {
+                        continue;
+                    }
+                    if !self.is_clear(lane, v.rear_m() - 0.5 * sp, v.s_m + 0.5 * sp) {
+                        continue;
+                    }
+                    let gap_for_speed = sp - v.length_m;
+                    let v_cap = ((gap_for_speed - v.idm.min_gap_m) / v.idm.time_headway_s).max(0.0);
+                    v.v_mps = self.desired_speed(&v, s).min(v_cap);
+                    self.push_vehicle(v);
+                }
+            }
+        }
+    }
+
+    /// Whether no vehicle in `lane` overlaps `[lo, hi]`.
+    fn is_clear(&self, lane: u8, lo: f64, hi: f64) -> bool {
+        let list = &self.lanes[lane as usize];
+        let p = list.partition_point(|&j| self.vehicles[j as usize].s_m <= lo);
+        match list.get(p) {
+            Some(&j) => self.vehicles[j as usize].rear_m() >= hi,
+            None => true,
+        }
+    }
+
+    /// The map.
+    pub fn map(&self) -> &Map {
+        &self.map
+    }
+
+    /// The traffic parameters.
+    pub fn params(&self) -> &TrafficParams {
+        &self.params
+    }
+
+    /// The traffic preset in use (`none` on maps without background traffic).
+    pub fn preset(&self) -> &TrafficPreset {
+        &self.preset
+    }
+
+    /// Simulation time \[s\].
+    pub fn time_s(&self) -> f64 {
+        self.t_s
+    }
+
+    /// Counters.
+    pub fn stats(&self) -> WorldStats {
+        self.stats
+    }
+
+    /// Total route length \[m\] (the ego's destination).
+    pub fn route_length_m(&self) -> f64 {
+        self.map.length_m()
+    }
+
+    /// Inflow points and sinks derived from the map and preset.
+    pub fn boundaries(&self) -> (&[Source], &[Sink]) {
+        (&self.sources, &self.sinks)
+    }
+}
+
+/// A vehicle placed by hand (tests, scenario scripts): a background car or truck with the
+/// default driver, at the given state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpawnSpec {
+    /// Lane.
+    pub lane: u8,
+    /// Front-bumper position \[m\].
+    pub s_m: f64,
+    /// Speed [m/s].
+    pub v_mps: f64,
+    /// Car or truck.
+    pub kind: VehicleKind,
+    /// Desired speed as a multiple of the limit.
+    pub desired_speed_factor: f64,
+}
+
+impl World {
+    /// Adds a vehicle; it must be on an existing lane and not overlap another vehicle there.
+    pub fn spawn(&mut self, spec: SpawnSpec) -> Result<VehicleId, WorldError> {
+        let bad = |problem: String, allowed: &str| WorldError::BadSpawn {
+            problem,
+            allowed: allowed.into(),
+        };
+        let finite =
+            spec.s_m.is_finite() && spec.v_mps.is_finite() && spec.desired_speed_factor.is_finite();
+        if !(finite && spec.v_mps >= 0.0 && spec.desired_speed_factor > 0.0) {
+            return Err(bad(format!("{spec:?}"), "finite s, v >= 0, factor > 0"));
+        }
+        if spec.kind == VehicleKind::Ego {
+            return Err(bad("kind ego".into(), "car or truck"));
+        }
+        if !self.map.lane_exists(spec.lane, spec.s_m) {
+            return Err(bad(
+                format!("lane {} does not exist at s = {} m", spec.lane, spec.s_m),
+                "a lane of the road there",
+            ));
+        }
+        let (length, width, idm, max_speed) = match spec.kind {
+            VehicleKind::Truck => (
+                crate::map::TRUCK_LENGTH_M,
+                crate::map::TRUCK_WIDTH_M,
+                self.params.truck_idm,
+                self.preset.truck_max_speed_mps,
+            ),
+            _ => (
+                crate::map::CAR_LENGTH_M,
+                crate::map::CAR_WIDTH_M,
+                self.params.car_idm,
+                f64::INFINITY,
+            ),
+        };
+        if !self.is_clear(spec.lane, spec.s_m - length, spec.s_m) {
+            return Err(bad(
+                format!(
+                    "overlaps a vehicle in lane {} at s = {} m",
+                    spec.lane, spec.s_m
+                ),
+                "a free place",
+            ));
+        }
+        let v = Vehicle {
+            id: VehicleId(u32::MAX),
+            kind: spec.kind,
+            scripted: None,
+            s_m: spec.s_m,
+            prev_s_m: spec.s_m,
+            v_mps: spec.v_mps,
+            a_mps2: 0.0,
+            lane: spec.lane,
+            lane_change: None,
+            length_m: length,
+            width_m: width,
+            idm,
+            desired_speed_factor: spec.desired_speed_factor,
+            max_speed_mps: max_speed,
+            cooldown_s: 0.0,
+        };
+        Ok(self.push_vehicle(v))
+    }
+}

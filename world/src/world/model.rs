@@ -1,0 +1,118 @@
+//! Per-vehicle longitudinal model: desired speed (limit, anticipation, curvature), obstacles
+//! (lane ends, signals), IDM or scripted acceleration.
+
+use super::World;
+use crate::map::{LaneEnd, SignalState};
+use crate::traffic::{Vehicle, idm};
+
+/// A leader as the car-following model sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Lead {
+    /// Bumper-to-bumper gap \[m\].
+    pub gap_m: f64,
+    /// Leader speed [m/s].
+    pub v_mps: f64,
+}
+
+/// Beyond this distance \[m\] lane ends and signals are not looked at.
+const OBSTACLE_LOOKAHEAD_M: f64 = 250.0;
+
+impl World {
+    /// Desired speed [m/s] of `v` at `s`: its factor × the limit, anticipating a lower limit in
+    /// the next segment, capped in curves and by the vehicle's own top speed.
+    pub(crate) fn desired_speed(&self, v: &Vehicle, s: f64) -> f64 {
+        let p = &self.params;
+        let k = self.map.segment_index_at(s);
+        let seg = &self.map.segments[k];
+        let mut v0 = v.desired_speed_factor * seg.speed_limit_mps;
+        if let Some(next) = self.map.segments.get(k + 1) {
+            let v0n = v.desired_speed_factor * next.speed_limit_mps;
+            if v0n < v0 {
+                let d = (seg.end_m - s).max(0.0);
+                v0 = v0.min((v0n * v0n + 2.0 * p.anticipation_decel_mps2 * d).sqrt());
+            }
+        }
+        let local = s - seg.start_m;
+        let ahead = (local + v.v_mps * p.curvature_preview_s).min(seg.length_m());
+        let kappa = seg
+            .curvature_1pm
+            .at(local)
+            .abs()
+            .max(seg.curvature_1pm.at(ahead).abs());
+        if kappa > 1e-9 {
+            v0 = v0.min((p.lateral_accel_max_mps2 / kappa).sqrt());
+        }
+        v0.min(v.max_speed_mps)
+    }
+
+    /// The end of `lane` ahead of `v` as a stopped leader, if the lane drops within look-ahead.
+    pub(crate) fn lane_end_obstacle(&self, v: &Vehicle, lane: u8) -> Option<Lead> {
+        let iv = self.map.lane_interval_at(lane, v.s_m)?;
+        let d = iv.end_m - v.s_m;
+        (iv.end == LaneEnd::Drop && d < OBSTACLE_LOOKAHEAD_M).then_some(Lead {
+            gap_m: d + v.idm.min_gap_m - self.params.stop_line_margin_m,
+            v_mps: 0.0,
+        })
+    }
+
+    /// The next stop line as a stopped leader, if its signal shows yellow or red and `v` can still
+    /// stop with the allowed deceleration.
+    pub(crate) fn signal_obstacle(&self, v: &Vehicle) -> Option<Lead> {
+        let g = self.map.next_signal(v.s_m)?;
+        let d = g.stop_line_m - v.s_m;
+        if d > OBSTACLE_LOOKAHEAD_M {
+            return None;
+        }
+        let (state, _) = g.plan.state_at(self.t_s);
+        let limit = match state {
+            SignalState::Green => return None,
+            SignalState::Yellow => self.params.yellow_stop_decel_mps2,
+            SignalState::Red => self.params.red_stop_decel_mps2,
+        };
+        let margin = self.params.stop_line_margin_m;
+        let needed = v.v_mps * v.v_mps / (2.0 * (d - margin).max(0.01));
+        (needed <= limit).then_some(Lead {
+            gap_m: d + v.idm.min_gap_m - margin,
+            v_mps: 0.0,
+        })
+    }
+
+    /// Acceleration of `v` behind `lead` alone (no obstacles) with desired speed `v0` [m/s²].
+    pub(crate) fn follow_accel(&self, v: &Vehicle, v0: f64, lead: Option<Lead>) -> f64 {
+        let a = match v.scripted {
+            Some(i) => {
+                let target = self.map.scripted[i].schedule.at(self.t_s);
+                let free = ((target - v.v_mps) / self.params.scripted_speed_time_constant_s)
+                    .clamp(-v.idm.comfortable_decel_mps2, v.idm.max_accel_mps2);
+                match lead {
+                    Some(l) => free.min(idm::interaction_acceleration(
+                        &v.idm,
+                        v.v_mps,
+                        l.gap_m,
+                        v.v_mps - l.v_mps,
+                    )),
+                    None => free,
+                }
+            }
+            None => idm::acceleration(
+                &v.idm,
+                v.v_mps,
+                v0,
+                lead.map(|l| (l.gap_m, v.v_mps - l.v_mps)),
+            ),
+        };
+        a.max(-self.params.max_decel_mps2)
+    }
+
+    /// Acceleration of `v` in `lane` behind `lead`, including that lane's end and the signals.
+    pub(crate) fn accel_in_lane(&self, v: &Vehicle, v0: f64, lane: u8, lead: Option<Lead>) -> f64 {
+        let mut a = self.follow_accel(v, v0, lead);
+        if let Some(o) = self.lane_end_obstacle(v, lane) {
+            a = a.min(self.follow_accel(v, v0, Some(o)));
+        }
+        if let Some(o) = self.signal_obstacle(v) {
+            a = a.min(self.follow_accel(v, v0, Some(o)));
+        }
+        a
+    }
+}

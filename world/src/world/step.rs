@@ -1,0 +1,382 @@
+//! One fixed step of the traffic: accelerations, lane-change decisions, integration, lane
+//! bookkeeping, outflow and inflow.
+
+use super::model::Lead;
+use super::{World, WorldError};
+use crate::Ego;
+use crate::map::LaneEnd;
+use crate::traffic::mobil::{self, Direction, LaneChangeAccels};
+use crate::traffic::{LaneChange, Vehicle, idm};
+
+/// Largest step accepted \[s\].
+pub const MAX_STEP_S: f64 = 1.0;
+
+/// A neighbour found by a lane search: a traffic vehicle (index) or the ego.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Agent {
+    Traffic(usize),
+    Ego,
+}
+
+impl World {
+    /// Advances the world by `dt_s` \[s\] (0.1 s by default), with the ego (if any) as an
+    /// obstacle that traffic follows and yields to. Deterministic: the same map, preset, seed
+    /// and sequence of calls give bit-identical states.
+    pub fn step(&mut self, dt_s: f64, ego: Option<&Ego>) -> Result<(), WorldError> {
+        if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= MAX_STEP_S) {
+            return Err(WorldError::BadStep { dt_s });
+        }
+        if let Some(e) = ego {
+            self.check_ego(e)?;
+        }
+        self.ego = ego.copied();
+        self.compute_accelerations();
+        self.decide_lane_changes();
+        self.integrate(dt_s);
+        self.sort_lanes();
+        self.advance_lane_changes(dt_s);
+        self.apply_sinks();
+        self.apply_sources();
+        self.t_s += dt_s;
+        self.stats.steps += 1;
+        Ok(())
+    }
+
+    fn check_ego(&self, e: &Ego) -> Result<(), WorldError> {
+        let bad = |problem: String, allowed: &str| WorldError::BadEgo {
+            problem,
+            allowed: allowed.into(),
+        };
+        for (name, x) in [("s_m", e.s_m), ("v_mps", e.v_mps), ("a_mps2", e.a_mps2)] {
+            if !x.is_finite() {
+                return Err(bad(format!("{name} = {x}"), "finite values"));
+            }
+        }
+        if !(1.0..=25.0).contains(&e.length_m) || !(1.0..=3.0).contains(&e.width_m) {
+            return Err(bad(
+                format!("length {} m, width {} m", e.length_m, e.width_m),
+                "length 1–25 m, width 1–3 m",
+            ));
+        }
+        let n = self.lanes.len() as u8;
+        if e.lane >= n
+            || e.target_lane
+                .is_some_and(|t| t >= n || t.abs_diff(e.lane) != 1)
+        {
+            return Err(bad(
+                format!("lane {} / target lane {:?}", e.lane, e.target_lane),
+                &format!(
+                    "lane 0 to {} and a target lane next to it",
+                    n.saturating_sub(1)
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Per-vehicle acceleration: for each lane it occupies, IDM (or scripted) behind its leader
+    /// there, the lane end and signals; the minimum over its lanes.
+    fn compute_accelerations(&mut self) {
+        let mut acc = std::mem::take(&mut self.acc);
+        acc.clear();
+        acc.resize(self.vehicles.len(), f64::INFINITY);
+        for (lane, list) in self.lanes.iter().enumerate() {
+            let ego = self.ego.filter(|e| e.occupies(lane as u8));
+            let ego_rank = ego.map_or(usize::MAX, |e| {
+                list.partition_point(|&j| self.vehicles[j as usize].s_m < e.s_m)
+            });
+            for (k, &i) in list.iter().enumerate() {
+                let v = &self.vehicles[i as usize];
+                let lead = match ego {
+                    Some(e) if k + 1 == ego_rank => Some(Lead {
+                        gap_m: e.rear_m() - v.s_m,
+                        v_mps: e.v_mps,
+                    }),
+                    _ => list.get(k + 1).map(|&j| {
+                        let l = &self.vehicles[j as usize];
+                        Lead {
+                            gap_m: l.rear_m() - v.s_m,
+                            v_mps: l.v_mps,
+                        }
+                    }),
+                };
+                let v0 = self.desired_speed(v, v.s_m);
+                let a = self.accel_in_lane(v, v0, lane as u8, lead);
+                let slot = &mut acc[i as usize];
+                if a < *slot {
+                    *slot = a;
+                }
+            }
+        }
+        self.acc = acc;
+    }
+
+    /// Leader (first at or ahead of `s`) and follower (last behind `s`) in `lane`, skipping
+    /// vehicle `skip`, the ego included if it occupies the lane.
+    pub(crate) fn neighbours(
+        &self,
+        lane: u8,
+        s: f64,
+        skip: usize,
+    ) -> (Option<Agent>, Option<Agent>) {
+        let list = &self.lanes[lane as usize];
+        let p = list.partition_point(|&j| self.vehicles[j as usize].s_m < s);
+        let mut leader = list[p..]
+            .iter()
+            .map(|&j| j as usize)
+            .find(|&j| j != skip)
+            .map(Agent::Traffic);
+        let mut follower = list[..p]
+            .iter()
+            .rev()
+            .map(|&j| j as usize)
+            .find(|&j| j != skip)
+            .map(Agent::Traffic);
+        if let Some(e) = self.ego.filter(|e| e.occupies(lane)) {
+            if e.s_m >= s {
+                if leader.is_none_or(|l| e.s_m < self.agent_s(l)) {
+                    leader = Some(Agent::Ego);
+                }
+            } else if follower.is_none_or(|f| e.s_m > self.agent_s(f)) {
+                follower = Some(Agent::Ego);
+            }
+        }
+        (leader, follower)
+    }
+
+    pub(crate) fn agent_s(&self, a: Agent) -> f64 {
+        match a {
+            Agent::Traffic(i) => self.vehicles[i].s_m,
+            Agent::Ego => self.ego.map_or(0.0, |e| e.s_m),
+        }
+    }
+
+    fn agent_rear_v(&self, a: Agent) -> (f64, f64) {
+        match a {
+            Agent::Traffic(i) => (self.vehicles[i].rear_m(), self.vehicles[i].v_mps),
+            Agent::Ego => self.ego.map_or((0.0, 0.0), |e| (e.rear_m(), e.v_mps)),
+        }
+    }
+
+    /// The agent's acceleration this step (traffic: as computed; ego: as given).
+    fn agent_acc_now(&self, a: Agent) -> f64 {
+        match a {
+            Agent::Traffic(i) => self.acc[i],
+            Agent::Ego => self.ego.map_or(0.0, |e| e.a_mps2),
+        }
+    }
+
+    /// The acceleration `follower` would have behind `lead` (car-following only; the ego is
+    /// modelled as a default IDM car at the speed limit).
+    fn agent_acc_behind(&self, follower: Agent, lead: Option<Lead>) -> f64 {
+        match follower {
+            Agent::Traffic(i) => {
+                let v = &self.vehicles[i];
+                self.follow_accel(v, self.desired_speed(v, v.s_m), lead)
+            }
+            Agent::Ego => {
+                let Some(e) = self.ego else { return 0.0 };
+                let v0 = self.map.road_at(e.s_m).speed_limit_mps;
+                idm::acceleration(
+                    &self.params.car_idm,
+                    e.v_mps,
+                    v0,
+                    lead.map(|l| (l.gap_m, e.v_mps - l.v_mps)),
+                )
+            }
+        }
+    }
+
+    /// `lead` as seen from an agent whose front is at `s_front`.
+    fn lead_for(&self, lead: Option<Agent>, s_front: f64) -> Option<Lead> {
+        lead.map(|l| {
+            let (rear, v) = self.agent_rear_v(l);
+            Lead {
+                gap_m: rear - s_front,
+                v_mps: v,
+            }
+        })
+    }
+
+    /// MOBIL for every vehicle that may change now, in id order; a change begun is visible to
+    /// the decisions after it.
+    fn decide_lane_changes(&mut self) {
+        if self.lanes.len() < 2 {
+            return;
+        }
+        for i in 0..self.vehicles.len() {
+            let v = &self.vehicles[i];
+            if v.scripted.is_some() || v.lane_change.is_some() || v.cooldown_s > 0.0 {
+                continue;
+            }
+            if let Some(target) = self.choose_lane_change(i) {
+                self.begin_lane_change(i, target);
+            }
+        }
+    }
+
+    /// The best lane change for vehicle `i` now, if any is safe and worthwhile (or mandatory).
+    fn choose_lane_change(&self, i: usize) -> Option<u8> {
+        let v = &self.vehicles[i];
+        let p = &self.params;
+        let lane = v.lane;
+        let here = self.map.lane_interval_at(lane, v.s_m)?;
+        let mandatory =
+            here.end == LaneEnd::Drop && here.end_m - v.s_m < p.mandatory_lane_change_distance_m;
+        let v0 = self.desired_speed(v, v.s_m);
+        let own_now = self.acc[i];
+        let (old_leader, old_follower) = self.neighbours(lane, v.s_m, i);
+        let mut best: Option<(u8, f64)> = None;
+        for dir in [Direction::Right, Direction::Left] {
+            let target = match dir {
+                Direction::Right if lane > 0 => lane - 1,
+                Direction::Left if (lane as usize) + 1 < self.lanes.len() => lane + 1,
+                _ => continue,
+            };
+            if !mandatory && v.kind == crate::map::VehicleKind::Truck && target > p.truck_max_lane {
+                continue;
+            }
+            // The target lane must exist alongside the whole vehicle and not drop soon.
+            let Some(tiv) = self.map.lane_interval_at(target, v.s_m) else {
+                continue;
+            };
+            if tiv.start_m > v.rear_m()
+                || (tiv.end == LaneEnd::Drop
+                    && tiv.end_m - v.s_m < p.mandatory_lane_change_distance_m)
+            {
+                continue;
+            }
+            if mandatory && tiv.end_m <= here.end_m {
+                continue;
+            }
+            let (new_leader, new_follower) = self.neighbours(target, v.s_m, i);
+            let lead_after = self.lead_for(new_leader, v.s_m);
+            if lead_after.is_some_and(|l| l.gap_m <= 0.0) {
+                continue;
+            }
+            let mut acc = LaneChangeAccels {
+                own_now,
+                own_after: self.accel_in_lane(v, v0, target, lead_after),
+                ..Default::default()
+            };
+            if let Some(f) = new_follower {
+                let gap = v.rear_m() - self.agent_s(f);
+                if gap <= 0.0 {
+                    continue;
+                }
+                acc.new_follower_now = self.agent_acc_now(f);
+                acc.new_follower_after = acc.new_follower_now.min(self.agent_acc_behind(
+                    f,
+                    Some(Lead {
+                        gap_m: gap,
+                        v_mps: v.v_mps,
+                    }),
+                ));
+            }
+            if let Some(o) = old_follower {
+                acc.old_follower_now = self.agent_acc_now(o);
+                acc.old_follower_after =
+                    self.agent_acc_behind(o, self.lead_for(old_leader, self.agent_s(o)));
+            }
+            let score = if mandatory {
+                mobil::is_safe(&p.mobil, &acc)
+                    .then_some(1.0e3 + mobil::incentive(&p.mobil, &acc, dir, 0.0))
+            } else {
+                let bias = if v.kind == crate::map::VehicleKind::Truck {
+                    p.truck_keep_right_bias_mps2
+                } else {
+                    p.mobil.keep_right_bias_mps2
+                };
+                let inc = mobil::incentive(&p.mobil, &acc, dir, bias);
+                (mobil::is_safe(&p.mobil, &acc) && inc > 0.0).then_some(inc)
+            };
+            if let Some(sc) = score
+                && best.is_none_or(|(_, b)| sc > b)
+            {
+                best = Some((target, sc));
+            }
+        }
+        best.map(|(t, _)| t)
+    }
+
+    fn begin_lane_change(&mut self, i: usize, target: u8) {
+        let s = self.vehicles[i].s_m;
+        let v = &mut self.vehicles[i];
+        v.lane_change = Some(LaneChange {
+            from: v.lane,
+            to: target,
+            elapsed_s: 0.0,
+        });
+        v.lane = target;
+        let list = &mut self.lanes[target as usize];
+        let vs = &self.vehicles;
+        let pos = list.partition_point(|&j| vs[j as usize].s_m <= s);
+        list.insert(pos, i as u32);
+        self.stats.lane_changes += 1;
+    }
+
+    /// Ballistic update with the step's acceleration; speed never negative.
+    fn integrate(&mut self, dt: f64) {
+        for (v, &a) in self.vehicles.iter_mut().zip(&self.acc) {
+            let a = if a.is_finite() { a } else { 0.0 };
+            integrate_one(v, a, dt);
+            v.cooldown_s -= dt;
+        }
+        self.stats.vehicle_updates += self.vehicles.len() as u64;
+    }
+
+    /// Restores the per-lane order after integration (insertion sort: O(n) when nearly sorted).
+    fn sort_lanes(&mut self) {
+        let vs = &self.vehicles;
+        for list in &mut self.lanes {
+            for a in 1..list.len() {
+                let mut b = a;
+                while b > 0 && vs[list[b - 1] as usize].s_m > vs[list[b] as usize].s_m {
+                    list.swap(b - 1, b);
+                    b -= 1;
+                }
+            }
+        }
+    }
+
+    /// Lane changes progress; a finished one leaves the origin lane's list.
+    fn advance_lane_changes(&mut self, dt: f64) {
+        let duration = self.params.lane_change_duration_s;
+        let cooldown = self.params.lane_change_cooldown_s;
+        for i in 0..self.vehicles.len() {
+            let Some(lc) = self.vehicles[i].lane_change.as_mut() else {
+                continue;
+            };
+            lc.elapsed_s += dt;
+            if lc.elapsed_s >= duration {
+                let from = lc.from;
+                self.vehicles[i].lane_change = None;
+                self.vehicles[i].cooldown_s = cooldown;
+                let list = &mut self.lanes[from as usize];
+                if let Some(pos) = list.iter().position(|&j| j as usize == i) {
+                    list.remove(pos);
+                }
+            }
+        }
+    }
+}
+
+/// One ballistic step for a vehicle with acceleration `a` over `dt`; stops at v = 0.
+fn integrate_one(v: &mut Vehicle, a: f64, dt: f64) {
+    v.prev_s_m = v.s_m;
+    let v_new = v.v_mps + a * dt;
+    if v_new < 0.0 {
+        // Comes to rest within the step.
+        v.s_m += if a < 0.0 {
+            -v.v_mps * v.v_mps / (2.0 * a)
+        } else {
+            0.0
+        };
+        v.a_mps2 = -v.v_mps / dt;
+        v.v_mps = 0.0;
+    } else {
+        v.s_m += v.v_mps * dt + 0.5 * a * dt * dt;
+        v.v_mps = v_new;
+        v.a_mps2 = a;
+    }
+}
