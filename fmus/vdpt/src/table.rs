@@ -1,0 +1,182 @@
+//! Interpolation tables: piecewise-linear 1-D curves and bilinear 2-D maps, clamped at the edges.
+
+/// A piecewise-linear curve y(x) over strictly increasing breakpoints, clamped outside.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    x: Vec<f64>,
+    y: Vec<f64>,
+}
+
+/// Why a table was rejected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TableError {
+    #[error("needs at least 2 breakpoints, has {0}")]
+    TooShort(usize),
+    #[error("breakpoints and values differ in length ({0} vs {1})")]
+    LengthMismatch(usize, usize),
+    #[error("breakpoints must be strictly increasing (at index {0})")]
+    NotIncreasing(usize),
+    #[error("value at index {0} is not finite")]
+    NotFinite(usize),
+}
+
+fn check_axis(x: &[f64]) -> Result<(), TableError> {
+    if x.len() < 2 {
+        return Err(TableError::TooShort(x.len()));
+    }
+    for (i, v) in x.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(TableError::NotFinite(i));
+        }
+    }
+    for i in 1..x.len() {
+        if x[i] <= x[i - 1] {
+            return Err(TableError::NotIncreasing(i));
+        }
+    }
+    Ok(())
+}
+
+/// Index `i` and weight `w` such that `x` lies between `axis[i]` and `axis[i+1]` (clamped).
+#[inline]
+fn locate(axis: &[f64], x: f64) -> (usize, f64) {
+    let n = axis.len();
+    if x <= axis[0] {
+        return (0, 0.0);
+    }
+    if x >= axis[n - 1] {
+        return (n - 2, 1.0);
+    }
+    // partition_point: first index with axis[k] > x; axes are short, binary search is fine.
+    let k = axis.partition_point(|&a| a <= x);
+    let i = k - 1;
+    (i, (x - axis[i]) / (axis[i + 1] - axis[i]))
+}
+
+impl Curve {
+    /// Builds a curve; breakpoints strictly increasing, all values finite.
+    pub fn new(x: Vec<f64>, y: Vec<f64>) -> Result<Self, TableError> {
+        check_axis(&x)?;
+        if x.len() != y.len() {
+            return Err(TableError::LengthMismatch(x.len(), y.len()));
+        }
+        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+            return Err(TableError::NotFinite(i));
+        }
+        Ok(Self { x, y })
+    }
+
+    /// Linear interpolation, clamped to the end values outside the breakpoints.
+    #[inline]
+    pub fn eval(&self, x: f64) -> f64 {
+        let (i, w) = locate(&self.x, x);
+        self.y[i] + w * (self.y[i + 1] - self.y[i])
+    }
+
+    pub fn x(&self) -> &[f64] {
+        &self.x
+    }
+
+    pub fn y(&self) -> &[f64] {
+        &self.y
+    }
+}
+
+/// A map z(x, y) on a full rectangular grid, bilinear inside, clamped outside.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Map2 {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    /// Row-major: `z[i * y.len() + j]` = z(x[i], y[j]).
+    z: Vec<f64>,
+}
+
+impl Map2 {
+    /// Builds a map; `z` is row-major over `x` (rows) and `y` (columns).
+    pub fn new(x: Vec<f64>, y: Vec<f64>, z: Vec<f64>) -> Result<Self, TableError> {
+        check_axis(&x)?;
+        check_axis(&y)?;
+        if z.len() != x.len() * y.len() {
+            return Err(TableError::LengthMismatch(x.len() * y.len(), z.len()));
+        }
+        if let Some(i) = z.iter().position(|v| !v.is_finite()) {
+            return Err(TableError::NotFinite(i));
+        }
+        Ok(Self { x, y, z })
+    }
+
+    /// Bilinear interpolation, clamped to the grid's edges.
+    #[inline]
+    pub fn eval(&self, x: f64, y: f64) -> f64 {
+        let (i, wx) = locate(&self.x, x);
+        let (j, wy) = locate(&self.y, y);
+        let ny = self.y.len();
+        let z00 = self.z[i * ny + j];
+        let z01 = self.z[i * ny + j + 1];
+        let z10 = self.z[(i + 1) * ny + j];
+        let z11 = self.z[(i + 1) * ny + j + 1];
+        let a = z00 + wy * (z01 - z00);
+        let b = z10 + wy * (z11 - z10);
+        a + wx * (b - a)
+    }
+
+    pub fn x(&self) -> &[f64] {
+        &self.x
+    }
+
+    pub fn y(&self) -> &[f64] {
+        &self.y
+    }
+
+    pub fn z(&self) -> &[f64] {
+        &self.z
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn curve_interpolates_and_clamps() {
+        let c = Curve::new(vec![0.0, 1.0, 3.0], vec![0.0, 10.0, 30.0]).unwrap();
+        assert_eq!(c.eval(0.5), 5.0);
+        assert_eq!(c.eval(2.0), 20.0);
+        assert_eq!(c.eval(-1.0), 0.0);
+        assert_eq!(c.eval(5.0), 30.0);
+    }
+
+    #[test]
+    fn curve_rejects_bad_axis() {
+        assert_eq!(
+            Curve::new(vec![0.0, 0.0], vec![1.0, 2.0]),
+            Err(TableError::NotIncreasing(1))
+        );
+        assert_eq!(
+            Curve::new(vec![0.0], vec![1.0]),
+            Err(TableError::TooShort(1))
+        );
+        assert_eq!(
+            Curve::new(vec![0.0, 1.0], vec![1.0]),
+            Err(TableError::LengthMismatch(2, 1))
+        );
+    }
+
+    #[test]
+    fn map_is_bilinear_and_exact_on_nodes() {
+        // z = 2x + 3y + xy is reproduced exactly by bilinear interpolation on any grid.
+        let xs = vec![0.0, 1.0, 4.0];
+        let ys = vec![-1.0, 2.0];
+        let f = |x: f64, y: f64| 2.0 * x + 3.0 * y + x * y;
+        let z: Vec<f64> = xs
+            .iter()
+            .flat_map(|&x| ys.iter().map(move |&y| f(x, y)))
+            .collect();
+        let m = Map2::new(xs, ys, z).unwrap();
+        for &(x, y) in &[(0.0, -1.0), (0.3, 0.7), (2.5, 1.9), (4.0, 2.0)] {
+            assert!((m.eval(x, y) - f(x, y)).abs() < 1e-12, "at ({x}, {y})");
+        }
+        // Clamped outside.
+        assert!((m.eval(10.0, 5.0) - f(4.0, 2.0)).abs() < 1e-12);
+    }
+}

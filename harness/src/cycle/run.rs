@@ -1,0 +1,339 @@
+//! Driving a speed trace through a vehicle model and measuring fuel economy and trace
+//! following.
+
+use std::path::PathBuf;
+
+use crate::fmu::pedal_driver::{PedalDriver, PedalDriverParams};
+use crate::fmu::{FmuIdentity, InterfaceKind, Signal, VehicleModel};
+
+use super::driver::{SpeedFollowerParams, accel_command};
+use super::error::CycleError;
+use super::trace::SpeedTrace;
+
+/// Metres per mile.
+pub const M_PER_MILE: f64 = 1609.344;
+/// Litres per US gallon.
+pub const L_PER_US_GALLON: f64 = 3.785_411_784;
+/// 2 mph in m/s (EPA trace tolerance).
+pub const TWO_MPH_MPS: f64 = 2.0 * M_PER_MILE / 3600.0;
+
+/// Parameters of a drive-cycle run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleParams {
+    /// Communication step of the FMU, s. Default 0.01.
+    pub step_s: f64,
+    /// The speed-following driver.
+    pub follower: SpeedFollowerParams,
+    /// The pedal driver (pedal-interface FMUs only).
+    pub pedal: PedalDriverParams,
+    /// Fuel density for volumes, kg/L. Default 0.745 (gasoline, EPA test fuel class).
+    pub fuel_density_kg_per_l: f64,
+    /// Trace tolerance: speed band, m/s. Default 2 mph (EPA, 40 CFR 1066.425).
+    pub tolerance_speed_mps: f64,
+    /// Trace tolerance: time window, s. Default 1.0 (EPA).
+    pub tolerance_time_s: f64,
+    /// Minimum total warm-idle time for `idle_fuel_rate_gps`, s. Default 10.
+    pub min_idle_time_s: f64,
+}
+
+impl Default for CycleParams {
+    fn default() -> Self {
+        Self {
+            step_s: 0.01,
+            follower: SpeedFollowerParams::default(),
+            pedal: PedalDriverParams::default(),
+            fuel_density_kg_per_l: 0.745,
+            tolerance_speed_mps: TWO_MPH_MPS,
+            tolerance_time_s: 1.0,
+            min_idle_time_s: 10.0,
+        }
+    }
+}
+
+/// One row of the cycle trace: the state at `time_s` after the step that ended there, with the
+/// inputs that were applied during that step (zero in the first row).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CycleRow {
+    pub time_s: f64,
+    pub speed_ref_mps: f64,
+    pub accel_cmd_mps2: f64,
+    /// Values of [`CycleRun::signals`], SI.
+    pub values: Vec<f64>,
+}
+
+/// Where the fuel figure came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FuelSource {
+    /// Difference of the FMU's cumulative `fuel_mass`.
+    FuelMass,
+    /// Trapezoidal integral of `fuel_rate` at the communication step.
+    IntegratedFuelRate,
+}
+
+/// The FMU in a summary.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SummaryFmu {
+    pub path: PathBuf,
+    pub guid: String,
+    pub model_name: String,
+}
+
+/// `summary.json` of `multicruise cycle`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct CycleSummary {
+    /// Fuel used, g.
+    pub fuel_g: f64,
+    /// Fuel used, L (at `fuel_density_kg_per_l`).
+    pub fuel_l: f64,
+    pub l_per_100km: f64,
+    /// Miles per US gallon.
+    pub mpg: f64,
+    /// Distance driven by the model, m.
+    pub distance_m: f64,
+    /// Distance of the trace, m.
+    pub trace_distance_m: f64,
+    pub max_speed_error_mps: f64,
+    pub rms_speed_error_mps: f64,
+    /// Time outside the EPA band (±2 mph within ±1 s of the trace), s.
+    pub time_outside_tolerance_s: f64,
+    /// Mean fuel rate at warm idle (trace at rest for ±1 s after it first moved), g/s.
+    pub idle_fuel_rate_gps: Option<f64>,
+    /// The same in L/h.
+    pub idle_fuel_rate_lph: Option<f64>,
+    /// Warm-idle time the idle figure averages over, s.
+    pub idle_time_s: f64,
+    pub sim_time_s: f64,
+    /// Wall-clock time of the simulation loop, s (informational; the only non-deterministic field).
+    pub wall_time_s: f64,
+    pub step_s: f64,
+    pub fuel_density_kg_per_l: f64,
+    pub fuel_source: FuelSource,
+    pub trace: PathBuf,
+    pub fmu: SummaryFmu,
+    pub backend: crate::fmu::Backend,
+    pub mapping: String,
+    pub interface: InterfaceKind,
+}
+
+/// A finished cycle: its summary and every step.
+#[derive(Debug, Clone)]
+pub struct CycleRun {
+    pub summary: CycleSummary,
+    /// The mapped input and output signals recorded in each row, in [`Signal::ALL`] order.
+    pub signals: Vec<Signal>,
+    pub rows: Vec<CycleRow>,
+}
+
+/// Drives `trace` through `model`. `progress` is told the simulated time after each step.
+pub fn run_cycle(
+    model: &mut dyn VehicleModel,
+    trace: &SpeedTrace,
+    params: &CycleParams,
+    progress: &mut dyn FnMut(f64),
+) -> Result<CycleRun, CycleError> {
+    let wall = std::time::Instant::now();
+    let h = params.step_s;
+    let t0 = trace.start_s();
+    let steps = ((trace.end_s() - t0) / h + 1e-9).floor() as u64;
+    let interface = model.mapping().interface;
+    let signals: Vec<Signal> = model
+        .mapping()
+        .signals
+        .iter()
+        .map(|s| s.signal)
+        .filter(|s| s.direction() != crate::fmu::signal::Direction::Parameter)
+        .collect();
+    let record = |model: &dyn VehicleModel, t: f64, a_cmd: f64, inputs: &[(Signal, f64)]| {
+        let values = signals
+            .iter()
+            .map(|&s| match s.direction() {
+                crate::fmu::signal::Direction::Input => inputs
+                    .iter()
+                    .find(|(i, _)| *i == s)
+                    .map_or(0.0, |(_, v)| *v),
+                _ => model.output(s).unwrap_or(f64::NAN),
+            })
+            .collect();
+        CycleRow {
+            time_s: t,
+            speed_ref_mps: trace.speed(t),
+            accel_cmd_mps2: a_cmd,
+            values,
+        }
+    };
+
+    let mut rows = Vec::with_capacity(steps as usize + 1);
+    rows.push(record(model, t0, 0.0, &[]));
+    let mut pedal = PedalDriver::new(params.pedal);
+    let mut v_prev = model.output(Signal::VehicleSpeed)?;
+    for k in 0..steps {
+        let t = t0 + k as f64 * h;
+        let v = model.output(Signal::VehicleSpeed)?;
+        let a_cmd = accel_command(trace, &params.follower, t, v);
+        let mut inputs: Vec<(Signal, f64)> = Vec::with_capacity(3);
+        match interface {
+            InterfaceKind::Acceleration => inputs.push((Signal::AccelDemand, a_cmd)),
+            InterfaceKind::Pedal => {
+                let measured = if model.has(Signal::VehicleAccel) {
+                    model.output(Signal::VehicleAccel)?
+                } else if k == 0 {
+                    0.0
+                } else {
+                    (v - v_prev) / h
+                };
+                let p = pedal.update(a_cmd, measured, h);
+                inputs.push((Signal::AcceleratorPedal, p.accelerator));
+                inputs.push((Signal::BrakePedal, p.brake));
+            }
+        }
+        if model.has(Signal::RoadGrade) {
+            inputs.push((Signal::RoadGrade, 0.0));
+        }
+        for &(s, x) in &inputs {
+            model.set_input(s, x)?;
+        }
+        v_prev = v;
+        model.do_step(t, h)?;
+        let t1 = t0 + (k + 1) as f64 * h;
+        rows.push(record(model, t1, a_cmd, &inputs));
+        progress(t1 - t0);
+    }
+    model.terminate()?;
+    let wall_time_s = wall.elapsed().as_secs_f64();
+    let summary = summarize(
+        model.identity(),
+        model,
+        trace,
+        params,
+        &signals,
+        &rows,
+        wall_time_s,
+    );
+    Ok(CycleRun {
+        summary,
+        signals,
+        rows,
+    })
+}
+
+fn summarize(
+    id: &FmuIdentity,
+    model: &dyn VehicleModel,
+    trace: &SpeedTrace,
+    params: &CycleParams,
+    signals: &[Signal],
+    rows: &[CycleRow],
+    wall_time_s: f64,
+) -> CycleSummary {
+    let h = params.step_s;
+    let col = |s: Signal| signals.iter().position(|&x| x == s);
+    let speed = col(Signal::VehicleSpeed).expect("vehicle_speed is a required signal");
+    let trapezoid = |i: usize| -> f64 {
+        rows.windows(2)
+            .map(|w| 0.5 * (w[0].values[i] + w[1].values[i]) * (w[1].time_s - w[0].time_s))
+            .sum()
+    };
+    let diff = |i: usize| rows.last().expect("rows").values[i] - rows[0].values[i];
+    let (fuel_g, fuel_source) = match col(Signal::FuelMass) {
+        Some(i) => (diff(i), FuelSource::FuelMass),
+        None => (
+            trapezoid(col(Signal::FuelRate).expect("fuel_rate is a required signal")),
+            FuelSource::IntegratedFuelRate,
+        ),
+    };
+    let distance_m = col(Signal::Distance).map_or_else(|| trapezoid(speed), diff);
+    let fuel_l = fuel_g / 1000.0 / params.fuel_density_kg_per_l;
+
+    let (mut max_err, mut sq, mut outside) = (0.0_f64, 0.0, 0usize);
+    for r in rows {
+        let v = r.values[speed];
+        let e = v - r.speed_ref_mps;
+        max_err = max_err.max(e.abs());
+        sq += e * e;
+        let (lo, hi) = trace.window_extrema(r.time_s, params.tolerance_time_s);
+        if v < lo - params.tolerance_speed_mps || v > hi + params.tolerance_speed_mps {
+            outside += 1;
+        }
+    }
+
+    // Warm idle: after the trace first moved, trace at rest over ±1 s, vehicle stopped.
+    let fuel_rate = col(Signal::FuelRate);
+    let (mut idle_n, mut idle_sum) = (0usize, 0.0);
+    if let (Some(first), Some(fr)) = (trace.first_motion_s(), fuel_rate) {
+        for r in rows.iter().filter(|r| r.time_s > first) {
+            let (_, hi) = trace.window_extrema(r.time_s, 1.0);
+            if hi == 0.0 && r.values[speed] < 0.01 {
+                idle_n += 1;
+                idle_sum += r.values[fr];
+            }
+        }
+    }
+    let idle_time_s = idle_n as f64 * h;
+    let idle_fuel_rate_gps =
+        (idle_time_s >= params.min_idle_time_s).then(|| idle_sum / idle_n as f64);
+    CycleSummary {
+        fuel_g,
+        fuel_l,
+        l_per_100km: fuel_l / (distance_m / 100_000.0),
+        mpg: (distance_m / M_PER_MILE) / (fuel_l / L_PER_US_GALLON),
+        distance_m,
+        trace_distance_m: trace.distance_m(),
+        max_speed_error_mps: max_err,
+        rms_speed_error_mps: (sq / rows.len() as f64).sqrt(),
+        time_outside_tolerance_s: outside as f64 * h,
+        idle_fuel_rate_lph: idle_fuel_rate_gps
+            .map(|g| g * 3600.0 / 1000.0 / params.fuel_density_kg_per_l),
+        idle_fuel_rate_gps,
+        idle_time_s,
+        sim_time_s: rows.last().expect("rows").time_s - rows[0].time_s,
+        wall_time_s,
+        step_s: h,
+        fuel_density_kg_per_l: params.fuel_density_kg_per_l,
+        fuel_source,
+        trace: trace.path.clone(),
+        fmu: SummaryFmu {
+            path: id.path.clone(),
+            guid: id.guid.clone(),
+            model_name: id.model_name.clone(),
+        },
+        backend: id.backend,
+        mapping: model.mapping().origin.clone(),
+        interface: model.mapping().interface,
+    }
+}
+
+impl CycleRun {
+    /// Writes `dir/summary.json` and `dir/trace.csv` (creating `dir`).
+    pub fn write(&self, dir: &std::path::Path) -> Result<(), CycleError> {
+        let werr = |path: PathBuf, e: &dyn std::fmt::Display| CycleError::Write {
+            path,
+            message: e.to_string(),
+        };
+        std::fs::create_dir_all(dir).map_err(|e| werr(dir.to_owned(), &e))?;
+        let summary_path = dir.join("summary.json");
+        let json = serde_json::to_string_pretty(&self.summary)
+            .map_err(|e| werr(summary_path.clone(), &e))?;
+        std::fs::write(&summary_path, json + "\n").map_err(|e| werr(summary_path.clone(), &e))?;
+
+        let trace_path = dir.join("trace.csv");
+        let mut w =
+            csv::Writer::from_path(&trace_path).map_err(|e| werr(trace_path.clone(), &e))?;
+        let mut header = vec!["time_s", "speed_ref_mps", "accel_cmd_mps2"];
+        header.extend(self.signals.iter().map(|s| s.column()));
+        w.write_record(&header)
+            .map_err(|e| werr(trace_path.clone(), &e))?;
+        let mut buf = Vec::with_capacity(header.len());
+        for r in &self.rows {
+            buf.clear();
+            buf.push(r.time_s.to_string());
+            buf.push(r.speed_ref_mps.to_string());
+            buf.push(r.accel_cmd_mps2.to_string());
+            buf.extend(r.values.iter().map(|v| v.to_string()));
+            w.write_record(&buf)
+                .map_err(|e| werr(trace_path.clone(), &e))?;
+        }
+        w.flush().map_err(|e| werr(trace_path.clone(), &e))?;
+        Ok(())
+    }
+}

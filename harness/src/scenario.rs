@@ -1,0 +1,326 @@
+//! One scenario run (`multicruise run`): map × traffic × protocol × seed with an FMU, written
+//! to `DIR/run.mcap` and `DIR/summary.json`. Nothing is lost: a run that fails still writes its
+//! summary (status "failed" with the error) and a finished MCAP file.
+
+use std::path::{Path, PathBuf};
+
+use multicruise_planner::{FuelTable, PlannerParams, Protocol, build_planner};
+use multicruise_world::{Map, TrafficPresets, World};
+use serde::Serialize;
+
+use crate::fmu::pedal_driver::PedalDriverParams;
+use crate::fmu::{self, Backend, FmuIdentity, Mapping, ModelStart, Signal, VehicleModel};
+use crate::recorder::Recorder;
+use crate::sim::{CoSimParams, CoSimulation, RunFigures};
+
+/// US gallon [L] and mile [m], for the mpg figure.
+const US_GALLON_L: f64 = 3.785_411_784;
+const MILE_M: f64 = 1609.344;
+/// Gasoline density used for litres [g/L].
+pub const FUEL_DENSITY_G_PER_L: f64 = 745.0;
+
+/// The bundled fuel table F(v, a), calibrated from the bundled FMU by `multicruise calibrate`.
+pub const BUNDLED_FUEL_TABLE: &str = include_str!("../data/fuel_table_vdpt.csv");
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct ScenarioSpec {
+    pub map: PathBuf,
+    pub traffic_presets: PathBuf,
+    pub traffic: String,
+    pub protocol: Protocol,
+    pub seed: u64,
+    pub fmu: PathBuf,
+    pub fmu_map: Option<PathBuf>,
+    pub backend: Backend,
+    /// Fuel table CSV; `None` = the bundled one.
+    pub fuel_table: Option<PathBuf>,
+    /// Planner parameter overrides (TOML, any subset of [`PlannerParams`]).
+    pub planner_params: Option<PathBuf>,
+    pub cosim: CoSimParams,
+    pub out: PathBuf,
+}
+
+/// `summary.json` (DESIGN §7).
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    pub map: String,
+    pub map_file: PathBuf,
+    pub traffic: String,
+    pub protocol: &'static str,
+    pub seed: u64,
+    pub fmu: Option<FmuIdentity>,
+    pub fuel_table: String,
+    pub status: String,
+    pub error: Option<String>,
+    pub fuel_g: f64,
+    pub fuel_l: f64,
+    pub fuel_rate_integral_g: f64,
+    pub fuel_g_ke_corrected: f64,
+    pub distance_m: f64,
+    pub route_length_m: f64,
+    pub travel_time_s: Option<f64>,
+    pub l_per_100km: f64,
+    pub mpg: f64,
+    pub start_speed_mps: f64,
+    pub end_speed_mps: f64,
+    pub lane_changes: u32,
+    pub mandatory_lane_changes: u32,
+    pub aborted_lane_changes: u32,
+    pub min_time_between_lane_changes_s: Option<f64>,
+    pub collisions: usize,
+    pub collision_events: Vec<crate::sim::safety::Collision>,
+    pub min_gap_m: Option<f64>,
+    pub min_ttc_s: Option<f64>,
+    pub fallback_ticks: u64,
+    pub planner_ticks: u64,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    pub real_time_factor: f64,
+    pub mcap: PathBuf,
+    pub mcap_message_counts: std::collections::BTreeMap<String, u64>,
+}
+
+/// Errors that stop a scenario before it can run, naming the file.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error(transparent)]
+    Map(#[from] multicruise_world::MapError),
+    #[error("{file}: {source}")]
+    Preset {
+        file: PathBuf,
+        source: multicruise_world::traffic::UnknownPreset,
+    },
+    #[error(transparent)]
+    Fmu(#[from] fmu::FmuError),
+    #[error("cannot read {file}: {source}")]
+    Read { file: PathBuf, source: std::io::Error },
+    #[error("{file}: {source}")]
+    FuelTable {
+        file: String,
+        source: multicruise_planner::FuelTableError,
+    },
+    #[error("{file}: {message}")]
+    PlannerParams { file: PathBuf, message: String },
+    #[error("cannot write {file}: {source}")]
+    Write { file: PathBuf, source: std::io::Error },
+    #[error(transparent)]
+    Record(#[from] crate::recorder::RecordError),
+}
+
+fn read(file: &Path) -> Result<String, ScenarioError> {
+    std::fs::read_to_string(file).map_err(|source| ScenarioError::Read { file: file.to_owned(), source })
+}
+
+/// Loads the fuel table: `path` or the bundled one.
+pub fn load_fuel_table(path: Option<&Path>) -> Result<(FuelTable, String), ScenarioError> {
+    match path {
+        Some(p) => {
+            let text = read(p)?;
+            let t = FuelTable::from_csv_str(&text)
+                .map_err(|source| ScenarioError::FuelTable { file: p.display().to_string(), source })?;
+            Ok((t, p.display().to_string()))
+        }
+        None => {
+            let t = FuelTable::from_csv_str(BUNDLED_FUEL_TABLE).map_err(|source| ScenarioError::FuelTable {
+                file: "bundled harness/data/fuel_table_vdpt.csv".into(),
+                source,
+            })?;
+            Ok((t, "bundled (harness/data/fuel_table_vdpt.csv)".into()))
+        }
+    }
+}
+
+/// Planner parameters: defaults, overridden by the TOML file if given (unknown keys rejected).
+pub fn load_planner_params(path: Option<&Path>) -> Result<PlannerParams, ScenarioError> {
+    let Some(p) = path else { return Ok(PlannerParams::default()) };
+    let text = read(p)?;
+    // Overrides merge over the defaults' TOML form, so a file may name any subset of fields.
+    let mut base = toml::Table::try_from(PlannerParams::default())
+        .map_err(|e| ScenarioError::PlannerParams { file: p.to_owned(), message: e.to_string() })?;
+    let over: toml::Table =
+        toml::from_str(&text).map_err(|e| ScenarioError::PlannerParams { file: p.to_owned(), message: e.to_string() })?;
+    merge(&mut base, over, "", p)?;
+    base.try_into()
+        .map_err(|e: toml::de::Error| ScenarioError::PlannerParams { file: p.to_owned(), message: e.to_string() })
+}
+
+fn merge(base: &mut toml::Table, over: toml::Table, prefix: &str, file: &Path) -> Result<(), ScenarioError> {
+    for (k, v) in over {
+        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o, &path, file)?,
+            (Some(slot), v) => *slot = v,
+            (None, _) => {
+                let known: Vec<&str> = base.keys().map(String::as_str).collect();
+                return Err(ScenarioError::PlannerParams {
+                    file: file.to_owned(),
+                    message: format!("unknown planner parameter `{path}`; allowed here: {}", known.join(", ")),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn protocol_name(p: Protocol) -> &'static str {
+    match p {
+        Protocol::MultiCruise => "multicruise",
+        Protocol::LaneFollowing => "lane-following",
+    }
+}
+
+/// Runs one scenario and writes its summary and MCAP into `spec.out`. Returns the summary
+/// (status "failed" on any run-time error); `Err` only when the output cannot be written.
+pub fn run_scenario(spec: &ScenarioSpec, progress: &mut dyn FnMut(f64, f64)) -> Result<RunSummary, ScenarioError> {
+    std::fs::create_dir_all(&spec.out).map_err(|source| ScenarioError::Write { file: spec.out.clone(), source })?;
+    let wall = std::time::Instant::now();
+    let mcap_path = spec.out.join("run.mcap");
+    let mut rec = Recorder::create(&mcap_path)?;
+    let mut summary = RunSummary {
+        map: spec.map.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        map_file: spec.map.clone(),
+        traffic: spec.traffic.clone(),
+        protocol: protocol_name(spec.protocol),
+        seed: spec.seed,
+        fmu: None,
+        fuel_table: String::new(),
+        status: "failed".into(),
+        error: None,
+        fuel_g: 0.0,
+        fuel_l: 0.0,
+        fuel_rate_integral_g: 0.0,
+        fuel_g_ke_corrected: 0.0,
+        distance_m: 0.0,
+        route_length_m: 0.0,
+        travel_time_s: None,
+        l_per_100km: 0.0,
+        mpg: 0.0,
+        start_speed_mps: 0.0,
+        end_speed_mps: 0.0,
+        lane_changes: 0,
+        mandatory_lane_changes: 0,
+        aborted_lane_changes: 0,
+        min_time_between_lane_changes_s: None,
+        collisions: 0,
+        collision_events: Vec::new(),
+        min_gap_m: None,
+        min_ttc_s: None,
+        fallback_ticks: 0,
+        planner_ticks: 0,
+        sim_time_s: 0.0,
+        wall_time_s: 0.0,
+        real_time_factor: 0.0,
+        mcap: PathBuf::from("run.mcap"),
+        mcap_message_counts: Default::default(),
+    };
+    let outcome = execute(spec, &mut rec, &mut summary, progress);
+    if let Err(e) = &outcome {
+        summary.status = "failed".into();
+        summary.error = Some(crate::cli::error_chain(&**e));
+    }
+    summary.mcap_message_counts = rec.message_counts().clone();
+    rec.finish()?;
+    summary.wall_time_s = wall.elapsed().as_secs_f64();
+    summary.real_time_factor = if summary.wall_time_s > 0.0 { summary.sim_time_s / summary.wall_time_s } else { 0.0 };
+    write_summary(&spec.out.join("summary.json"), &summary)?;
+    Ok(summary)
+}
+
+/// Writes a summary as pretty JSON.
+pub fn write_summary(path: &Path, s: &RunSummary) -> Result<(), ScenarioError> {
+    let text = serde_json::to_string_pretty(s).expect("summary serialises");
+    std::fs::write(path, text + "\n").map_err(|source| ScenarioError::Write { file: path.to_owned(), source })
+}
+
+fn execute(
+    spec: &ScenarioSpec,
+    rec: &mut Recorder,
+    summary: &mut RunSummary,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+    let map = Map::load(&spec.map)?;
+    summary.map = map.name.clone();
+    summary.route_length_m = map.length_m();
+    let presets = TrafficPresets::load(&spec.traffic_presets)?;
+    let preset = presets
+        .get(&spec.traffic)
+        .map_err(|source| ScenarioError::Preset { file: spec.traffic_presets.clone(), source })?;
+    let (table, table_name) = load_fuel_table(spec.fuel_table.as_deref())?;
+    summary.fuel_table = table_name;
+    let params = load_planner_params(spec.planner_params.as_deref())?;
+    let mut cosim = spec.cosim.clone();
+    cosim.lane_change_duration_s = params.lane_change.duration_s;
+    let planner = build_planner(spec.protocol, params, table)?;
+    let mapping = match &spec.fmu_map {
+        Some(p) => Mapping::load(p)?,
+        None => Mapping::bundled(),
+    };
+    let start = ModelStart {
+        start_time_s: 0.0,
+        parameter_signals: vec![(Signal::InitialSpeed, map.ego_start.speed_mps)],
+    };
+    let archive = fmu::FmuArchive::open(&spec.fmu)?;
+    archive.require_cosimulation_binary()?;
+    let resolved = mapping.resolve(&archive.description, &spec.fmu)?;
+    // The kinetic-energy correction uses the FMU's own vehicle mass where it declares one.
+    if let Some(m) = vehicle_mass_kg(&archive.description) {
+        cosim.ke_mass_kg = m;
+    }
+    let mut model = fmu::FmuModel::instantiate(&archive, resolved, spec.backend, &start)?;
+    summary.fmu = Some(model.identity().clone());
+    let world = World::new(&map, &preset, spec.seed);
+    let sim = CoSimulation {
+        params: cosim.clone(),
+        world,
+        planner,
+        model: &mut model as &mut dyn VehicleModel,
+        pedal: PedalDriverParams::default(),
+    };
+    let (fig, error) = sim.run(rec, progress);
+    fill(summary, &fig, &cosim);
+    match error {
+        None => {
+            summary.status = "ok".into();
+            Ok(())
+        }
+        Some(e) => Err(Box::new(e)),
+    }
+}
+
+/// Start value of a parameter named `mass` with unit kg, if the model declares one.
+fn vehicle_mass_kg(md: &fmu::description::ModelDescription) -> Option<f64> {
+    md.variables
+        .iter()
+        .find(|v| v.name == "mass" && v.unit.as_deref().is_none_or(|u| u == "kg"))
+        .and_then(|v| v.start.as_deref())
+        .and_then(|s| s.trim().parse().ok())
+        .filter(|m: &f64| *m > 0.0)
+}
+
+fn fill(s: &mut RunSummary, f: &RunFigures, p: &CoSimParams) {
+    s.fuel_g = f.fuel_mass_g.unwrap_or(f.fuel_rate_integral_g);
+    s.fuel_rate_integral_g = f.fuel_rate_integral_g;
+    s.fuel_l = s.fuel_g / FUEL_DENSITY_G_PER_L;
+    // Ending faster stores kinetic energy that cost fuel: credit it back so that runs ending at
+    // different speeds compare fairly.
+    let d_ke_j = 0.5 * p.ke_mass_kg * (f.end_speed_mps.powi(2) - f.start_speed_mps.powi(2));
+    s.fuel_g_ke_corrected = s.fuel_g - d_ke_j * p.ke_fuel_g_per_j;
+    s.distance_m = f.distance_m;
+    s.travel_time_s = f.travel_time_s;
+    s.l_per_100km = if f.distance_m > 0.0 { s.fuel_l / (f.distance_m / 100_000.0) } else { 0.0 };
+    s.mpg = if s.fuel_l > 0.0 { (f.distance_m / MILE_M) / (s.fuel_l / US_GALLON_L) } else { 0.0 };
+    s.start_speed_mps = f.start_speed_mps;
+    s.end_speed_mps = f.end_speed_mps;
+    s.lane_changes = f.lane_changes;
+    s.mandatory_lane_changes = f.mandatory_lane_changes;
+    s.aborted_lane_changes = f.aborted_lane_changes;
+    s.min_time_between_lane_changes_s = f.min_time_between_lane_changes_s;
+    s.collisions = f.collisions.len();
+    s.collision_events = f.collisions.clone();
+    s.min_gap_m = f.min_gap_m;
+    s.min_ttc_s = f.min_ttc_s;
+    s.fallback_ticks = f.fallback_ticks;
+    s.planner_ticks = f.planner_ticks;
+    s.sim_time_s = f.sim_time_s;
+}

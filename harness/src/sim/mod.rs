@@ -1,0 +1,13 @@
+//! The co-simulation: the master loop over the vehicle FMU, the planner and the traffic world,
+//! with the ego's lateral kinematics, the safety monitor and the MCAP channels.
+
+pub mod actuator;
+pub mod lateral;
+pub mod master;
+pub mod messages;
+pub mod observe;
+pub mod params;
+pub mod safety;
+
+pub use master::{CoSimulation, RunError, RunFigures};
+pub use params::CoSimParams;

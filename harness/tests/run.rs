@@ -1,0 +1,196 @@
+//! `multicruise run`: the co-simulation end to end with the bundled FMU (target/fmu/vdpt.fmu),
+//! the planner and traffic; the MCAP file read back by an independent reader (the Python `mcap`
+//! package in the project's venv).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use multicruise_tests::{bundled_fmu, fixture, workspace_root};
+use serde_json::Value;
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_multicruise"))
+        .args(args)
+        .current_dir(workspace_root())
+        .env("MULTICRUISE_FMU", bundled_fmu())
+        .output()
+        .expect("run multicruise")
+}
+
+fn summary(dir: &Path) -> Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json written");
+    serde_json::from_str(&text).expect("summary.json is JSON")
+}
+
+fn scenario(map: &str, traffic: &str, protocol: &str, seed: u64, out: &Path, extra: &[&str]) -> (Output, Value) {
+    let seed = seed.to_string();
+    let mut args = vec![
+        "run",
+        "--map",
+        map,
+        "--traffic",
+        traffic,
+        "--traffic-presets",
+        "maps/traffic.toml",
+        "--protocol",
+        protocol,
+        "--seed",
+        &seed,
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = run(&args);
+    let s = summary(out);
+    (o, s)
+}
+
+/// The independent reader's view of an MCAP file.
+fn read_mcap(path: &Path) -> Value {
+    let root = workspace_root();
+    let python = root.join(".venv/bin/python");
+    assert!(python.is_file(), "no project venv at {}: run scripts/setup", python.display());
+    let o = Command::new(python)
+        .arg(root.join("tests/scripts/read_mcap.py"))
+        .arg(path)
+        .output()
+        .expect("run the python mcap reader");
+    assert!(o.status.success(), "python mcap reader failed: {}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).expect("reader prints JSON")
+}
+
+const TOPICS: [&str; 6] = ["/ego/state", "/ego/plan", "/ego/fmu", "/traffic", "/events", "/scene"];
+
+fn assert_mcap_matches_summary(dir: &Path, s: &Value) {
+    let r = read_mcap(&dir.join("run.mcap"));
+    assert_eq!(r["finished"], true, "MCAP summary section missing");
+    let counts = &s["mcap_message_counts"];
+    let mut total = 0;
+    for topic in TOPICS {
+        let t = &r["topics"][topic];
+        assert!(t.is_object(), "channel {topic} missing from the MCAP file: {r}");
+        assert_eq!(t["count"], counts[topic], "{topic}: reader count vs summary");
+        assert_eq!(t["all_json"], true, "{topic}: a message is not JSON");
+        assert_eq!(t["message_encoding"], "json");
+        assert_eq!(t["schema_encoding"], "jsonschema");
+        total += t["count"].as_u64().unwrap();
+    }
+    assert_eq!(r["topics"]["/scene"]["schema"], "foxglove.SceneUpdate");
+    assert_eq!(r["statistics_message_count"].as_u64(), Some(total));
+}
+
+fn tmp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+#[test]
+fn simple_scenario_multicruise_overtakes_with_two_lane_changes_and_arrives_earlier() {
+    let d = tmp();
+    let (mc_out, mc) = scenario("maps/simple.toml", "moderate", "multicruise", 1, &d.path().join("mc"), &[]);
+    let (lf_out, lf) = scenario("maps/simple.toml", "moderate", "lane-following", 1, &d.path().join("lf"), &[]);
+    assert!(mc_out.status.success(), "{}", String::from_utf8_lossy(&mc_out.stderr));
+    assert!(lf_out.status.success(), "{}", String::from_utf8_lossy(&lf_out.stderr));
+    for s in [&mc, &lf] {
+        assert_eq!(s["status"], "ok");
+        assert_eq!(s["collisions"], 0);
+        assert!(s["distance_m"].as_f64().unwrap() >= 1600.0);
+    }
+    assert_eq!(mc["lane_changes"], 2, "out and back: {mc}");
+    assert_eq!(mc["aborted_lane_changes"], 0);
+    assert_eq!(lf["lane_changes"], 0, "the baseline stays behind the slow lead");
+    let (t_mc, t_lf) = (mc["travel_time_s"].as_f64().unwrap(), lf["travel_time_s"].as_f64().unwrap());
+    assert!(t_mc < t_lf - 10.0, "MultiCruise {t_mc} s vs baseline {t_lf} s");
+    // MultiCruise keeps close to the 112 km/h limit; the baseline only speeds up again once the
+    // lead has left the road at its end.
+    assert!(mc["end_speed_mps"].as_f64().unwrap() > 29.0);
+    assert!(lf["end_speed_mps"].as_f64().unwrap() < mc["end_speed_mps"].as_f64().unwrap() - 3.0);
+    assert_mcap_matches_summary(&d.path().join("mc"), &mc);
+}
+
+#[test]
+fn fuel_mass_equals_the_integral_of_fuel_rate_and_summary_is_consistent() {
+    let d = tmp();
+    let (o, s) = scenario("tests/fixtures/maps/short_mixed.toml", "heavy", "multicruise", 2, d.path(), &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (fuel, integral) = (s["fuel_g"].as_f64().unwrap(), s["fuel_rate_integral_g"].as_f64().unwrap());
+    assert!(fuel > 50.0);
+    assert!((fuel - integral).abs() / fuel < 1e-3, "fuel_mass {fuel} g vs ∫fuel_rate {integral} g");
+    let fuel_l = s["fuel_l"].as_f64().unwrap();
+    assert!((fuel_l - fuel / 745.0).abs() < 1e-9);
+    let km = s["distance_m"].as_f64().unwrap() / 1000.0;
+    assert!((s["l_per_100km"].as_f64().unwrap() - fuel_l / km * 100.0).abs() < 1e-9);
+    assert!(s["travel_time_s"].as_f64().unwrap() <= s["sim_time_s"].as_f64().unwrap());
+    assert_eq!(s["collisions"], 0);
+    assert!(s["min_gap_m"].as_f64().unwrap() > 0.0);
+    assert_mcap_matches_summary(d.path(), &s);
+}
+
+#[test]
+fn the_same_inputs_give_byte_identical_summary_and_mcap() {
+    let d = tmp();
+    let map = "tests/fixtures/maps/short_mixed.toml";
+    let a = d.path().join("a");
+    let b = d.path().join("b");
+    let c = d.path().join("c");
+    scenario(map, "heavy", "multicruise", 3, &a, &[]);
+    scenario(map, "heavy", "multicruise", 3, &b, &[]);
+    scenario(map, "heavy", "multicruise", 4, &c, &[]);
+    let strip = |mut v: Value| {
+        for k in ["wall_time_s", "real_time_factor"] {
+            v.as_object_mut().unwrap().remove(k);
+        }
+        v
+    };
+    assert_eq!(strip(summary(&a)), strip(summary(&b)));
+    let (ma, mb, mc) = (
+        std::fs::read(a.join("run.mcap")).unwrap(),
+        std::fs::read(b.join("run.mcap")).unwrap(),
+        std::fs::read(c.join("run.mcap")).unwrap(),
+    );
+    assert!(ma == mb, "MCAP files differ between identical runs");
+    assert!(ma != mc, "another seed should give other traffic");
+}
+
+#[test]
+fn an_fmu_failing_midway_still_leaves_a_summary_and_a_finished_mcap() {
+    let d = tmp();
+    let map_file = d.path().join("failing.map.toml");
+    std::fs::write(
+        &map_file,
+        r#"interface = "acceleration"
+[signals]
+accel_demand = { variable = "accel_demand", unit = "m/s2" }
+road_grade = { variable = "road_grade", unit = "rad" }
+vehicle_speed = { variable = "vehicle_speed", unit = "m/s" }
+vehicle_accel = { variable = "vehicle_accel", unit = "m/s2" }
+distance = { variable = "distance", unit = "m" }
+fuel_rate = { variable = "fuel_rate", unit = "g/s" }
+fuel_mass = { variable = "fuel_mass", unit = "g" }
+initial_speed = { variable = "initial_speed", unit = "m/s" }
+[parameters]
+fail_time = 5.0
+"#,
+    )
+    .unwrap();
+    let fmu: PathBuf = fixture("pointmass");
+    let out = d.path().join("run");
+    let (o, s) = scenario(
+        "tests/fixtures/maps/short_mixed.toml",
+        "heavy",
+        "multicruise",
+        1,
+        &out,
+        &["--fmu", fmu.to_str().unwrap(), "--fmu-map", map_file.to_str().unwrap()],
+    );
+    assert!(!o.status.success(), "a failing FMU must fail the run");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("fmi2DoStep") || err.contains("doStep"), "{err}");
+    assert_eq!(s["status"], "failed");
+    let e = s["error"].as_str().unwrap();
+    assert!(e.contains("5.0") || e.contains("t = 5"), "error names the time: {e}");
+    let t = s["sim_time_s"].as_f64().unwrap();
+    assert!((4.9..=5.1).contains(&t), "stopped at {t} s");
+    assert_mcap_matches_summary(&out, &s);
+    let r = read_mcap(&out.join("run.mcap"));
+    assert!(r["topics"]["/events"]["count"].as_u64().unwrap() >= 2, "start and error events");
+}

@@ -1,0 +1,121 @@
+//! Planner tick latency: MultiCruise on a 3-lane highway with a lead and a rear vehicle in every
+//! lane and a graded, curved road preview (the heavy-traffic case of DESIGN §8).
+//!
+//! `cargo bench -p multicruise-planner --bench tick` — criterion's statistics, then a plain
+//! sampled run printing the median and p99 of single ticks (criterion reports means and
+//! confidence intervals, not tail percentiles).
+
+use criterion::{Criterion, criterion_group};
+use multicruise_planner::observation::{Observation, PreviewPoint, VehicleObservation};
+use multicruise_planner::testing::{empty_road, kmh, synthetic_fuel_table};
+use multicruise_planner::{LaneFollowing, MultiCruise, Planner, PlannerParams};
+use std::hint::black_box;
+use std::time::Instant;
+
+fn veh(gap_m: f64, v_mps: f64, a_mps2: f64) -> Option<VehicleObservation> {
+    Some(VehicleObservation {
+        gap_m,
+        v_mps,
+        a_mps2,
+        length_m: 4.5,
+    })
+}
+
+/// Heavy traffic: ego in the middle lane at 28 m/s, leads 45–70 m ahead, rears 30–50 m behind,
+/// preview every 10 m over 500 m with grade and curvature varying.
+fn heavy_observation() -> Observation {
+    let mut o = empty_road(3, 1, 28.0, kmh(112.0));
+    o.current_lane.lead = veh(48.0, 26.0, -0.3);
+    o.current_lane.rear = veh(35.0, 28.5, 0.1);
+    let left = o.left_lane.as_mut().unwrap();
+    left.lead = veh(70.0, 30.0, 0.2);
+    left.rear = veh(52.0, 29.0, 0.0);
+    let right = o.right_lane.as_mut().unwrap();
+    right.lead = veh(45.0, 24.0, 0.0);
+    right.rear = veh(40.0, 25.0, -0.2);
+    o.road_preview = (0..=50)
+        .map(|i| {
+            let x = i as f64 * 10.0;
+            PreviewPoint {
+                s_m: o.ego.s_m - 10.0 + x,
+                speed_limit_mps: kmh(112.0),
+                curvature_per_m: 1.0 / 1500.0 * (x / 120.0).sin(),
+                grade_rad: 0.02 * (x / 200.0).cos(),
+            }
+        })
+        .collect();
+    o
+}
+
+fn bench_tick(c: &mut Criterion) {
+    let obs = heavy_observation();
+    let table = synthetic_fuel_table();
+    let mut mc = MultiCruise::new(PlannerParams::default(), table.clone()).unwrap();
+    c.bench_function("multicruise_tick_heavy_3_lanes", |b| {
+        b.iter(|| mc.plan(black_box(&obs)))
+    });
+    let mut lf = LaneFollowing::new(PlannerParams::default(), table).unwrap();
+    c.bench_function("lane_following_tick_heavy", |b| {
+        b.iter(|| lf.plan(black_box(&obs)))
+    });
+}
+
+criterion_group!(benches, bench_tick);
+
+/// Median and p99 of single-tick latencies over `n` ticks.
+fn sampled_percentiles(n: usize) {
+    let obs = heavy_observation();
+    let mut mc = MultiCruise::new(PlannerParams::default(), synthetic_fuel_table()).unwrap();
+    for _ in 0..100 {
+        black_box(mc.plan(black_box(&obs)));
+    }
+    let mut us: Vec<f64> = (0..n)
+        .map(|_| {
+            let t0 = Instant::now();
+            black_box(mc.plan(black_box(&obs)));
+            t0.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    us.sort_by(f64::total_cmp);
+    let q = |p: f64| us[((n - 1) as f64 * p).round() as usize];
+    println!(
+        "multicruise tick (heavy, 3 lanes), {n} samples: median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+        q(0.5),
+        q(0.99),
+        us[n - 1]
+    );
+}
+
+/// Where a tick's time goes: the lane-independent velocity-keeping family vs one lane's plan.
+fn breakdown(n: usize) {
+    use multicruise_planner::eco_cruise::CruiseContext;
+    let obs = heavy_observation();
+    let (params, table) = (PlannerParams::default(), synthetic_fuel_table());
+    let t0 = Instant::now();
+    let mut generated = 0;
+    let mut costed = 0;
+    for _ in 0..n {
+        let ctx = CruiseContext::new(&params, &table, black_box(&obs));
+        let mut vk = ctx.velocity_keeping();
+        for lane in [
+            &obs.current_lane,
+            obs.left_lane.as_ref().unwrap(),
+            obs.right_lane.as_ref().unwrap(),
+        ] {
+            black_box(ctx.plan(&mut vk, &ctx.lane_leads(lane)));
+        }
+        generated = vk.generated();
+        costed = vk.costed();
+    }
+    let us = t0.elapsed().as_secs_f64() * 1e6 / n as f64;
+    println!(
+        "breakdown: Eco-Cruise on 3 lanes {us:.1} µs; velocity keeping: {generated} generated, {costed} costed"
+    );
+}
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    sampled_percentiles(5000);
+    breakdown(500);
+}

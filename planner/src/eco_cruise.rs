@@ -1,0 +1,449 @@
+//! Eco-Cruise for one candidate lane (DESIGN §5; Jan et al., DSCC 2020): generate the candidate
+//! speed trajectories, keep the feasible ones, and return the cheapest, whose Γ is the lane's
+//! cruise cost and whose acceleration at the next tick is the command.
+//!
+//! The velocity-keeping family does not depend on the lane (all lanes share the road preview),
+//! so it is generated, checked against the road and costed once per tick
+//! ([`CruiseContext::velocity_keeping`]); each lane then only checks those candidates' gaps to
+//! its own leads and adds its following candidates ([`CruiseContext::plan`]).
+
+use crate::cost::{CostAccumulator, CostBreakdown, CostWeights, terminal_cost_g};
+use crate::feasibility::{
+    GapConstraint, GapTable, LeadPrediction, LeadSource, PreviewCursor, RoadTable,
+    STANDSTILL_SPEED_TOLERANCE_MPS, TOLERANCE, relaxed_cap_mps, required_gap_m, stop_line_lead,
+    within_dynamic_limits,
+};
+use crate::fuel_table::FuelTable;
+use crate::observation::{LaneObservation, Observation};
+use crate::params::PlannerParams;
+use crate::trajectory::SpeedTrajectory;
+use serde::{Deserialize, Serialize};
+
+/// Candidate family.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "family")]
+pub enum CandidateKind {
+    /// Quartic to a terminal speed.
+    VelocityKeeping,
+    /// Quintic to the desired gap behind a lead, offset by `offset_m`.
+    Following {
+        /// `δ` [m].
+        offset_m: f64,
+        /// Vehicle or stop line.
+        lead: LeadSource,
+    },
+}
+
+/// A feasible candidate with its cost.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    /// Family.
+    pub kind: CandidateKind,
+    /// The trajectory (relative to the ego at t = 0).
+    pub trajectory: SpeedTrajectory,
+    /// Γ and its parts.
+    pub cost: CostBreakdown,
+    /// Acceleration to command for the next tick [m/s²].
+    pub accel_cmd_mps2: f64,
+}
+
+/// Result of Eco-Cruise on one lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LanePlan {
+    /// The cheapest feasible candidate, `None` if nothing is feasible.
+    pub best: Option<Candidate>,
+    /// Candidates generated [-].
+    pub candidates: u32,
+    /// Candidates checked against this lane's constraints before the best was certain [-]:
+    /// every following candidate, plus velocity keeping in ascending lower bound until the
+    /// bound passed the best Γ.
+    pub checked: u32,
+}
+
+/// The lane-independent velocity-keeping family of one tick.
+///
+/// Candidates are sorted by a lower bound of their Γ — the terminal cost, which is exact and
+/// O(1) (the other terms are sums of non-negative samples) — and their exact Γ is computed
+/// lazily and memoised, so that a lane's search stops as soon as the bound exceeds the best Γ
+/// found: the result is the same as costing every candidate, at a fraction of the work.
+#[derive(Debug, Clone)]
+pub struct VelocityKeepingSet {
+    /// Dynamically feasible candidates with their lower bound [g], ascending.
+    entries: Vec<VkEntry>,
+    /// Candidates generated [-].
+    generated: u32,
+    /// Candidates whose exact Γ has been computed [-].
+    costed: u32,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct VkEntry {
+    trajectory: SpeedTrajectory,
+    lower_bound_g: f64,
+    /// `None`: not yet costed; `Some(None)`: infeasible against the road.
+    cost: Option<Option<CostBreakdown>>,
+}
+
+impl VelocityKeepingSet {
+    /// Candidates generated [-].
+    pub fn generated(&self) -> u32 {
+        self.generated
+    }
+
+    /// Candidates whose Γ had to be computed so far [-].
+    pub fn costed(&self) -> u32 {
+        self.costed
+    }
+}
+
+/// One tick's Eco-Cruise inputs shared by all lanes.
+#[derive(Debug, Clone)]
+pub struct CruiseContext<'a> {
+    params: &'a PlannerParams,
+    table: &'a FuelTable,
+    obs: &'a Observation,
+    /// Ego speed [m/s].
+    v0_mps: f64,
+    /// Ego acceleration used for planning [m/s²]: measured, clamped into `[a_min, a_max]`.
+    a0_mps2: f64,
+    /// Speed cap at the ego [m/s].
+    cap_here_mps: f64,
+    /// Speed limit at the ego [m/s].
+    limit_here_mps: f64,
+    weights: CostWeights,
+    stop_line: Option<LeadPrediction>,
+    /// The preview resampled over everything the candidates can reach.
+    road: RoadTable,
+}
+
+impl<'a> CruiseContext<'a> {
+    /// Prepares one tick (the observation must have passed [`Observation::validate`]).
+    pub fn new(params: &'a PlannerParams, table: &'a FuelTable, obs: &'a Observation) -> Self {
+        let l = &params.limits;
+        let mut cursor = PreviewCursor::new(&obs.road_preview, l.lateral_accel_max_mps2);
+        let here = cursor.at(obs.ego.s_m);
+        let max_cap = obs
+            .road_preview
+            .iter()
+            .map(|pt| cursor.at(pt.s_m).cap_mps)
+            .fold(here.cap_mps, f64::max);
+        let reach_m = (obs.ego.v_mps.max(max_cap) + 1.0) * params.horizon.horizon_s + 5.0;
+        let road = RoadTable::new(
+            &obs.road_preview,
+            l.lateral_accel_max_mps2,
+            obs.ego.s_m,
+            reach_m,
+            params.horizon.road_sample_spacing_m,
+        );
+        let stop_line = obs
+            .signals
+            .iter()
+            .filter_map(|s| stop_line_lead(s, obs.ego.s_m, obs.ego.v_mps, l, &params.following))
+            .min_by(|a, b| a.gap0_m.total_cmp(&b.gap0_m));
+        Self {
+            params,
+            table,
+            obs,
+            v0_mps: obs.ego.v_mps,
+            a0_mps2: obs.ego.a_mps2.clamp(l.accel_min_mps2, l.accel_max_mps2),
+            cap_here_mps: here.cap_mps,
+            limit_here_mps: here.speed_limit_mps,
+            weights: CostWeights::at_speed_limit(&params.cost, table, here.speed_limit_mps),
+            stop_line,
+            road,
+        }
+    }
+
+    /// The cost weights of this tick.
+    pub fn weights(&self) -> CostWeights {
+        self.weights
+    }
+
+    /// Speed limit at the ego [m/s].
+    pub fn speed_limit_here_mps(&self) -> f64 {
+        self.limit_here_mps
+    }
+
+    /// Speed cap at the ego [m/s].
+    pub fn speed_cap_here_mps(&self) -> f64 {
+        self.cap_here_mps
+    }
+
+    /// The stop line the ego must stop at, if any (the nearest).
+    pub fn stop_line(&self) -> Option<LeadPrediction> {
+        self.stop_line
+    }
+
+    /// Predicted leads of a lane: its lead vehicle and the stop line.
+    pub fn lane_leads(&self, lane: &LaneObservation) -> Vec<LeadPrediction> {
+        let mut leads = Vec::with_capacity(2);
+        if let Some(v) = lane.lead {
+            leads.push(LeadPrediction {
+                gap0_m: v.gap_m,
+                v_mps: v.v_mps,
+                a_mps2: v.a_mps2,
+                source: LeadSource::Vehicle,
+            });
+        }
+        leads.extend(self.stop_line);
+        leads
+    }
+
+    /// Terminal speeds of the velocity-keeping family: a `speed_step` grid from 0 up to the
+    /// highest cap within reach, plus the exact cap at the ego and the lowest cap within reach.
+    fn terminal_speeds(&self) -> Vec<f64> {
+        let p = self.params;
+        let h = p.horizon.horizon_s;
+        let reach_end = self.obs.ego.s_m + (self.v0_mps + p.limits.accel_max_mps2 * h).max(1.0) * h;
+        let mut cursor =
+            PreviewCursor::new(&self.obs.road_preview, p.limits.lateral_accel_max_mps2);
+        let (mut lo, mut hi) = (self.cap_here_mps, self.cap_here_mps);
+        for pt in &self.obs.road_preview {
+            if pt.s_m > self.obs.ego.s_m && pt.s_m <= reach_end {
+                let c = cursor.at(pt.s_m).cap_mps;
+                lo = lo.min(c);
+                hi = hi.max(c);
+            }
+        }
+        let step = p.candidates.speed_step_mps;
+        let n = (hi / step + 1e-9).floor() as usize;
+        let mut speeds: Vec<f64> = (0..=n).map(|i| i as f64 * step).collect();
+        for extra in [self.cap_here_mps, lo, hi] {
+            if speeds.iter().all(|&v| (v - extra).abs() > 1e-6) {
+                speeds.push(extra);
+            }
+        }
+        speeds.sort_by(f64::total_cmp);
+        speeds
+    }
+
+    /// Generates the velocity-keeping family and checks its dynamic limits (costs come lazily).
+    pub fn velocity_keeping(&self) -> VelocityKeepingSet {
+        let p = self.params;
+        let speeds = self.terminal_speeds();
+        let h = p.sample_count() as f64 * p.horizon.sample_dt_s;
+        let mut entries = Vec::with_capacity(speeds.len() * p.candidates.durations_s.len());
+        let mut generated = 0u32;
+        for &t in &p.candidates.durations_s {
+            for &v1 in &speeds {
+                generated += 1;
+                // Necessary condition: the mean acceleration (v1 − v0)/T lies within bounds.
+                let mean_a = (v1 - self.v0_mps) / t;
+                if mean_a < p.limits.accel_min_mps2 - TOLERANCE
+                    || mean_a > p.limits.accel_max_mps2 + TOLERANCE
+                {
+                    continue;
+                }
+                let tr = SpeedTrajectory::velocity_keeping(self.v0_mps, self.a0_mps2, v1, t);
+                if !quartic_dynamics_ok(&tr, p) {
+                    continue;
+                }
+                let (s_end, v_end) = tr.position_speed(h);
+                let (cap_end, _) = self.road.at(self.obs.ego.s_m + s_end);
+                let lower_bound_g =
+                    terminal_cost_g(&self.weights, self.table, v_end, cap_end) - 1e-9;
+                entries.push(VkEntry {
+                    trajectory: tr,
+                    lower_bound_g,
+                    cost: None,
+                });
+            }
+        }
+        entries.sort_by(|a, b| a.lower_bound_g.total_cmp(&b.lower_bound_g));
+        VelocityKeepingSet {
+            entries,
+            generated,
+            costed: 0,
+        }
+    }
+
+    /// Eco-Cruise on a lane with the given predicted leads: the cheapest feasible candidate.
+    pub fn plan(&self, vk: &mut VelocityKeepingSet, leads: &[LeadPrediction]) -> LanePlan {
+        let p = self.params;
+        let h = p.horizon.horizon_s;
+        let constraints: Vec<GapConstraint> = leads
+            .iter()
+            .map(|&l| GapConstraint::new(l, self.v0_mps, h, &p.following))
+            .collect();
+        let gaps = GapTable::new(
+            &constraints,
+            p.sample_count(),
+            p.horizon.sample_dt_s,
+            &p.following,
+        );
+        let mut best: Option<(SpeedTrajectory, CostBreakdown, CandidateKind)> = None;
+        let mut checked = 0u32;
+        let mut generated = vk.generated;
+        // Following first: in a lane with a lead they give the bound that prunes the rest.
+        for lead in leads {
+            for &t in &p.candidates.durations_s {
+                let (lead_s, lead_v) = lead.at(t);
+                for &offset_m in &p.candidates.following_offsets_m {
+                    generated += 1;
+                    checked += 1;
+                    let s1 = lead_s - required_gap_m(lead, lead_v, &p.following) + offset_m;
+                    let tr = SpeedTrajectory::following(self.v0_mps, self.a0_mps2, s1, lead_v, t);
+                    if let Some(cost) = self.evaluate(&tr, Some(&gaps)) {
+                        if best.as_ref().is_none_or(|b| cost.total_g < b.1.total_g) {
+                            let kind = CandidateKind::Following {
+                                offset_m,
+                                lead: lead.source,
+                            };
+                            best = Some((tr, cost, kind));
+                        }
+                    }
+                }
+            }
+        }
+        // Velocity keeping in ascending lower bound, until the bound passes the best Γ.
+        for e in vk.entries.iter_mut() {
+            if best
+                .as_ref()
+                .is_some_and(|b| e.lower_bound_g >= b.1.total_g)
+            {
+                break;
+            }
+            checked += 1;
+            if !self.gaps_ok(&e.trajectory, &gaps) {
+                continue;
+            }
+            let cost = match e.cost {
+                Some(c) => c,
+                None => {
+                    let c = self.evaluate(&e.trajectory, None);
+                    e.cost = Some(c);
+                    vk.costed += 1;
+                    c
+                }
+            };
+            if let Some(cost) = cost {
+                if best.as_ref().is_none_or(|b| cost.total_g < b.1.total_g) {
+                    best = Some((e.trajectory, cost, CandidateKind::VelocityKeeping));
+                }
+            }
+        }
+        let cmd_t = p.horizon.command_lookahead_s;
+        let l = &p.limits;
+        LanePlan {
+            best: best.map(|(trajectory, cost, kind)| Candidate {
+                kind,
+                trajectory,
+                cost,
+                accel_cmd_mps2: trajectory
+                    .at(cmd_t)
+                    .a_mps2
+                    .clamp(l.accel_min_mps2, l.accel_max_mps2),
+            }),
+            candidates: generated,
+            checked,
+        }
+    }
+
+    /// Emergency fallback when nothing is feasible: IDM (Treiber & Kesting) toward the cap at
+    /// the ego, braking for the nearest of `leads`, in `[−max_decel, a_max]`.
+    pub fn fallback_accel_mps2(&self, leads: &[LeadPrediction]) -> f64 {
+        let p = self.params;
+        let a_max = p.limits.accel_max_mps2;
+        let b = p.fallback.comfortable_decel_mps2;
+        let v = self.v0_mps;
+        let v_des = self.cap_here_mps.max(1.0);
+        let free = a_max * (1.0 - (v / v_des).powi(4));
+        let interaction = leads
+            .iter()
+            .map(|l| {
+                let s_star = p.following.standstill_gap_m
+                    + (v * p.following.time_headway_s
+                        + v * (v - l.v_mps) / (2.0 * (a_max * b).sqrt()))
+                    .max(0.0);
+                let s = l.gap0_m.max(0.1);
+                -a_max * (s_star / s).powi(2)
+            })
+            .fold(0.0, f64::min);
+        (free + interaction).clamp(-p.fallback.max_decel_mps2, a_max)
+    }
+
+    /// Full check and cost of one candidate; `None` if infeasible.
+    fn evaluate(&self, tr: &SpeedTrajectory, gaps: Option<&GapTable>) -> Option<CostBreakdown> {
+        let p = self.params;
+        let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
+        let ego_s = self.obs.ego.s_m;
+        let mut acc = CostAccumulator::default();
+        let (mut v_end, mut cap_end) = (self.v0_mps, self.cap_here_mps);
+        for k in 1..=n {
+            let t = k as f64 * dt;
+            if t > tr.duration_s() && gaps.is_none() {
+                // Held at v_T from here: on a uniform stretch of road every remaining sample
+                // is the same, so add them at once (exactly what the loop would add).
+                let v_t = tr.terminal_speed_mps();
+                let (s_a, _) = tr.position_speed(t);
+                let (s_b, _) = tr.position_speed(n as f64 * dt);
+                if let Some((cap, sin_grade)) = self.road.uniform_over(ego_s + s_a, ego_s + s_b) {
+                    if v_t > cap + TOLERANCE {
+                        return None;
+                    }
+                    acc.add_repeated(n - k + 1, self.table, dt, v_t, 0.0, 0.0, sin_grade, cap);
+                    (v_end, cap_end) = (v_t, cap);
+                    break;
+                }
+            }
+            let kin = tr.at(t);
+            if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
+                || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+            {
+                return None;
+            }
+            let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
+            if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                return None;
+            }
+            if gaps.is_some_and(|g| !g.satisfied(k, kin.s_m, kin.v_mps)) {
+                return None;
+            }
+            acc.add(
+                self.table,
+                dt,
+                kin.v_mps,
+                kin.a_mps2,
+                kin.jerk_mps3,
+                sin_grade,
+                cap,
+            );
+            (v_end, cap_end) = (kin.v_mps, cap);
+        }
+        Some(acc.finish(&self.weights, self.table, v_end, cap_end))
+    }
+
+    /// Gap constraints only (for road-feasible velocity-keeping candidates).
+    fn gaps_ok(&self, tr: &SpeedTrajectory, gaps: &GapTable) -> bool {
+        if gaps.is_empty() {
+            return true;
+        }
+        let p = self.params;
+        let dt = p.horizon.sample_dt_s;
+        (1..=p.sample_count()).all(|k| {
+            let (s, v) = tr.position_speed(k as f64 * dt);
+            gaps.satisfied(k, s, v)
+        })
+    }
+}
+
+/// O(1) necessary check of a velocity-keeping quartic's acceleration and jerk over `[0, T]`:
+/// its jerk is linear in `t` (extremes at the ends) and its acceleration quadratic (extremes at
+/// the ends or the vertex).
+fn quartic_dynamics_ok(tr: &SpeedTrajectory, p: &PlannerParams) -> bool {
+    let t_end = tr.duration_s();
+    let (k0, k1) = (tr.at(0.0), tr.at(t_end));
+    if !within_dynamic_limits(k0.a_mps2, k0.jerk_mps3, &p.limits)
+        || !within_dynamic_limits(k1.a_mps2, k1.jerk_mps3, &p.limits)
+    {
+        return false;
+    }
+    // Vertex of a(t): where the (linear) jerk crosses zero.
+    let (j0, j1) = (k0.jerk_mps3, k1.jerk_mps3);
+    if j0 * j1 < 0.0 {
+        let t_v = t_end * j0 / (j0 - j1);
+        let kv = tr.at(t_v);
+        return within_dynamic_limits(kv.a_mps2, 0.0, &p.limits);
+    }
+    true
+}

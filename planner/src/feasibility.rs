@@ -1,0 +1,507 @@
+//! Feasibility of a candidate trajectory (DESIGN §5, Eco-Cruise):
+//!
+//! - speed `0 ≤ v ≤ v_cap(s) = min(speed limit, sqrt(a_lat,max / |κ|))` along the road preview;
+//! - acceleration `a ∈ [a_min, a_max]`, jerk `|j| ≤ j_max`;
+//! - gap to every predicted lead `≥ s0 + τ·v` all along the horizon; a red signal's stop line
+//!   is a stopped lead.
+//!
+//! Two relaxations keep the planner from declaring everything infeasible because of the state
+//! it is already in (they only ever apply to an initial violation and vanish over the horizon):
+//! a speed above the cap at t = 0 (a limit just dropped) is tolerated along a descent at half
+//! of `|a_min|`; a gap already shorter than `s0 + τ·v` at t = 0 (a cut-in) must be restored
+//! linearly by the end of the horizon rather than at once.
+
+use crate::observation::{PreviewPoint, SignalObservation, SignalState};
+use crate::params::{FollowingParams, LimitParams};
+
+/// Tolerance on constraint checks, absorbing rounding [same unit as the constraint].
+pub const TOLERANCE: f64 = 1e-6;
+
+/// Tolerance of the gap constraints [m]: one centimetre, so that an ego already standing at
+/// exactly `s0` behind a stop line or a stopped car, with a residual speed of mm/s from the
+/// integration, still has a feasible plan.
+pub const GAP_TOLERANCE_M: f64 = 0.01;
+
+/// How far below zero a candidate's speed may dip [m/s]. Near standstill a polynomial from a
+/// small speed and a braking acceleration undershoots zero by millimetres per second before
+/// settling; the vehicle itself just stays stopped, so such plans are accepted.
+pub const STANDSTILL_SPEED_TOLERANCE_MPS: f64 = 0.05;
+
+/// Curvature speed cap `sqrt(a_lat,max / |κ|)` [m/s] (infinite on a straight).
+#[inline]
+pub fn curvature_speed_cap_mps(curvature_per_m: f64, lateral_accel_max_mps2: f64) -> f64 {
+    let k = curvature_per_m.abs();
+    if k < 1e-9 {
+        f64::INFINITY
+    } else {
+        (lateral_accel_max_mps2 / k).sqrt()
+    }
+}
+
+/// Speed cap `v_cap = min(speed limit, sqrt(a_lat,max / |κ|))` [m/s].
+#[inline]
+pub fn speed_cap_mps(
+    speed_limit_mps: f64,
+    curvature_per_m: f64,
+    lateral_accel_max_mps2: f64,
+) -> f64 {
+    speed_limit_mps.min(curvature_speed_cap_mps(
+        curvature_per_m,
+        lateral_accel_max_mps2,
+    ))
+}
+
+/// Desired minimum gap `s0 + τ·v` [m] at speed `v` [m/s].
+#[inline]
+pub fn min_gap_m(speed_mps: f64, following: &FollowingParams) -> f64 {
+    following.standstill_gap_m + following.time_headway_s * speed_mps.max(0.0)
+}
+
+/// The road at one position, as the constraints and costs need it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RoadSample {
+    /// Speed cap `v_cap` [m/s].
+    pub cap_mps: f64,
+    /// Speed limit [m/s].
+    pub speed_limit_mps: f64,
+    /// `sin θ` of the grade [-].
+    pub sin_grade: f64,
+}
+
+/// Reads the road preview at non-decreasing positions in amortised O(1) (a candidate's `s(t)`
+/// never decreases on a feasible trajectory; a decrease just restarts the search).
+#[derive(Debug, Clone)]
+pub struct PreviewCursor<'a> {
+    points: &'a [PreviewPoint],
+    lateral_accel_max_mps2: f64,
+    idx: usize,
+}
+
+impl<'a> PreviewCursor<'a> {
+    /// A cursor at the start of `points` (non-empty, ascending in `s_m`).
+    pub fn new(points: &'a [PreviewPoint], lateral_accel_max_mps2: f64) -> Self {
+        Self {
+            points,
+            lateral_accel_max_mps2,
+            idx: 0,
+        }
+    }
+
+    /// The road at route position `s` [m].
+    #[inline]
+    pub fn at(&mut self, s_m: f64) -> RoadSample {
+        let p = self.points;
+        let n = p.len();
+        if n == 1 || s_m <= p[0].s_m {
+            return self.point(&p[0]);
+        }
+        if s_m >= p[n - 1].s_m {
+            return self.point(&p[n - 1]);
+        }
+        if p[self.idx].s_m > s_m {
+            self.idx = 0;
+        }
+        while self.idx + 2 < n && p[self.idx + 1].s_m <= s_m {
+            self.idx += 1;
+        }
+        let (a, b) = (&p[self.idx], &p[self.idx + 1]);
+        let len = b.s_m - a.s_m;
+        let f = if len > 0.0 { (s_m - a.s_m) / len } else { 1.0 };
+        let kappa = a.curvature_per_m + (b.curvature_per_m - a.curvature_per_m) * f;
+        let grade = a.grade_rad + (b.grade_rad - a.grade_rad) * f;
+        let limit = a.speed_limit_mps.min(b.speed_limit_mps);
+        RoadSample {
+            cap_mps: speed_cap_mps(limit, kappa, self.lateral_accel_max_mps2),
+            speed_limit_mps: limit,
+            // Grades are small: sin θ ≈ θ − θ³/6 (error < 1e-7 for |θ| ≤ 0.1 rad).
+            sin_grade: grade - grade * grade * grade / 6.0,
+        }
+    }
+
+    fn point(&self, p: &PreviewPoint) -> RoadSample {
+        RoadSample {
+            cap_mps: speed_cap_mps(
+                p.speed_limit_mps,
+                p.curvature_per_m,
+                self.lateral_accel_max_mps2,
+            ),
+            speed_limit_mps: p.speed_limit_mps,
+            sin_grade: p.grade_rad.sin(),
+        }
+    }
+}
+
+/// The road preview resampled for one tick at a fixed spacing, so that the hot loop reads it
+/// with one multiply and one linear interpolation (no search, no square root, no division).
+#[derive(Debug, Clone)]
+pub struct RoadTable {
+    start_s_m: f64,
+    inv_spacing: f64,
+    /// `(cap [m/s], sin θ)` at `start + i·spacing`.
+    samples: Vec<(f64, f64)>,
+    /// For each sample `i`, the last index `j ≥ i` with `samples[i..=j]` all equal.
+    run_end: Vec<usize>,
+}
+
+impl RoadTable {
+    /// Resamples `points` every `spacing_m` [m] over `[start_s_m, start_s_m + length_m]`.
+    pub fn new(
+        points: &[PreviewPoint],
+        lateral_accel_max_mps2: f64,
+        start_s_m: f64,
+        length_m: f64,
+        spacing_m: f64,
+    ) -> Self {
+        let n = (length_m / spacing_m).ceil().max(1.0) as usize + 1;
+        let mut cursor = PreviewCursor::new(points, lateral_accel_max_mps2);
+        let samples: Vec<(f64, f64)> = (0..n)
+            .map(|i| {
+                let r = cursor.at(start_s_m + i as f64 * spacing_m);
+                (r.cap_mps, r.sin_grade)
+            })
+            .collect();
+        let mut run_end = vec![0; n];
+        for i in (0..n).rev() {
+            run_end[i] = if i + 1 < n && samples[i + 1] == samples[i] {
+                run_end[i + 1]
+            } else {
+                i
+            };
+        }
+        Self {
+            start_s_m,
+            inv_spacing: 1.0 / spacing_m,
+            samples,
+            run_end,
+        }
+    }
+
+    /// `(cap, sin θ)` if the road is the same everywhere in `[s_a, s_b]` [m] (`s_a ≤ s_b`).
+    #[inline]
+    pub fn uniform_over(&self, s_a_m: f64, s_b_m: f64) -> Option<(f64, f64)> {
+        let n = self.samples.len();
+        let ia = (((s_a_m - self.start_s_m) * self.inv_spacing).max(0.0) as usize).min(n - 1);
+        let ib = (((s_b_m - self.start_s_m) * self.inv_spacing)
+            .max(0.0)
+            .ceil() as usize)
+            .min(n - 1);
+        (self.run_end[ia] >= ib).then_some(self.samples[ia])
+    }
+
+    /// `(cap [m/s], sin θ)` at route position `s` [m], interpolated; clamped at the ends.
+    #[inline]
+    pub fn at(&self, s_m: f64) -> (f64, f64) {
+        let n = self.samples.len();
+        let u = ((s_m - self.start_s_m) * self.inv_spacing).max(0.0);
+        let i = (u as usize).min(n.saturating_sub(2));
+        if n < 2 {
+            return self.samples[0];
+        }
+        let f = (u - i as f64).min(1.0);
+        let (a, b) = (self.samples[i], self.samples[i + 1]);
+        (a.0 + (b.0 - a.0) * f, a.1 + (b.1 - a.1) * f)
+    }
+}
+
+/// What a predicted lead is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LeadSource {
+    /// A vehicle ahead in the lane.
+    Vehicle,
+    /// A red (or stoppable yellow) signal's stop line, as a stopped lead.
+    StopLine,
+}
+
+/// A lead predicted at constant acceleration, speed clamped at ≥ 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LeadPrediction {
+    /// Bumper-to-bumper gap from the ego's front at t = 0 [m].
+    pub gap0_m: f64,
+    /// Speed [m/s].
+    pub v_mps: f64,
+    /// Acceleration [m/s²].
+    pub a_mps2: f64,
+    /// Vehicle or stop line.
+    pub source: LeadSource,
+}
+
+impl LeadPrediction {
+    /// A stopped obstacle at `gap0_m` [m].
+    pub fn stopped(gap0_m: f64, source: LeadSource) -> Self {
+        Self {
+            gap0_m,
+            v_mps: 0.0,
+            a_mps2: 0.0,
+            source,
+        }
+    }
+
+    /// Lead's rear position relative to the ego's front at t = 0 [m], and its speed [m/s], at
+    /// time `t` [s].
+    #[inline]
+    pub fn at(&self, t_s: f64) -> (f64, f64) {
+        let (v, a) = (self.v_mps, self.a_mps2);
+        if a < 0.0 {
+            let t_stop = v / -a;
+            if t_s >= t_stop {
+                return (self.gap0_m + 0.5 * v * t_stop, 0.0);
+            }
+        }
+        (
+            self.gap0_m + v * t_s + 0.5 * a * t_s * t_s,
+            (v + a * t_s).max(0.0),
+        )
+    }
+}
+
+/// Required gap [m] to a lead at ego speed `v` [m/s]: `s0 + τ·v` behind a vehicle (constant
+/// time headway, also when it stands: it may move off, and the gap invariant is then the same
+/// everywhere), `s0 + v²/(2·b_stop)` before a stop line (the ego can always still stop at
+/// `b_stop` before it; a time headway to a line that never moves would only let the ego creep
+/// toward it asymptotically).
+#[inline]
+pub fn required_gap_m(lead: &LeadPrediction, v_mps: f64, following: &FollowingParams) -> f64 {
+    let (lin, quad) = spacing_coefficients(lead, following);
+    let v = v_mps.max(0.0);
+    following.standstill_gap_m + lin * v + quad * v * v
+}
+
+/// `(linear [s], quadratic [s²/m])` coefficients of the spacing policy beyond `s0`.
+#[inline]
+fn spacing_coefficients(lead: &LeadPrediction, following: &FollowingParams) -> (f64, f64) {
+    match lead.source {
+        LeadSource::Vehicle => (following.time_headway_s, 0.0),
+        LeadSource::StopLine => (0.0, 0.5 / following.stop_line_decel_mps2),
+    }
+}
+
+/// The gap constraint `gap(t) ≥ required_gap(v_ego(t))` to one predicted lead, with the
+/// initial-deficit relief described in the module docs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GapConstraint {
+    /// The predicted lead.
+    pub lead: LeadPrediction,
+    /// Gap deficit at t = 0 [m] (≥ 0), restored linearly over the horizon.
+    relief_m: f64,
+    inv_horizon: f64,
+}
+
+impl GapConstraint {
+    /// Constraint for `lead`, given the ego speed now [m/s] and the horizon [s].
+    pub fn new(
+        lead: LeadPrediction,
+        ego_v0_mps: f64,
+        horizon_s: f64,
+        following: &FollowingParams,
+    ) -> Self {
+        let relief_m = (required_gap_m(&lead, ego_v0_mps, following) - lead.gap0_m).max(0.0);
+        Self {
+            lead,
+            relief_m,
+            inv_horizon: 1.0 / horizon_s,
+        }
+    }
+
+    /// The furthest the ego may be at time `t` [s] (in m travelled since t = 0) *minus* the
+    /// speed-dependent part of the spacing: the constraint is
+    /// `s_ego + (required_gap(v_ego) − s0) ≤ allowed_front_m(t)`.
+    #[inline]
+    pub fn allowed_front_m(&self, t_s: f64, following: &FollowingParams) -> f64 {
+        let (lead_s, _) = self.lead.at(t_s);
+        let relief = self.relief_m * (1.0 - t_s * self.inv_horizon).max(0.0);
+        lead_s + relief - following.standstill_gap_m
+    }
+
+    /// Whether the ego at `ego_s_m` [m, travelled since t = 0] with speed `ego_v_mps` [m/s]
+    /// keeps the gap at time `t` [s].
+    #[inline]
+    pub fn satisfied(
+        &self,
+        t_s: f64,
+        ego_s_m: f64,
+        ego_v_mps: f64,
+        following: &FollowingParams,
+    ) -> bool {
+        let extra = required_gap_m(&self.lead, ego_v_mps, following) - following.standstill_gap_m;
+        ego_s_m + extra <= self.allowed_front_m(t_s, following) + GAP_TOLERANCE_M
+    }
+}
+
+/// All gap constraints of a lane tabulated at the horizon's samples `t_k = k·Δt`, `k = 1…N`.
+#[derive(Debug, Clone)]
+pub struct GapTable {
+    samples: usize,
+    /// `allowed_front_m` per lead and sample, lead-major.
+    allowed: Vec<f64>,
+    /// Spacing coefficients per lead.
+    coefficients: Vec<(f64, f64)>,
+}
+
+impl GapTable {
+    /// Tabulates `constraints` at `N = samples` steps of `dt_s`.
+    pub fn new(
+        constraints: &[GapConstraint],
+        samples: usize,
+        dt_s: f64,
+        following: &FollowingParams,
+    ) -> Self {
+        let allowed = constraints
+            .iter()
+            .flat_map(|c| (1..=samples).map(move |k| c.allowed_front_m(k as f64 * dt_s, following)))
+            .collect();
+        Self {
+            samples,
+            allowed,
+            coefficients: constraints
+                .iter()
+                .map(|c| spacing_coefficients(&c.lead, following))
+                .collect(),
+        }
+    }
+
+    /// No constraints.
+    pub fn is_empty(&self) -> bool {
+        self.allowed.is_empty()
+    }
+
+    /// Whether the ego at `s` [m travelled] and `v` [m/s] keeps every gap at sample `k` (1…N).
+    #[inline]
+    pub fn satisfied(&self, k: usize, ego_s_m: f64, ego_v_mps: f64) -> bool {
+        let v = ego_v_mps.max(0.0);
+        self.allowed[k - 1..]
+            .iter()
+            .step_by(self.samples)
+            .zip(&self.coefficients)
+            .all(|(&a, &(lin, quad))| ego_s_m + lin * v + quad * v * v - GAP_TOLERANCE_M <= a)
+    }
+}
+
+/// Acceleration and jerk limits, `a ∈ [a_min, a_max]`, `|j| ≤ j_max`.
+#[inline]
+pub fn within_dynamic_limits(a_mps2: f64, jerk_mps3: f64, limits: &LimitParams) -> bool {
+    a_mps2 >= limits.accel_min_mps2 - TOLERANCE
+        && a_mps2 <= limits.accel_max_mps2 + TOLERANCE
+        && jerk_mps3.abs() <= limits.jerk_max_mps3 + TOLERANCE
+}
+
+/// Effective speed cap at time `t` [s]: `v_cap`, relaxed to a descent at `|a_min|/2` from an
+/// initial speed already above it.
+#[inline]
+pub fn relaxed_cap_mps(cap_mps: f64, ego_v0_mps: f64, t_s: f64, limits: &LimitParams) -> f64 {
+    cap_mps.max(ego_v0_mps + 0.5 * limits.accel_min_mps2 * t_s)
+}
+
+/// A signal's stop line as a stopped lead, when the ego must stop for it.
+///
+/// Red: always (the ego must not pass a red stop line). Yellow: if the ego can stop at least
+/// `s0` before the line at no more than `|a_min|`; otherwise it proceeds. Green: no constraint.
+/// Stop lines behind the ego's front bumper are ignored (it has passed them).
+pub fn stop_line_lead(
+    signal: &SignalObservation,
+    ego_front_s_m: f64,
+    ego_v_mps: f64,
+    limits: &LimitParams,
+    following: &FollowingParams,
+) -> Option<LeadPrediction> {
+    let gap = signal.stop_line_s_m - ego_front_s_m;
+    if gap < 0.0 {
+        return None;
+    }
+    let must_stop = match signal.state {
+        SignalState::Red => true,
+        SignalState::Yellow => {
+            let stopping = ego_v_mps * ego_v_mps / (2.0 * -limits.accel_min_mps2);
+            stopping <= gap - following.standstill_gap_m
+        }
+        SignalState::Green => false,
+    };
+    must_stop.then(|| LeadPrediction::stopped(gap, LeadSource::StopLine))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pt(s: f64, lim: f64, k: f64, g: f64) -> PreviewPoint {
+        PreviewPoint {
+            s_m: s,
+            speed_limit_mps: lim,
+            curvature_per_m: k,
+            grade_rad: g,
+        }
+    }
+
+    #[test]
+    fn cap_is_min_of_limit_and_curve() {
+        assert_eq!(speed_cap_mps(30.0, 0.0, 2.0), 30.0);
+        // R = 200 m, a_lat = 2 → 20 m/s.
+        assert!((speed_cap_mps(30.0, 1.0 / 200.0, 2.0) - 20.0).abs() < 1e-12);
+        assert!((speed_cap_mps(30.0, -1.0 / 200.0, 2.0) - 20.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn cursor_interpolates_and_takes_lower_limit() {
+        let pts = [
+            pt(0.0, 30.0, 0.0, 0.0),
+            pt(100.0, 20.0, 0.01, 0.02),
+            pt(200.0, 20.0, 0.0, 0.0),
+        ];
+        let mut c = PreviewCursor::new(&pts, 2.0);
+        let r = c.at(50.0);
+        assert_eq!(r.speed_limit_mps, 20.0);
+        assert!((r.cap_mps - (2.0f64 / 0.005).sqrt().min(20.0)).abs() < 1e-12);
+        assert!((r.sin_grade - 0.01f64.sin()).abs() < 1e-9);
+        assert_eq!(c.at(-10.0).speed_limit_mps, 30.0);
+        assert_eq!(c.at(500.0).speed_limit_mps, 20.0);
+        // Going backwards restarts the search.
+        assert!((c.at(150.0).sin_grade - 0.01f64.sin()).abs() < 1e-9);
+        assert!((c.at(10.0).sin_grade - 0.002f64.sin()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn braking_lead_stops_and_stays() {
+        let l = LeadPrediction {
+            gap0_m: 10.0,
+            v_mps: 30.0,
+            a_mps2: -3.0,
+            source: LeadSource::Vehicle,
+        };
+        assert_eq!(l.at(10.0), (10.0 + 150.0, 0.0));
+        assert_eq!(l.at(20.0), (160.0, 0.0));
+        let (s, v) = l.at(5.0);
+        assert!((s - (10.0 + 150.0 - 37.5)).abs() < 1e-12 && (v - 15.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn gap_deficit_is_relieved_then_restored() {
+        let f = FollowingParams::default();
+        let lead = LeadPrediction {
+            gap0_m: 20.0,
+            v_mps: 20.0,
+            a_mps2: 0.0,
+            source: LeadSource::Vehicle,
+        };
+        // Needs 32 m at 20 m/s: 12 m short now.
+        let c = GapConstraint::new(lead, 20.0, 10.0, &f);
+        assert!(c.satisfied(0.0, 0.0, 20.0, &f));
+        assert!(!c.satisfied(10.0, 200.0, 20.0, &f));
+        assert!(c.satisfied(10.0, 188.0, 20.0, &f));
+    }
+
+    #[test]
+    fn red_and_stoppable_yellow_are_stop_lines() {
+        let (l, f) = (LimitParams::default(), FollowingParams::default());
+        let sig = |state| SignalObservation {
+            stop_line_s_m: 100.0,
+            state,
+            time_to_change_s: 3.0,
+        };
+        assert!(stop_line_lead(&sig(SignalState::Red), 0.0, 30.0, &l, &f).is_some());
+        assert!(stop_line_lead(&sig(SignalState::Green), 0.0, 10.0, &l, &f).is_none());
+        // 10 m/s: stops in 16.7 m → stop. 30 m/s: needs 150 m → go.
+        assert!(stop_line_lead(&sig(SignalState::Yellow), 0.0, 10.0, &l, &f).is_some());
+        assert!(stop_line_lead(&sig(SignalState::Yellow), 0.0, 30.0, &l, &f).is_none());
+        assert!(stop_line_lead(&sig(SignalState::Red), 101.0, 30.0, &l, &f).is_none());
+    }
+}

@@ -1,0 +1,588 @@
+//! The vehicle-specific fuel table `F(v, a)` [g/s]: the paper's "pre-loaded vehicle-specific
+//! lookup table" (Sec. I), measured on the vehicle FMU by `multicruise calibrate`.
+//!
+//! A rectangular grid over speed [m/s] × acceleration [m/s²], bilinear interpolation between
+//! grid points, clamped at the grid edges. Road grade enters as an equivalent acceleration
+//! `a + g·sin θ` (the grade force `m·g·sin θ` loads the powertrain like `m·a`).
+//!
+//! # CSV contract
+//! ```text
+//! # comment lines start with '#'
+//! speed_mps,accel_mps2,fuel_rate_gps
+//! 0,-4,0.0
+//! ...
+//! ```
+//! Blank lines and `#` comment lines are ignored anywhere; the first other line is the header,
+//! exactly these three names. Rows may come in any order but must form a full rectangular grid
+//! (every speed with every acceleration, each once), with at least two distinct speeds and two
+//! distinct accelerations. Speeds and fuel rates must be finite and ≥ 0, accelerations finite.
+
+use crate::params::GRAVITY_MPS2;
+use thiserror::Error;
+
+/// The CSV header line of the contract.
+pub const CSV_HEADER: &str = "speed_mps,accel_mps2,fuel_rate_gps";
+
+/// Errors building or parsing a fuel table. Line numbers are 1-based lines of the CSV text.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum FuelTableError {
+    /// No header line before the end of the text.
+    #[error("fuel table: no header line; expected `{CSV_HEADER}` as the first non-comment line")]
+    MissingHeader,
+    /// The header is not the contract's.
+    #[error("fuel table line {line}: header is `{found}`, expected `{CSV_HEADER}`")]
+    BadHeader {
+        /// Line number.
+        line: usize,
+        /// The line as found.
+        found: String,
+    },
+    /// A row without exactly three fields.
+    #[error("fuel table line {line}: {found} field(s), expected 3 ({CSV_HEADER})")]
+    FieldCount {
+        /// Line number.
+        line: usize,
+        /// Number of fields found.
+        found: usize,
+    },
+    /// A field that is not a number.
+    #[error("fuel table line {line}: {field} = `{text}` is not a number")]
+    NotANumber {
+        /// Line number.
+        line: usize,
+        /// Column name.
+        field: &'static str,
+        /// The text found.
+        text: String,
+    },
+    /// A NaN or infinite field.
+    #[error("fuel table line {line}: {field} = {value} is not finite")]
+    NonFinite {
+        /// Line number (0 when built from arrays).
+        line: usize,
+        /// Column name.
+        field: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A negative speed or fuel rate.
+    #[error("fuel table line {line}: {field} = {value} is negative; it must be ≥ 0")]
+    Negative {
+        /// Line number (0 when built from arrays).
+        line: usize,
+        /// Column name.
+        field: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// The same grid point twice.
+    #[error(
+        "fuel table line {line}: grid point (speed {speed_mps} m/s, accel {accel_mps2} m/s²) \
+         already given on line {first_line}"
+    )]
+    Duplicate {
+        /// Line of the repetition.
+        line: usize,
+        /// Line of the first occurrence.
+        first_line: usize,
+        /// Speed [m/s].
+        speed_mps: f64,
+        /// Acceleration [m/s²].
+        accel_mps2: f64,
+    },
+    /// A grid point with no row.
+    #[error(
+        "fuel table: grid point (speed {speed_mps} m/s, accel {accel_mps2} m/s²) is missing; \
+         rows must form a full grid of {speeds} speeds × {accels} accelerations"
+    )]
+    MissingPoint {
+        /// Speed [m/s].
+        speed_mps: f64,
+        /// Acceleration [m/s²].
+        accel_mps2: f64,
+        /// Distinct speeds found.
+        speeds: usize,
+        /// Distinct accelerations found.
+        accels: usize,
+    },
+    /// Fewer than two distinct values on an axis.
+    #[error("fuel table: {found} distinct {axis} value(s); at least 2 are needed")]
+    TooFewPoints {
+        /// `speed_mps` or `accel_mps2`.
+        axis: &'static str,
+        /// Distinct values found.
+        found: usize,
+    },
+    /// Axis values not strictly increasing (array constructor).
+    #[error("fuel table: {axis} values must be strictly increasing (index {index})")]
+    NotIncreasing {
+        /// Axis name.
+        axis: &'static str,
+        /// First offending index.
+        index: usize,
+    },
+    /// Rate array of the wrong length (array constructor).
+    #[error("fuel table: {found} fuel rates for a {speeds} × {accels} grid")]
+    SizeMismatch {
+        /// Rates given.
+        found: usize,
+        /// Speeds.
+        speeds: usize,
+        /// Accelerations.
+        accels: usize,
+    },
+}
+
+/// One grid axis with a fast path for uniform spacing.
+#[derive(Debug, Clone, PartialEq)]
+struct Axis {
+    values: Vec<f64>,
+    /// First value.
+    first: f64,
+    /// `1 / step` when the axis is uniformly spaced (within 1e-9 relative), else 0.
+    inv_step: f64,
+    /// `n − 1` as f64.
+    last_index: f64,
+}
+
+impl Axis {
+    fn new(values: Vec<f64>) -> Self {
+        let n = values.len();
+        let step = (values[n - 1] - values[0]) / (n - 1) as f64;
+        let uniform = values
+            .windows(2)
+            .all(|w| ((w[1] - w[0]) - step).abs() <= 1e-9 * step.abs().max(1.0));
+        Self {
+            first: values[0],
+            inv_step: if uniform { 1.0 / step } else { 0.0 },
+            last_index: (n - 1) as f64,
+            values,
+        }
+    }
+
+    /// Cell index `i` and fraction `f ∈ [0, 1]` with `x ≈ v[i]·(1−f) + v[i+1]·f`, clamped.
+    #[inline(always)]
+    fn locate(&self, x: f64) -> (usize, f64) {
+        if self.inv_step > 0.0 {
+            // Uniform grid: no search, no division; `max` maps NaN to 0.
+            let u = ((x - self.first) * self.inv_step)
+                .max(0.0)
+                .min(self.last_index);
+            let i = (u as usize).min(self.values.len() - 2);
+            (i, u - i as f64)
+        } else {
+            self.locate_search(x)
+        }
+    }
+
+    fn locate_search(&self, x: f64) -> (usize, f64) {
+        let v = &self.values;
+        let n = v.len();
+        if x.is_nan() || x <= v[0] {
+            return (0, 0.0);
+        }
+        if x >= v[n - 1] {
+            return (n - 2, 1.0);
+        }
+        let i = v.partition_point(|&g| g <= x).saturating_sub(1).min(n - 2);
+        (i, ((x - v[i]) / (v[i + 1] - v[i])).clamp(0.0, 1.0))
+    }
+}
+
+/// Fuel rate `F(v, a)` [g/s] on a rectangular grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FuelTable {
+    speeds: Axis,
+    accels: Axis,
+    /// Row-major: `rates[i_speed * n_accels + j_accel]` [g/s].
+    rates_gps: Vec<f64>,
+}
+
+impl FuelTable {
+    /// Builds a table from strictly increasing axes and row-major rates
+    /// (`rates_gps[i_speed * accels.len() + j_accel]`).
+    pub fn new(
+        speeds_mps: Vec<f64>,
+        accels_mps2: Vec<f64>,
+        rates_gps: Vec<f64>,
+    ) -> Result<Self, FuelTableError> {
+        for (axis, values) in [("speed_mps", &speeds_mps), ("accel_mps2", &accels_mps2)] {
+            if values.len() < 2 {
+                return Err(FuelTableError::TooFewPoints {
+                    axis,
+                    found: values.len(),
+                });
+            }
+            for &x in values.iter() {
+                if !x.is_finite() {
+                    return Err(FuelTableError::NonFinite {
+                        line: 0,
+                        field: axis,
+                        value: x,
+                    });
+                }
+            }
+            if let Some(index) = values.windows(2).position(|w| w[1] <= w[0]) {
+                return Err(FuelTableError::NotIncreasing {
+                    axis,
+                    index: index + 1,
+                });
+            }
+        }
+        if speeds_mps[0] < 0.0 {
+            return Err(FuelTableError::Negative {
+                line: 0,
+                field: "speed_mps",
+                value: speeds_mps[0],
+            });
+        }
+        if rates_gps.len() != speeds_mps.len() * accels_mps2.len() {
+            return Err(FuelTableError::SizeMismatch {
+                found: rates_gps.len(),
+                speeds: speeds_mps.len(),
+                accels: accels_mps2.len(),
+            });
+        }
+        for &r in &rates_gps {
+            if !r.is_finite() {
+                return Err(FuelTableError::NonFinite {
+                    line: 0,
+                    field: "fuel_rate_gps",
+                    value: r,
+                });
+            }
+            if r < 0.0 {
+                return Err(FuelTableError::Negative {
+                    line: 0,
+                    field: "fuel_rate_gps",
+                    value: r,
+                });
+            }
+        }
+        Ok(Self {
+            speeds: Axis::new(speeds_mps),
+            accels: Axis::new(accels_mps2),
+            rates_gps,
+        })
+    }
+
+    /// Builds a table by evaluating `f(v [m/s], a [m/s²]) -> g/s` on the grid.
+    pub fn from_fn(
+        speeds_mps: Vec<f64>,
+        accels_mps2: Vec<f64>,
+        f: impl Fn(f64, f64) -> f64,
+    ) -> Result<Self, FuelTableError> {
+        let rates = speeds_mps
+            .iter()
+            .flat_map(|&v| accels_mps2.iter().map(move |&a| (v, a)))
+            .map(|(v, a)| f(v, a))
+            .collect();
+        Self::new(speeds_mps, accels_mps2, rates)
+    }
+
+    /// Parses the CSV contract (see the module docs).
+    pub fn from_csv_str(text: &str) -> Result<Self, FuelTableError> {
+        let mut rows: Vec<(usize, f64, f64, f64)> = Vec::new();
+        let mut header_seen = false;
+        for (idx, raw) in text.lines().enumerate() {
+            let line_no = idx + 1;
+            let line = raw.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            if !header_seen {
+                let names: Vec<&str> = line.split(',').map(str::trim).collect();
+                if names != ["speed_mps", "accel_mps2", "fuel_rate_gps"] {
+                    return Err(FuelTableError::BadHeader {
+                        line: line_no,
+                        found: line.to_owned(),
+                    });
+                }
+                header_seen = true;
+                continue;
+            }
+            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+            if fields.len() != 3 {
+                return Err(FuelTableError::FieldCount {
+                    line: line_no,
+                    found: fields.len(),
+                });
+            }
+            let mut vals = [0.0; 3];
+            for (k, name) in ["speed_mps", "accel_mps2", "fuel_rate_gps"]
+                .into_iter()
+                .enumerate()
+            {
+                let x: f64 = fields[k].parse().map_err(|_| FuelTableError::NotANumber {
+                    line: line_no,
+                    field: name,
+                    text: fields[k].to_owned(),
+                })?;
+                if !x.is_finite() {
+                    return Err(FuelTableError::NonFinite {
+                        line: line_no,
+                        field: name,
+                        value: x,
+                    });
+                }
+                if x < 0.0 && k != 1 {
+                    return Err(FuelTableError::Negative {
+                        line: line_no,
+                        field: name,
+                        value: x,
+                    });
+                }
+                vals[k] = x;
+            }
+            rows.push((line_no, vals[0], vals[1], vals[2]));
+        }
+        if !header_seen {
+            return Err(FuelTableError::MissingHeader);
+        }
+        let axis = |sel: fn(&(usize, f64, f64, f64)) -> f64| {
+            let mut v: Vec<f64> = rows.iter().map(sel).collect();
+            v.sort_by(f64::total_cmp);
+            v.dedup();
+            v
+        };
+        let speeds = axis(|r| r.1);
+        let accels = axis(|r| r.2);
+        for (name, a) in [("speed_mps", &speeds), ("accel_mps2", &accels)] {
+            if a.len() < 2 {
+                return Err(FuelTableError::TooFewPoints {
+                    axis: name,
+                    found: a.len(),
+                });
+            }
+        }
+        let (ns, na) = (speeds.len(), accels.len());
+        // Line of the row that filled each grid point (0 = not yet filled).
+        let mut filled = vec![0usize; ns * na];
+        let mut rates = vec![0.0; ns * na];
+        for &(line, v, a, r) in &rows {
+            // Exact lookups: the axes were built from these very values.
+            let i = speeds.partition_point(|&x| x < v);
+            let j = accels.partition_point(|&x| x < a);
+            let k = i * na + j;
+            if filled[k] != 0 {
+                return Err(FuelTableError::Duplicate {
+                    line,
+                    first_line: filled[k],
+                    speed_mps: v,
+                    accel_mps2: a,
+                });
+            }
+            filled[k] = line;
+            rates[k] = r;
+        }
+        if let Some(k) = filled.iter().position(|&l| l == 0) {
+            return Err(FuelTableError::MissingPoint {
+                speed_mps: speeds[k / na],
+                accel_mps2: accels[k % na],
+                speeds: ns,
+                accels: na,
+            });
+        }
+        Self::new(speeds, accels, rates)
+    }
+
+    /// Writes the CSV contract; `from_csv_str(to_csv())` gives back an equal table (Rust's
+    /// float formatting round-trips exactly).
+    pub fn to_csv(&self) -> String {
+        let mut out = String::with_capacity(32 * self.rates_gps.len() + 128);
+        out.push_str("# MultiCruise fuel table: fuel rate F(v, a) [g/s] over speed [m/s] x acceleration [m/s^2]\n");
+        out.push_str("# bilinear interpolation, clamped at the grid edges; grade enters as a + g*sin(theta)\n");
+        out.push_str(CSV_HEADER);
+        out.push('\n');
+        let na = self.accels.values.len();
+        for (i, v) in self.speeds.values.iter().enumerate() {
+            for (j, a) in self.accels.values.iter().enumerate() {
+                out.push_str(&format!("{v},{a},{}\n", self.rates_gps[i * na + j]));
+            }
+        }
+        out
+    }
+
+    /// Fuel rate [g/s] at speed `v` [m/s] and acceleration `a` [m/s²]: bilinear, clamped at
+    /// the grid edges.
+    #[inline(always)]
+    pub fn rate_gps(&self, speed_mps: f64, accel_mps2: f64) -> f64 {
+        let (i, fv) = self.speeds.locate(speed_mps);
+        let (j, fa) = self.accels.locate(accel_mps2);
+        let na = self.accels.values.len();
+        let r = &self.rates_gps;
+        let r00 = r[i * na + j];
+        let r01 = r[i * na + j + 1];
+        let r10 = r[(i + 1) * na + j];
+        let r11 = r[(i + 1) * na + j + 1];
+        let lo = r00 + (r01 - r00) * fa;
+        let hi = r10 + (r11 - r10) * fa;
+        lo + (hi - lo) * fv
+    }
+
+    /// Fuel rate [g/s] on a grade `θ` [rad] (positive uphill): `F(v, a + g·sin θ)`.
+    #[inline]
+    pub fn rate_on_grade_gps(&self, speed_mps: f64, accel_mps2: f64, grade_rad: f64) -> f64 {
+        self.rate_gps(
+            speed_mps,
+            equivalent_accel_mps2(accel_mps2, grade_rad.sin()),
+        )
+    }
+
+    /// Grid speeds [m/s], ascending.
+    pub fn speeds_mps(&self) -> &[f64] {
+        &self.speeds.values
+    }
+
+    /// Grid accelerations [m/s²], ascending.
+    pub fn accels_mps2(&self) -> &[f64] {
+        &self.accels.values
+    }
+
+    /// Row-major rates [g/s], `[i_speed * n_accels + j_accel]`.
+    pub fn rates_gps(&self) -> &[f64] {
+        &self.rates_gps
+    }
+}
+
+/// Grade as equivalent acceleration [m/s²]: `a + g·sin θ`, given `sin θ`.
+#[inline]
+pub fn equivalent_accel_mps2(accel_mps2: f64, sin_grade: f64) -> f64 {
+    accel_mps2 + GRAVITY_MPS2 * sin_grade
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small() -> FuelTable {
+        // F = 0.1 + 0.01 v + 0.2 max(a, 0) on v ∈ {0, 10, 20}, a ∈ {-1, 0, 1}.
+        FuelTable::from_fn(vec![0.0, 10.0, 20.0], vec![-1.0, 0.0, 1.0], |v, a| {
+            0.1 + 0.01 * v + 0.2 * a.max(0.0)
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn bilinear_inside_and_clamped_outside() {
+        let t = small();
+        assert!((t.rate_gps(10.0, 0.0) - 0.2).abs() < 1e-12);
+        assert!((t.rate_gps(5.0, 0.5) - (0.1 + 0.05 + 0.1)).abs() < 1e-12);
+        // Clamped at the edges.
+        assert!((t.rate_gps(100.0, 0.0) - t.rate_gps(20.0, 0.0)).abs() < 1e-12);
+        assert!((t.rate_gps(-5.0, -9.0) - t.rate_gps(0.0, -1.0)).abs() < 1e-12);
+        assert!(t.rate_gps(f64::NAN, 0.0).is_finite());
+    }
+
+    #[test]
+    fn grade_is_equivalent_acceleration() {
+        let t = small();
+        let theta = (0.5 / GRAVITY_MPS2).asin();
+        assert!((t.rate_on_grade_gps(10.0, 0.0, theta) - t.rate_gps(10.0, 0.5)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn csv_round_trip_any_row_order() {
+        let t = small();
+        let csv = t.to_csv();
+        assert_eq!(FuelTable::from_csv_str(&csv).unwrap(), t);
+        // Reverse the data rows: same table.
+        let mut lines: Vec<&str> = csv.lines().collect();
+        let data = lines.split_off(3);
+        let text = lines
+            .into_iter()
+            .chain(data.into_iter().rev())
+            .collect::<Vec<_>>()
+            .join("\n");
+        assert_eq!(FuelTable::from_csv_str(&text).unwrap(), t);
+    }
+
+    #[test]
+    fn non_uniform_axis_interpolates() {
+        let t = FuelTable::from_fn(vec![0.0, 1.0, 5.0], vec![0.0, 1.0], |v, _| v).unwrap();
+        assert!((t.rate_gps(3.0, 0.0) - 3.0).abs() < 1e-12);
+        assert!((t.rate_gps(0.5, 0.0) - 0.5).abs() < 1e-12);
+    }
+
+    const HDR: &str = "# c\nspeed_mps,accel_mps2,fuel_rate_gps\n";
+
+    #[test]
+    fn missing_point_is_named() {
+        let e = FuelTable::from_csv_str(&format!("{HDR}0,0,1\n0,1,1\n1,0,1\n")).unwrap_err();
+        assert!(matches!(
+            e,
+            FuelTableError::MissingPoint { speed_mps, accel_mps2, .. } if speed_mps == 1.0 && accel_mps2 == 1.0
+        ));
+    }
+
+    #[test]
+    fn duplicate_names_both_lines() {
+        let e = FuelTable::from_csv_str(&format!("{HDR}0,0,1\n0,1,1\n1,0,1\n1,1,1\n0,1,2\n"))
+            .unwrap_err();
+        assert_eq!(
+            e,
+            FuelTableError::Duplicate {
+                line: 7,
+                first_line: 4,
+                speed_mps: 0.0,
+                accel_mps2: 1.0
+            }
+        );
+        assert!(e.to_string().contains("line 7") && e.to_string().contains("line 4"));
+    }
+
+    #[test]
+    fn bad_values_name_line_and_field() {
+        let e = FuelTable::from_csv_str(&format!("{HDR}0,0,1\n0,1,NaN\n")).unwrap_err();
+        assert!(matches!(
+            e,
+            FuelTableError::NonFinite {
+                line: 4,
+                field: "fuel_rate_gps",
+                ..
+            }
+        ));
+        let e = FuelTable::from_csv_str(&format!("{HDR}0,0,-0.5\n")).unwrap_err();
+        assert!(matches!(
+            e,
+            FuelTableError::Negative {
+                line: 3,
+                field: "fuel_rate_gps",
+                ..
+            }
+        ));
+        let e = FuelTable::from_csv_str(&format!("{HDR}0,x,1\n")).unwrap_err();
+        assert!(matches!(
+            e,
+            FuelTableError::NotANumber {
+                line: 3,
+                field: "accel_mps2",
+                ..
+            }
+        ));
+        let e = FuelTable::from_csv_str(&format!("{HDR}0,1\n")).unwrap_err();
+        assert_eq!(e, FuelTableError::FieldCount { line: 3, found: 2 });
+        let e = FuelTable::from_csv_str("speed,accel,fuel\n").unwrap_err();
+        assert!(matches!(e, FuelTableError::BadHeader { line: 1, .. }));
+        assert_eq!(
+            FuelTable::from_csv_str("# only\n\n").unwrap_err(),
+            FuelTableError::MissingHeader
+        );
+        let e = FuelTable::from_csv_str(&format!("{HDR}0,0,1\n0,1,1\n")).unwrap_err();
+        assert!(matches!(
+            e,
+            FuelTableError::TooFewPoints {
+                axis: "speed_mps",
+                found: 1
+            }
+        ));
+        let e = FuelTable::from_csv_str(&format!("{HDR}-1,0,1\n")).unwrap_err();
+        assert!(matches!(
+            e,
+            FuelTableError::Negative {
+                field: "speed_mps",
+                ..
+            }
+        ));
+    }
+}

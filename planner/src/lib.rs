@@ -1,0 +1,69 @@
+//! # multicruise-planner
+//!
+//! The MultiCruise eco-lane-selection planner (Aoki et al., "MultiCruise: Eco-Lane Selection
+//! Strategy with Eco-Cruise Control for Connected and Automated Vehicles") over an Eco-Cruise
+//! speed-trajectory generator, and the lane-following baseline. Pure: an [`Observation`] in,
+//! a [`Decision`] out; no I/O, no clock (time comes in the observation), no globals, no
+//! randomness. The only state a planner carries is its lane-change state machine, including
+//! the time of the last change.
+//!
+//! Concepts → modules, in the order of the paper's Sec. IV and DESIGN §5:
+//! [`params`] (every tunable), [`fuel_table`] (F(v, a)), [`trajectory`] (Werling candidates),
+//! [`feasibility`] (speed cap, limits, gaps, stop lines), [`cost`] (Γ), [`eco_cruise`]
+//! (best candidate per lane), [`penalty`] (P), [`space_checker`], [`lane_selection`]
+//! (Algorithm 1), [`lane_change`] (the manoeuvre state machine), [`multicruise`] and
+//! [`baseline`] (the two protocols), [`observation`] and [`decision`] (the interface).
+
+pub mod baseline;
+pub mod cost;
+pub mod decision;
+pub mod eco_cruise;
+pub mod feasibility;
+pub mod fuel_table;
+pub mod lane_change;
+pub mod lane_selection;
+pub mod multicruise;
+pub mod observation;
+pub mod params;
+pub mod penalty;
+mod pipeline;
+pub mod space_checker;
+pub mod trajectory;
+
+#[cfg(any(test, feature = "testing"))]
+pub mod testing;
+
+pub use baseline::LaneFollowing;
+pub use decision::{Decision, DecisionReason, Protocol};
+pub use fuel_table::{FuelTable, FuelTableError};
+pub use lane_change::{LaneChangeEvent, LaneChangeMachine, LaneChangeState, LateralPosition};
+pub use multicruise::MultiCruise;
+pub use observation::Observation;
+pub use params::{ParamsError, PlannerParams};
+
+/// A planner: one call per tick.
+pub trait Planner {
+    /// Plans one tick. Never panics; an invalid observation yields a flagged fallback decision.
+    fn plan(&mut self, obs: &Observation) -> Decision;
+
+    /// Which protocol this is.
+    fn protocol(&self) -> Protocol;
+
+    /// The parameters in use.
+    fn params(&self) -> &PlannerParams;
+
+    /// The lane-change state machine, e.g. for [`LaneChangeMachine::lateral`] between ticks.
+    fn lane_change(&self) -> &LaneChangeMachine;
+}
+
+/// Builds the planner of a protocol.
+pub fn build_planner(
+    protocol: Protocol,
+    params: PlannerParams,
+    fuel_table: FuelTable,
+) -> Result<Box<dyn Planner + Send>, ParamsError> {
+    Ok(match protocol {
+        Protocol::MultiCruise => Box::new(MultiCruise::new(params, fuel_table)?),
+        Protocol::LaneFollowing => Box::new(LaneFollowing::new(params, fuel_table)?),
+    })
+}

@@ -1,0 +1,322 @@
+//! One planner tick, shared by MultiCruise and the lane-following baseline; they differ only in
+//! which lanes are evaluated and whether discretionary changes are allowed.
+//!
+//! 1. advance the lane-change state machine to the observation's time;
+//! 2. Eco-Cruise: the velocity-keeping family once, then per evaluated lane its leads
+//!    (lead vehicle, red stop line) → Γ;
+//! 3. during the first half of a change: re-run the space checker, abort if it fails;
+//!    when idle: lane selection (Algorithm 1 or the mandatory branch), space checker, start;
+//! 4. the command: the best candidate of the current lane, or — while the ego straddles two
+//!    lanes (changing, aborting, or on the tick a change completes) — of the corridor made of
+//!    both lanes' leads; the emergency fallback if nothing is feasible.
+
+use crate::decision::{
+    CandidateSummary, Decision, DecisionReason, Explanation, LaneEvaluation, Protocol,
+};
+use crate::eco_cruise::{CruiseContext, LanePlan};
+use crate::feasibility::LeadPrediction;
+use crate::fuel_table::FuelTable;
+use crate::lane_change::{LaneChangeEvent, LaneChangeMachine, LaneChangeState};
+use crate::lane_selection::{
+    LaneIntent, LaneOption, discretionary_allowed, keep_right_adjustment_g, select_discretionary,
+    select_mandatory,
+};
+use crate::observation::{LaneRole, Observation};
+use crate::params::{ParamsError, PlannerParams};
+use crate::penalty::lane_change_penalty_g;
+use crate::space_checker::{SpaceCheckFailure, check_space};
+
+/// Parameters, fuel table and the only state a planner carries: the lane-change machine
+/// (which also holds the time of the last change, for `t_Δ`).
+#[derive(Debug, Clone)]
+pub(crate) struct PlannerCore {
+    protocol: Protocol,
+    params: PlannerParams,
+    table: FuelTable,
+    machine: LaneChangeMachine,
+}
+
+impl PlannerCore {
+    pub(crate) fn new(
+        protocol: Protocol,
+        params: PlannerParams,
+        table: FuelTable,
+    ) -> Result<Self, ParamsError> {
+        params.validate()?;
+        let machine = LaneChangeMachine::new(params.lane_change.clone());
+        Ok(Self {
+            protocol,
+            params,
+            table,
+            machine,
+        })
+    }
+
+    pub(crate) fn protocol(&self) -> Protocol {
+        self.protocol
+    }
+
+    pub(crate) fn params(&self) -> &PlannerParams {
+        &self.params
+    }
+
+    pub(crate) fn machine(&self) -> &LaneChangeMachine {
+        &self.machine
+    }
+
+    pub(crate) fn tick(&mut self, obs: &Observation) -> Decision {
+        if let Err(e) = obs.validate() {
+            return self.invalid(obs, e.to_string());
+        }
+        let p = &self.params;
+        let mut events: Vec<LaneChangeEvent> = Vec::with_capacity(2);
+        let completed = self.machine.advance(obs.time_s);
+        events.extend(completed);
+
+        let ctx = CruiseContext::new(p, &self.table, obs);
+        let mut vk = ctx.velocity_keeping();
+        let since = self.machine.since_last_change_s(obs.time_s);
+        let penalty = lane_change_penalty_g(
+            p.lane_selection.penalty_scale_g_s2_per_m,
+            obs.ego.v_mps,
+            since,
+        );
+
+        // Eco-Cruise per evaluated lane.
+        let roles: &[LaneRole] = match self.protocol {
+            Protocol::MultiCruise => &[LaneRole::Right, LaneRole::Current, LaneRole::Left],
+            Protocol::LaneFollowing => &[LaneRole::Current],
+        };
+        let mut evaluated: Vec<(LaneOption, LanePlan)> = Vec::with_capacity(3);
+        for &role in roles {
+            let Some(lane) = obs.lane_index(role) else {
+                continue;
+            };
+            let Some(lane_obs) = obs.lane(lane) else {
+                continue;
+            };
+            let plan = ctx.plan(&mut vk, &ctx.lane_leads(lane_obs));
+            let current = role == LaneRole::Current;
+            let option = LaneOption {
+                lane,
+                role,
+                enterable: current || lane_obs.enterable,
+                gamma_g: plan.best.map(|b| b.cost.total_g),
+                penalty_g: if current { 0.0 } else { penalty },
+                keep_right_g: keep_right_adjustment_g(role, &p.lane_selection),
+            };
+            evaluated.push((option, plan));
+        }
+
+        // Abort check, or lane selection.
+        let reason = match self.machine.state() {
+            LaneChangeState::Changing {
+                origin,
+                target,
+                progress,
+                ..
+            } => {
+                if self.machine.in_abort_window() {
+                    let check = match obs.lane(target) {
+                        Some(l) => check_space(
+                            &obs.ego,
+                            l,
+                            ctx.speed_limit_here_mps(),
+                            &p.following,
+                            &p.space_checker,
+                        ),
+                        None => Err(SpaceCheckFailure::NotEnterable),
+                    };
+                    match check {
+                        Ok(()) => DecisionReason::LaneChangeInProgress { target, progress },
+                        Err(failure) => {
+                            events.extend(self.machine.abort(obs.time_s, failure));
+                            DecisionReason::Aborting { origin }
+                        }
+                    }
+                } else {
+                    DecisionReason::LaneChangeInProgress { target, progress }
+                }
+            }
+            LaneChangeState::Aborting { origin, .. } => DecisionReason::Aborting { origin },
+            LaneChangeState::Idle => match completed {
+                Some(LaneChangeEvent::Completed { target, .. }) => {
+                    DecisionReason::LaneChangeCompleted { lane: target }
+                }
+                _ => select(
+                    self.protocol,
+                    p,
+                    &mut self.machine,
+                    obs,
+                    &ctx,
+                    &evaluated,
+                    &mut events,
+                ),
+            },
+        };
+
+        // The command.
+        let straddled = match (self.machine.state(), completed) {
+            (LaneChangeState::Changing { origin, target, .. }, _)
+            | (LaneChangeState::Aborting { origin, target, .. }, _)
+            | (_, Some(LaneChangeEvent::Completed { origin, target, .. })) => {
+                Some((origin, target))
+            }
+            _ => None,
+        };
+        let (plan, leads): (LanePlan, Vec<LeadPrediction>) = match straddled {
+            Some((a, b)) => {
+                let mut leads: Vec<LeadPrediction> = Vec::with_capacity(3);
+                for lane in [a, b] {
+                    if let Some(l) = obs.lane(lane).and_then(|l| l.lead) {
+                        leads.push(LeadPrediction {
+                            gap0_m: l.gap_m,
+                            v_mps: l.v_mps,
+                            a_mps2: l.a_mps2,
+                            source: crate::feasibility::LeadSource::Vehicle,
+                        });
+                    }
+                }
+                leads.extend(ctx.stop_line());
+                (ctx.plan(&mut vk, &leads), leads)
+            }
+            None => {
+                let leads = ctx.lane_leads(&obs.current_lane);
+                match evaluated.iter().find(|(o, _)| o.role == LaneRole::Current) {
+                    Some((_, plan)) => (*plan, leads),
+                    None => (ctx.plan(&mut vk, &leads), leads),
+                }
+            }
+        };
+        let (accel_cmd_mps2, fallback) = match &plan.best {
+            Some(b) => (b.accel_cmd_mps2, false),
+            None => (ctx.fallback_accel_mps2(&leads), true),
+        };
+
+        let chosen_lane = match self.machine.state() {
+            LaneChangeState::Changing { target, .. } => target,
+            LaneChangeState::Aborting { origin, .. } => origin,
+            LaneChangeState::Idle => match completed {
+                Some(LaneChangeEvent::Completed { target, .. }) => target,
+                _ => obs.ego.lane,
+            },
+        };
+        let lanes = evaluated
+            .iter()
+            .map(|(o, plan)| LaneEvaluation {
+                lane: o.lane,
+                role: o.role,
+                enterable: o.enterable,
+                gamma: plan.best.map(|b| b.cost),
+                penalty_g: o.penalty_g,
+                keep_right_g: o.keep_right_g,
+                cost_g: o.cost_g(),
+                candidates: plan.candidates,
+                checked_candidates: plan.checked,
+                best: plan.best.as_ref().map(CandidateSummary::from),
+            })
+            .collect();
+        Decision {
+            time_s: obs.time_s,
+            accel_cmd_mps2,
+            fallback,
+            lane_change: self.machine.state(),
+            events,
+            explanation: Explanation {
+                protocol: self.protocol,
+                lanes,
+                chosen_lane,
+                reason_text: reason.to_string(),
+                reason,
+                since_last_change_s: since,
+                speed_limit_mps: ctx.speed_limit_here_mps(),
+                speed_cap_mps: ctx.speed_cap_here_mps(),
+                command_candidate: plan.best.as_ref().map(CandidateSummary::from),
+            },
+        }
+    }
+
+    /// Answer to an invalid observation: brake at `|a_min|` (or hold a standstill), flagged as
+    /// fallback, lane-change state unchanged.
+    fn invalid(&self, obs: &Observation, message: String) -> Decision {
+        let reason = DecisionReason::InvalidObservation { message };
+        let standstill = obs.ego.v_mps.is_finite() && obs.ego.v_mps <= 0.0;
+        Decision {
+            time_s: obs.time_s,
+            accel_cmd_mps2: if standstill {
+                0.0
+            } else {
+                self.params.limits.accel_min_mps2
+            },
+            fallback: true,
+            lane_change: self.machine.state(),
+            events: Vec::new(),
+            explanation: Explanation {
+                protocol: self.protocol,
+                lanes: Vec::new(),
+                chosen_lane: obs.ego.lane,
+                reason_text: reason.to_string(),
+                reason,
+                since_last_change_s: None,
+                speed_limit_mps: f64::NAN,
+                speed_cap_mps: f64::NAN,
+                command_candidate: None,
+            },
+        }
+    }
+}
+
+/// Lane selection while idle: Algorithm 1 (MultiCruise) or nothing (baseline) above `D_Thr`,
+/// the mandatory branch below; then the space checker and the start.
+fn select(
+    protocol: Protocol,
+    p: &PlannerParams,
+    machine: &mut LaneChangeMachine,
+    obs: &Observation,
+    ctx: &CruiseContext<'_>,
+    evaluated: &[(LaneOption, LanePlan)],
+    events: &mut Vec<LaneChangeEvent>,
+) -> DecisionReason {
+    let intent = match obs.navigation.as_ref() {
+        Some(nav) if !discretionary_allowed(Some(nav), &p.lane_selection) => {
+            select_mandatory(obs.ego.lane, nav)
+        }
+        _ => match protocol {
+            Protocol::LaneFollowing => LaneIntent::Stay(DecisionReason::LaneFollowing),
+            Protocol::MultiCruise => {
+                let options: Vec<LaneOption> = evaluated.iter().map(|(o, _)| *o).collect();
+                match options.iter().find(|o| o.role == LaneRole::Current) {
+                    Some(current) => select_discretionary(current, &options, &p.lane_selection),
+                    None => LaneIntent::Stay(DecisionReason::NoFeasibleLane),
+                }
+            }
+        },
+    };
+    match intent {
+        LaneIntent::Stay(reason) => reason,
+        LaneIntent::Change {
+            target,
+            mandatory,
+            reason,
+        } => {
+            let check = match obs.lane(target) {
+                Some(l) => check_space(
+                    &obs.ego,
+                    l,
+                    ctx.speed_limit_here_mps(),
+                    &p.following,
+                    &p.space_checker,
+                ),
+                None => Err(SpaceCheckFailure::NotEnterable),
+            };
+            match check {
+                Ok(()) => {
+                    events.extend(machine.start(obs.time_s, obs.ego.lane, target, mandatory));
+                    reason
+                }
+                Err(failure) if mandatory => DecisionReason::MandatoryBlocked { target, failure },
+                Err(failure) => DecisionReason::SpaceCheckFailed { target, failure },
+            }
+        }
+    }
+}
