@@ -4,7 +4,7 @@
 
 The figures of each map (overall distance, highway distance, highway speed limit, number of
 signalised intersections) are those of Table I of the MultiCruise paper (copied into
-world/tests/data/paper_results.json from shared/reference/paper_results.json). The paper's maps
+data/paper_results.json from shared/reference/paper_results.json). The paper's maps
 come from NREL real-world drives that are not public; everything else here is synthetic:
 
   route  = arterial pieces (before) → on_ramp (450 m) → highway (3 lanes) → off_ramp (400 m)
@@ -25,7 +25,7 @@ import math
 import os
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-RESULTS = os.path.join(HERE, "..", "world", "tests", "data", "paper_results.json")
+RESULTS = os.path.join(HERE, "..", "data", "paper_results.json")
 
 ARTERIAL_LIMITS_KMH = [56, 64, 48, 72, 40, 56]
 CYCLES_S = [90, 60, 100, 80, 120]

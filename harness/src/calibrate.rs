@@ -15,8 +15,10 @@
 
 use multicruise_planner::FuelTable;
 
-use crate::fmu::{FmuArchive, FmuError, FmuModel, ModelStart, ResolvedMapping, Signal, VehicleModel};
 use crate::fmu::Backend;
+use crate::fmu::{
+    FmuArchive, FmuError, FmuModel, ModelStart, ResolvedMapping, Signal, VehicleModel,
+};
 use crate::sim::actuator::Actuator;
 
 /// Why a calibration failed.
@@ -24,7 +26,9 @@ use crate::sim::actuator::Actuator;
 pub enum CalibrateError {
     #[error(transparent)]
     Fmu(#[from] FmuError),
-    #[error("{path}: the mapping binds no road_grade input; calibration holds speed on a grade equal to the acceleration, so it needs one")]
+    #[error(
+        "{path}: the mapping binds no road_grade input; calibration holds speed on a grade equal to the acceleration, so it needs one"
+    )]
     NoGradeInput { path: std::path::PathBuf },
     #[error("{path}: measured fuel table rejected: {source}")]
     Table {
@@ -91,7 +95,9 @@ pub struct Calibration {
 fn grid(lo: f64, hi: f64, step: f64) -> Vec<f64> {
     let n = ((hi - lo) / step + 1e-9).floor() as usize;
     // Rounded to 1e-9 so that the CSV holds clean numbers (0.25, not 0.25000000000000006).
-    (0..=n).map(|i| ((lo + i as f64 * step) * 1e9).round() / 1e9).collect()
+    (0..=n)
+        .map(|i| ((lo + i as f64 * step) * 1e9).round() / 1e9)
+        .collect()
 }
 
 /// Fuel burnt [g] over `duration_s`, by the FMU's `fuel_mass` when mapped, else by integrating
@@ -107,7 +113,11 @@ fn burn(
 ) -> Result<(f64, f64), FmuError> {
     let steps = (duration_s / p.step_s).round() as u64;
     let has_mass = model.has(Signal::FuelMass);
-    let m0 = if has_mass { model.output(Signal::FuelMass)? } else { 0.0 };
+    let m0 = if has_mass {
+        model.output(Signal::FuelMass)?
+    } else {
+        0.0
+    };
     let (mut integral, mut v_sum) = (0.0, 0.0);
     for _ in 0..steps {
         let v = model.output(Signal::VehicleSpeed)?;
@@ -118,7 +128,11 @@ fn burn(
         integral += 0.5 * (r0 + model.output(Signal::FuelRate)?) * p.step_s;
         v_sum += model.output(Signal::VehicleSpeed)?;
     }
-    let fuel = if has_mass { model.output(Signal::FuelMass)? - m0 } else { integral };
+    let fuel = if has_mass {
+        model.output(Signal::FuelMass)? - m0
+    } else {
+        integral
+    };
     Ok((fuel, v_sum / steps.max(1) as f64))
 }
 
@@ -132,7 +146,9 @@ pub fn calibrate(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Calibration, CalibrateError> {
     if mapping.get(Signal::RoadGrade).is_none() {
-        return Err(CalibrateError::NoGradeInput { path: archive.path.clone() });
+        return Err(CalibrateError::NoGradeInput {
+            path: archive.path.clone(),
+        });
     }
     let speeds = grid(0.0, p.speed_max_mps, p.speed_step_mps);
     let accels = grid(p.accel_min_mps2, p.accel_max_mps2, p.accel_step_mps2);
@@ -140,7 +156,10 @@ pub fn calibrate(
     let mut saturated = 0;
     let total = speeds.len();
     for (i, &v_target) in speeds.iter().enumerate() {
-        let start = ModelStart { start_time_s: 0.0, parameter_signals: vec![(Signal::InitialSpeed, v_target)] };
+        let start = ModelStart {
+            start_time_s: 0.0,
+            parameter_signals: vec![(Signal::InitialSpeed, v_target)],
+        };
         let mut model = FmuModel::instantiate(archive, mapping.clone(), backend, &start)?;
         let mut actuator = Actuator::new(&model, Default::default());
         let mut t = 0.0;
@@ -148,16 +167,41 @@ pub fn calibrate(
             for &a in &accels {
                 let rate = if a <= 0.0 {
                     // Held at rest: the demand asks to stay put; the level road needs no brake.
-                    burn(&mut model, &mut actuator, &mut t, p.settle_s, p, 0.0, &|_| -1.0)?;
-                    let (f, _) = burn(&mut model, &mut actuator, &mut t, p.measure_s, p, 0.0, &|_| -1.0)?;
+                    burn(
+                        &mut model,
+                        &mut actuator,
+                        &mut t,
+                        p.settle_s,
+                        p,
+                        0.0,
+                        &|_| -1.0,
+                    )?;
+                    let (f, _) = burn(
+                        &mut model,
+                        &mut actuator,
+                        &mut t,
+                        p.measure_s,
+                        p,
+                        0.0,
+                        &|_| -1.0,
+                    )?;
                     f / p.measure_s
                 } else {
                     // A fresh launch from rest for each positive acceleration.
-                    let mut launch = FmuModel::instantiate(archive, mapping.clone(), backend, &start)?;
+                    let mut launch =
+                        FmuModel::instantiate(archive, mapping.clone(), backend, &start)?;
                     let mut act = Actuator::new(&launch, Default::default());
                     let mut tl = 0.0;
                     burn(&mut launch, &mut act, &mut tl, 1.0, p, 0.0, &|_| -1.0)?;
-                    let (f, _) = burn(&mut launch, &mut act, &mut tl, p.launch_window_s, p, 0.0, &|_| a)?;
+                    let (f, _) = burn(
+                        &mut launch,
+                        &mut act,
+                        &mut tl,
+                        p.launch_window_s,
+                        p,
+                        0.0,
+                        &|_| a,
+                    )?;
                     launch.terminate()?;
                     f / p.launch_window_s
                 };
@@ -169,8 +213,24 @@ pub fn calibrate(
                 let grade = (a / G_MPS2).clamp(-1.0, 1.0).asin();
                 let hold = move |v: f64| k * (v_target - v);
                 // Re-centre on the target speed after the previous point (it may have sagged).
-                burn(&mut model, &mut actuator, &mut t, p.settle_s, p, grade, &hold)?;
-                let (f, v_mean) = burn(&mut model, &mut actuator, &mut t, p.measure_s, p, grade, &hold)?;
+                burn(
+                    &mut model,
+                    &mut actuator,
+                    &mut t,
+                    p.settle_s,
+                    p,
+                    grade,
+                    &hold,
+                )?;
+                let (f, v_mean) = burn(
+                    &mut model,
+                    &mut actuator,
+                    &mut t,
+                    p.measure_s,
+                    p,
+                    grade,
+                    &hold,
+                )?;
                 if (v_mean - v_target).abs() > p.saturation_tolerance_mps {
                     saturated += 1;
                 }
@@ -180,8 +240,10 @@ pub fn calibrate(
         model.terminate()?;
         progress(i + 1, total);
     }
-    let table = FuelTable::new(speeds, accels, rates)
-        .map_err(|source| CalibrateError::Table { path: archive.path.clone(), source })?;
+    let table = FuelTable::new(speeds, accels, rates).map_err(|source| CalibrateError::Table {
+        path: archive.path.clone(),
+        source,
+    })?;
     Ok(Calibration {
         table,
         saturated_points: saturated,

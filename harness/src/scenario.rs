@@ -94,7 +94,10 @@ pub enum ScenarioError {
     #[error(transparent)]
     Fmu(#[from] fmu::FmuError),
     #[error("cannot read {file}: {source}")]
-    Read { file: PathBuf, source: std::io::Error },
+    Read {
+        file: PathBuf,
+        source: std::io::Error,
+    },
     #[error("{file}: {source}")]
     FuelTable {
         file: String,
@@ -103,13 +106,19 @@ pub enum ScenarioError {
     #[error("{file}: {message}")]
     PlannerParams { file: PathBuf, message: String },
     #[error("cannot write {file}: {source}")]
-    Write { file: PathBuf, source: std::io::Error },
+    Write {
+        file: PathBuf,
+        source: std::io::Error,
+    },
     #[error(transparent)]
     Record(#[from] crate::recorder::RecordError),
 }
 
 fn read(file: &Path) -> Result<String, ScenarioError> {
-    std::fs::read_to_string(file).map_err(|source| ScenarioError::Read { file: file.to_owned(), source })
+    std::fs::read_to_string(file).map_err(|source| ScenarioError::Read {
+        file: file.to_owned(),
+        source,
+    })
 }
 
 /// Loads the fuel table: `path` or the bundled one.
@@ -117,14 +126,18 @@ pub fn load_fuel_table(path: Option<&Path>) -> Result<(FuelTable, String), Scena
     match path {
         Some(p) => {
             let text = read(p)?;
-            let t = FuelTable::from_csv_str(&text)
-                .map_err(|source| ScenarioError::FuelTable { file: p.display().to_string(), source })?;
+            let t = FuelTable::from_csv_str(&text).map_err(|source| ScenarioError::FuelTable {
+                file: p.display().to_string(),
+                source,
+            })?;
             Ok((t, p.display().to_string()))
         }
         None => {
-            let t = FuelTable::from_csv_str(BUNDLED_FUEL_TABLE).map_err(|source| ScenarioError::FuelTable {
-                file: "bundled harness/data/fuel_table_vdpt.csv".into(),
-                source,
+            let t = FuelTable::from_csv_str(BUNDLED_FUEL_TABLE).map_err(|source| {
+                ScenarioError::FuelTable {
+                    file: "bundled harness/data/fuel_table_vdpt.csv".into(),
+                    source,
+                }
             })?;
             Ok((t, "bundled (harness/data/fuel_table_vdpt.csv)".into()))
         }
@@ -133,21 +146,41 @@ pub fn load_fuel_table(path: Option<&Path>) -> Result<(FuelTable, String), Scena
 
 /// Planner parameters: defaults, overridden by the TOML file if given (unknown keys rejected).
 pub fn load_planner_params(path: Option<&Path>) -> Result<PlannerParams, ScenarioError> {
-    let Some(p) = path else { return Ok(PlannerParams::default()) };
+    let Some(p) = path else {
+        return Ok(PlannerParams::default());
+    };
     let text = read(p)?;
     // Overrides merge over the defaults' TOML form, so a file may name any subset of fields.
-    let mut base = toml::Table::try_from(PlannerParams::default())
-        .map_err(|e| ScenarioError::PlannerParams { file: p.to_owned(), message: e.to_string() })?;
-    let over: toml::Table =
-        toml::from_str(&text).map_err(|e| ScenarioError::PlannerParams { file: p.to_owned(), message: e.to_string() })?;
+    let mut base = toml::Table::try_from(PlannerParams::default()).map_err(|e| {
+        ScenarioError::PlannerParams {
+            file: p.to_owned(),
+            message: e.to_string(),
+        }
+    })?;
+    let over: toml::Table = toml::from_str(&text).map_err(|e| ScenarioError::PlannerParams {
+        file: p.to_owned(),
+        message: e.to_string(),
+    })?;
     merge(&mut base, over, "", p)?;
     base.try_into()
-        .map_err(|e: toml::de::Error| ScenarioError::PlannerParams { file: p.to_owned(), message: e.to_string() })
+        .map_err(|e: toml::de::Error| ScenarioError::PlannerParams {
+            file: p.to_owned(),
+            message: e.to_string(),
+        })
 }
 
-fn merge(base: &mut toml::Table, over: toml::Table, prefix: &str, file: &Path) -> Result<(), ScenarioError> {
+fn merge(
+    base: &mut toml::Table,
+    over: toml::Table,
+    prefix: &str,
+    file: &Path,
+) -> Result<(), ScenarioError> {
     for (k, v) in over {
-        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
         match (base.get_mut(&k), v) {
             (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o, &path, file)?,
             (Some(slot), v) => *slot = v,
@@ -155,7 +188,10 @@ fn merge(base: &mut toml::Table, over: toml::Table, prefix: &str, file: &Path) -
                 let known: Vec<&str> = base.keys().map(String::as_str).collect();
                 return Err(ScenarioError::PlannerParams {
                     file: file.to_owned(),
-                    message: format!("unknown planner parameter `{path}`; allowed here: {}", known.join(", ")),
+                    message: format!(
+                        "unknown planner parameter `{path}`; allowed here: {}",
+                        known.join(", ")
+                    ),
                 });
             }
         }
@@ -172,13 +208,23 @@ fn protocol_name(p: Protocol) -> &'static str {
 
 /// Runs one scenario and writes its summary and MCAP into `spec.out`. Returns the summary
 /// (status "failed" on any run-time error); `Err` only when the output cannot be written.
-pub fn run_scenario(spec: &ScenarioSpec, progress: &mut dyn FnMut(f64, f64)) -> Result<RunSummary, ScenarioError> {
-    std::fs::create_dir_all(&spec.out).map_err(|source| ScenarioError::Write { file: spec.out.clone(), source })?;
+pub fn run_scenario(
+    spec: &ScenarioSpec,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<RunSummary, ScenarioError> {
+    std::fs::create_dir_all(&spec.out).map_err(|source| ScenarioError::Write {
+        file: spec.out.clone(),
+        source,
+    })?;
     let wall = std::time::Instant::now();
     let mcap_path = spec.out.join("run.mcap");
     let mut rec = Recorder::create(&mcap_path)?;
     let mut summary = RunSummary {
-        map: spec.map.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        map: spec
+            .map
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
         map_file: spec.map.clone(),
         traffic: spec.traffic.clone(),
         protocol: protocol_name(spec.protocol),
@@ -222,7 +268,11 @@ pub fn run_scenario(spec: &ScenarioSpec, progress: &mut dyn FnMut(f64, f64)) -> 
     summary.mcap_message_counts = rec.message_counts().clone();
     rec.finish()?;
     summary.wall_time_s = wall.elapsed().as_secs_f64();
-    summary.real_time_factor = if summary.wall_time_s > 0.0 { summary.sim_time_s / summary.wall_time_s } else { 0.0 };
+    summary.real_time_factor = if summary.wall_time_s > 0.0 {
+        summary.sim_time_s / summary.wall_time_s
+    } else {
+        0.0
+    };
     write_summary(&spec.out.join("summary.json"), &summary)?;
     Ok(summary)
 }
@@ -230,7 +280,10 @@ pub fn run_scenario(spec: &ScenarioSpec, progress: &mut dyn FnMut(f64, f64)) -> 
 /// Writes a summary as pretty JSON.
 pub fn write_summary(path: &Path, s: &RunSummary) -> Result<(), ScenarioError> {
     let text = serde_json::to_string_pretty(s).expect("summary serialises");
-    std::fs::write(path, text + "\n").map_err(|source| ScenarioError::Write { file: path.to_owned(), source })
+    std::fs::write(path, text + "\n").map_err(|source| ScenarioError::Write {
+        file: path.to_owned(),
+        source,
+    })
 }
 
 fn execute(
@@ -245,7 +298,10 @@ fn execute(
     let presets = TrafficPresets::load(&spec.traffic_presets)?;
     let preset = presets
         .get(&spec.traffic)
-        .map_err(|source| ScenarioError::Preset { file: spec.traffic_presets.clone(), source })?;
+        .map_err(|source| ScenarioError::Preset {
+            file: spec.traffic_presets.clone(),
+            source,
+        })?;
     let (table, table_name) = load_fuel_table(spec.fuel_table.as_deref())?;
     summary.fuel_table = table_name;
     let params = load_planner_params(spec.planner_params.as_deref())?;
@@ -308,8 +364,16 @@ fn fill(s: &mut RunSummary, f: &RunFigures, p: &CoSimParams) {
     s.fuel_g_ke_corrected = s.fuel_g - d_ke_j * p.ke_fuel_g_per_j;
     s.distance_m = f.distance_m;
     s.travel_time_s = f.travel_time_s;
-    s.l_per_100km = if f.distance_m > 0.0 { s.fuel_l / (f.distance_m / 100_000.0) } else { 0.0 };
-    s.mpg = if s.fuel_l > 0.0 { (f.distance_m / MILE_M) / (s.fuel_l / US_GALLON_L) } else { 0.0 };
+    s.l_per_100km = if f.distance_m > 0.0 {
+        s.fuel_l / (f.distance_m / 100_000.0)
+    } else {
+        0.0
+    };
+    s.mpg = if s.fuel_l > 0.0 {
+        (f.distance_m / MILE_M) / (s.fuel_l / US_GALLON_L)
+    } else {
+        0.0
+    };
     s.start_speed_mps = f.start_speed_mps;
     s.end_speed_mps = f.end_speed_mps;
     s.lane_changes = f.lane_changes;

@@ -240,8 +240,7 @@ impl<'a> CruiseContext<'a> {
                 }
                 let (s_end, v_end) = tr.position_speed(h);
                 let (cap_end, _) = self.road.at(self.obs.ego.s_m + s_end);
-                let lower_bound_g =
-                    terminal_cost_g(&self.weights, self.table, v_end, cap_end) - 1e-9;
+                let lower_bound_g = self.lower_bound_g(&tr, v_end, cap_end);
                 entries.push(VkEntry {
                     trajectory: tr,
                     lower_bound_g,
@@ -255,6 +254,26 @@ impl<'a> CruiseContext<'a> {
             generated,
             costed: 0,
         }
+    }
+
+    /// A lower bound of a velocity-keeping candidate's Γ [g]: its terminal cost (exact), plus
+    /// the progress shortfall against the lowest cap within reach using the highest speed of
+    /// the polynomial part and the held speed, plus the lowest fuel rate of the table over
+    /// the horizon. Every other contribution to Γ is a sum of non-negative samples.
+    fn lower_bound_g(&self, tr: &SpeedTrajectory, v_end_mps: f64, cap_end_mps: f64) -> f64 {
+        let p = self.params;
+        let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
+        let w = &self.weights;
+        let n_poly = ((tr.duration_s() / dt + 1e-9).floor() as usize).min(n);
+        let cap_min = self.road.min_cap_mps();
+        let shortfall_m = dt
+            * (n_poly as f64 * (cap_min - tr.max_speed_until_end_mps()).max(0.0)
+                + (n - n_poly) as f64 * (cap_min - tr.terminal_speed_mps()).max(0.0));
+        let fuel_g = n as f64 * dt * self.table.min_rate_gps();
+        terminal_cost_g(w, self.table, v_end_mps, cap_end_mps)
+            + w.progress_g_per_m * shortfall_m
+            + w.fuel_per_g * fuel_g
+            - 1e-9
     }
 
     /// Eco-Cruise on a lane with the given predicted leads: the cheapest feasible candidate.
@@ -283,7 +302,8 @@ impl<'a> CruiseContext<'a> {
                     checked += 1;
                     let s1 = lead_s - required_gap_m(lead, lead_v, &p.following) + offset_m;
                     let tr = SpeedTrajectory::following(self.v0_mps, self.a0_mps2, s1, lead_v, t);
-                    if let Some(cost) = self.evaluate(&tr, Some(&gaps)) {
+                    let bound = best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g);
+                    if let Some(cost) = self.evaluate(&tr, Some(&gaps), bound) {
                         if best.as_ref().is_none_or(|b| cost.total_g < b.1.total_g) {
                             let kind = CandidateKind::Following {
                                 offset_m,
@@ -310,7 +330,7 @@ impl<'a> CruiseContext<'a> {
             let cost = match e.cost {
                 Some(c) => c,
                 None => {
-                    let c = self.evaluate(&e.trajectory, None);
+                    let c = self.evaluate(&e.trajectory, None, f64::INFINITY);
                     e.cost = Some(c);
                     vk.costed += 1;
                     c
@@ -363,11 +383,26 @@ impl<'a> CruiseContext<'a> {
     }
 
     /// Full check and cost of one candidate; `None` if infeasible.
-    fn evaluate(&self, tr: &SpeedTrajectory, gaps: Option<&GapTable>) -> Option<CostBreakdown> {
+    ///
+    /// With a finite `bound_g` [g] the evaluation also stops (`None`) as soon as Γ can no longer
+    /// come out below it: the partial sums only grow, and the terminal cost is known upfront.
+    fn evaluate(
+        &self,
+        tr: &SpeedTrajectory,
+        gaps: Option<&GapTable>,
+        bound_g: f64,
+    ) -> Option<CostBreakdown> {
         let p = self.params;
         let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
         let ego_s = self.obs.ego.s_m;
         let mut acc = CostAccumulator::default();
+        let terminal_lb_g = if bound_g.is_finite() {
+            let (s_h, v_h) = tr.position_speed(n as f64 * dt);
+            let (cap_h, _) = self.road.at(ego_s + s_h);
+            terminal_cost_g(&self.weights, self.table, v_h, cap_h) - 1e-9
+        } else {
+            f64::NEG_INFINITY
+        };
         let (mut v_end, mut cap_end) = (self.v0_mps, self.cap_here_mps);
         for k in 1..=n {
             let t = k as f64 * dt;
@@ -408,6 +443,9 @@ impl<'a> CruiseContext<'a> {
                 sin_grade,
                 cap,
             );
+            if k % 8 == 0 && acc.partial_total_g(&self.weights) + terminal_lb_g >= bound_g {
+                return None;
+            }
             (v_end, cap_end) = (kin.v_mps, cap);
         }
         Some(acc.finish(&self.weights, self.table, v_end, cap_end))

@@ -141,6 +141,8 @@ pub struct RoadTable {
     samples: Vec<(f64, f64)>,
     /// For each sample `i`, the last index `j ≥ i` with `samples[i..=j]` all equal.
     run_end: Vec<usize>,
+    /// Lowest cap of all samples [m/s].
+    min_cap_mps: f64,
 }
 
 impl RoadTable {
@@ -171,9 +173,15 @@ impl RoadTable {
         Self {
             start_s_m,
             inv_spacing: 1.0 / spacing_m,
+            min_cap_mps: samples.iter().map(|s| s.0).fold(f64::INFINITY, f64::min),
             samples,
             run_end,
         }
+    }
+
+    /// The lowest cap over the resampled stretch [m/s].
+    pub fn min_cap_mps(&self) -> f64 {
+        self.min_cap_mps
     }
 
     /// `(cap, sin θ)` if the road is the same everywhere in `[s_a, s_b]` [m] (`s_a ≤ s_b`).

@@ -439,6 +439,11 @@ impl FuelTable {
         &self.accels.values
     }
 
+    /// Lowest fuel rate anywhere in the table [g/s] (bilinear interpolation never goes below).
+    pub fn min_rate_gps(&self) -> f64 {
+        self.rates_gps.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
     /// Row-major rates [g/s], `[i_speed * n_accels + j_accel]`.
     pub fn rates_gps(&self) -> &[f64] {
         &self.rates_gps

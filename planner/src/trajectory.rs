@@ -119,6 +119,49 @@ impl SpeedTrajectory {
         self.end_v_mps
     }
 
+    /// Highest speed [m/s] over `[0, T]`: at an end or where the acceleration (a quadratic
+    /// or linear in `t` for these families) vanishes.
+    pub fn max_speed_until_end_mps(&self) -> f64 {
+        let c = &self.poly.c;
+        let t_end = self.duration_s;
+        let mut v_max = self.poly.eval(0.0)[1].max(self.end_v_mps);
+        // a(t) = 2c2 + 6c3 t + 12c4 t² + 20c5 t³; for the quintic (c5 ≠ 0) fall back to sampling.
+        let mut consider = |t: f64| {
+            if t > 0.0 && t < t_end {
+                v_max = v_max.max(self.poly.eval(t)[1]);
+            }
+        };
+        if c[5] != 0.0 {
+            for k in 1..64 {
+                consider(t_end * k as f64 / 64.0);
+            }
+            // Sampling may miss the peak slightly: not a bound, so widen by the worst case.
+            return v_max + t_end / 64.0 * self.max_abs_accel_bound();
+        }
+        let (qa, qb, qc) = (12.0 * c[4], 6.0 * c[3], 2.0 * c[2]);
+        if qa.abs() > 1e-12 {
+            let disc = qb * qb - 4.0 * qa * qc;
+            if disc >= 0.0 {
+                let r = disc.sqrt();
+                consider((-qb + r) / (2.0 * qa));
+                consider((-qb - r) / (2.0 * qa));
+            }
+        } else if qb.abs() > 1e-12 {
+            consider(-qc / qb);
+        }
+        v_max
+    }
+
+    /// A bound on |a| over `[0, T]` from the coefficients [m/s²].
+    fn max_abs_accel_bound(&self) -> f64 {
+        let c = &self.poly.c;
+        let t = self.duration_s;
+        2.0 * c[2].abs()
+            + 6.0 * c[3].abs() * t
+            + 12.0 * c[4].abs() * t * t
+            + 20.0 * c[5].abs() * t * t * t
+    }
+
     /// Position [m] and speed [m/s] only, at time `t` [s] ≥ 0 (cheaper than [`Self::at`]).
     #[inline]
     pub fn position_speed(&self, t_s: f64) -> (f64, f64) {
@@ -191,6 +234,30 @@ mod tests {
         ] {
             assert!((got - want).abs() < 1e-9, "{got} vs {want}");
         }
+    }
+
+    #[test]
+    fn max_speed_bounds_every_sample() {
+        for (v0, a0, v1, t) in [
+            (20.0, 1.5, 25.0, 6.0),
+            (30.0, -1.0, 31.0, 4.0),
+            (10.0, 2.0, 8.0, 10.0),
+        ] {
+            let tr = SpeedTrajectory::velocity_keeping(v0, a0, v1, t);
+            let dense = (0..=1000)
+                .map(|k| tr.at(t * k as f64 / 1000.0).v_mps)
+                .fold(f64::MIN, f64::max);
+            let bound = tr.max_speed_until_end_mps();
+            assert!(
+                bound >= dense - 1e-9 && bound <= dense + 1e-3,
+                "{bound} vs {dense}"
+            );
+        }
+        let tr = SpeedTrajectory::following(20.0, 1.0, 250.0, 24.0, 9.0);
+        let dense = (0..=1000)
+            .map(|k| tr.at(9.0 * k as f64 / 1000.0).v_mps)
+            .fold(f64::MIN, f64::max);
+        assert!(tr.max_speed_until_end_mps() >= dense - 1e-9);
     }
 
     #[test]

@@ -1,4 +1,4 @@
-//! The shipped maps load and match the paper's Table I (tests/data/paper_results.json, a copy of
+//! The shipped maps load and match the paper's Table I (data/paper_results.json, a copy of
 //! shared/reference/paper_results.json).
 
 use std::path::PathBuf;
@@ -12,7 +12,7 @@ fn maps_dir() -> PathBuf {
 }
 
 fn paper() -> serde_json::Value {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/paper_results.json");
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data/paper_results.json");
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
 

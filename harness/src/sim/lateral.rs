@@ -47,8 +47,9 @@ mod tests {
         for i in 1..20 {
             let tau = i as f64 / 20.0;
             let h = 1e-6;
-            let numeric =
-                (quintic_offset_m(y0, y1, tau + h) - quintic_offset_m(y0, y1, tau - h)) / (2.0 * h) / dur;
+            let numeric = (quintic_offset_m(y0, y1, tau + h) - quintic_offset_m(y0, y1, tau - h))
+                / (2.0 * h)
+                / dur;
             assert!((numeric - quintic_rate_mps(y0, y1, tau, dur)).abs() < 1e-6);
         }
     }

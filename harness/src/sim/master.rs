@@ -38,8 +38,14 @@ pub enum RunError {
     World(#[from] multicruise_world::WorldError),
     #[error("collision at t = {time_s:.2} s with vehicle {other} at s = {s_m:.1} m")]
     Collision { time_s: f64, other: u64, s_m: f64 },
-    #[error("the ego did not reach the destination ({route_m:.0} m) within {limit_s:.0} s (at s = {s_m:.0} m)")]
-    Timeout { limit_s: f64, s_m: f64, route_m: f64 },
+    #[error(
+        "the ego did not reach the destination ({route_m:.0} m) within {limit_s:.0} s (at s = {s_m:.0} m)"
+    )]
+    Timeout {
+        limit_s: f64,
+        s_m: f64,
+        route_m: f64,
+    },
     #[error("bad co-simulation parameters: {0}")]
     Params(String),
 }
@@ -110,7 +116,11 @@ impl CoSimulation<'_> {
                     fig.sim_time_s,
                     &EventMsg {
                         time_s: fig.sim_time_s,
-                        kind: if matches!(e, RunError::Collision { .. }) { "collision" } else { "error" },
+                        kind: if matches!(e, RunError::Collision { .. }) {
+                            "collision"
+                        } else {
+                            "error"
+                        },
                         text: e.to_string(),
                         data: serde_json::Value::Null,
                     },
@@ -140,10 +150,17 @@ impl CoSimulation<'_> {
 
         let mut actuator = Actuator::new(self.model, self.pedal);
         let mut safety = SafetyMonitor::default();
-        let mut lanes = LaneTrack { lane: start.lane, last_change_end_s: None };
+        let mut lanes = LaneTrack {
+            lane: start.lane,
+            last_change_end_s: None,
+        };
         let has_distance = self.model.has(Signal::Distance);
         let has_fuel_mass = self.model.has(Signal::FuelMass);
-        let fuel_mass_0 = if has_fuel_mass { self.model.output(Signal::FuelMass)? } else { 0.0 };
+        let fuel_mass_0 = if has_fuel_mass {
+            self.model.output(Signal::FuelMass)?
+        } else {
+            0.0
+        };
         let mut fuel_rate_prev = self.model.output(Signal::FuelRate)?;
         let mut s_integral = 0.0;
         let mut v_prev = self.model.output(Signal::VehicleSpeed)?;
@@ -153,12 +170,21 @@ impl CoSimulation<'_> {
         let mut next_scene_s = 0.0;
         let mut traffic_snapshot: Vec<(u64, Footprint)> = Vec::new();
 
-        rec.write(ch.events, 0.0, &EventMsg {
-            time_s: 0.0,
-            kind: "start",
-            text: format!("{} on {} ({} m)", self.planner.protocol_name(), self.world.map().name, route_m.round()),
-            data: serde_json::Value::Null,
-        })?;
+        rec.write(
+            ch.events,
+            0.0,
+            &EventMsg {
+                time_s: 0.0,
+                kind: "start",
+                text: format!(
+                    "{} on {} ({} m)",
+                    self.planner.protocol_name(),
+                    self.world.map().name,
+                    route_m.round()
+                ),
+                data: serde_json::Value::Null,
+            },
+        )?;
 
         let mut k: u64 = 0;
         loop {
@@ -172,29 +198,49 @@ impl CoSimulation<'_> {
             } else {
                 (v - v_prev) / h
             };
-            let driven_m = if has_distance { self.model.output(Signal::Distance)? } else { s_integral };
+            let driven_m = if has_distance {
+                self.model.output(Signal::Distance)?
+            } else {
+                s_integral
+            };
             let s = start.s_m + driven_m;
             fig.distance_m = driven_m;
             fig.end_speed_mps = v;
             if s >= route_m {
                 fig.travel_time_s = Some(t);
-                rec.write(ch.events, t, &EventMsg {
-                    time_s: t,
-                    kind: "arrived",
-                    text: format!("destination reached after {t:.1} s"),
-                    data: serde_json::Value::Null,
-                })?;
+                rec.write(
+                    ch.events,
+                    t,
+                    &EventMsg {
+                        time_s: t,
+                        kind: "arrived",
+                        text: format!("destination reached after {t:.1} s"),
+                        data: serde_json::Value::Null,
+                    },
+                )?;
                 break;
             }
             if t > limit_s {
-                return Err(RunError::Timeout { limit_s, s_m: s, route_m });
+                return Err(RunError::Timeout {
+                    limit_s,
+                    s_m: s,
+                    route_m,
+                });
             }
             let (lane, target_lane) = match self.planner.lane_change().state() {
                 LaneChangeState::Idle => (lanes.lane, None),
                 LaneChangeState::Changing { origin, target, .. }
-                | LaneChangeState::Aborting { origin, target, .. } => (origin as u8, Some(target as u8)),
+                | LaneChangeState::Aborting { origin, target, .. } => {
+                    (origin as u8, Some(target as u8))
+                }
             };
-            let ego = EgoKinematics { s_m: s, v_mps: v, a_mps2: a, lane, target_lane };
+            let ego = EgoKinematics {
+                s_m: s,
+                v_mps: v,
+                a_mps2: a,
+                lane,
+                target_lane,
+            };
 
             // 2. Planner tick: traffic to t, observation, decision.
             if k % u64::from(steps_per_tick) == 0 {
@@ -207,12 +253,16 @@ impl CoSimulation<'_> {
                 fig.planner_ticks += 1;
                 if d.fallback {
                     fig.fallback_ticks += 1;
-                    rec.write(ch.events, t, &EventMsg {
-                        time_s: t,
-                        kind: "fallback",
-                        text: "no feasible candidate: emergency braking".into(),
-                        data: serde_json::Value::Null,
-                    })?;
+                    rec.write(
+                        ch.events,
+                        t,
+                        &EventMsg {
+                            time_s: t,
+                            kind: "fallback",
+                            text: "no feasible candidate: emergency braking".into(),
+                            data: serde_json::Value::Null,
+                        },
+                    )?;
                 }
                 for ev in &d.events {
                     self.on_lane_change_event(ev, t, &mut lanes, fig, rec, &ch)?;
@@ -222,13 +272,16 @@ impl CoSimulation<'_> {
                     .world
                     .vehicles()
                     .map(|tv| {
-                        (u64::from(tv.id.0), Footprint {
-                            front_m: tv.s_m,
-                            length_m: tv.length_m,
-                            y_m: tv.lateral_m,
-                            width_m: tv.width_m,
-                            v_mps: tv.v_mps,
-                        })
+                        (
+                            u64::from(tv.id.0),
+                            Footprint {
+                                front_m: tv.s_m,
+                                length_m: tv.length_m,
+                                y_m: tv.lateral_m,
+                                width_m: tv.width_m,
+                                v_mps: tv.v_mps,
+                            },
+                        )
                     })
                     .collect();
                 if t + 1e-9 >= next_traffic_log_s {
@@ -264,12 +317,24 @@ impl CoSimulation<'_> {
             };
             let moved: Vec<(u64, Footprint)> = traffic_snapshot
                 .iter()
-                .map(|(id, f)| (*id, Footprint { front_m: f.front_m + f.v_mps * since_tick, ..*f }))
+                .map(|(id, f)| {
+                    (
+                        *id,
+                        Footprint {
+                            front_m: f.front_m + f.v_mps * since_tick,
+                            ..*f
+                        },
+                    )
+                })
                 .collect();
             if safety.check(t, &ego_box, moved.iter().map(|(id, f)| (*id, f))) {
                 let c = safety.collisions.last().cloned().expect("just recorded");
                 fig.collisions = safety.collisions.clone();
-                return Err(RunError::Collision { time_s: c.time_s, other: c.other_vehicle, s_m: c.ego_s_m });
+                return Err(RunError::Collision {
+                    time_s: c.time_s,
+                    other: c.other_vehicle,
+                    s_m: c.ego_s_m,
+                });
             }
             fig.min_gap_m = safety.min_gap_m.is_finite().then_some(safety.min_gap_m);
             fig.min_ttc_s = safety.min_ttc_s.is_finite().then_some(safety.min_ttc_s);
@@ -277,19 +342,23 @@ impl CoSimulation<'_> {
             // 5. FMU inputs and doStep.
             let road = self.world.road_at(s);
             actuator.apply(self.model, accel_cmd, road.grade_rad, h)?;
-            rec.write(ch.ego_state, t, &EgoStateMsg {
-                time_s: t,
-                s_m: s,
-                v_mps: v,
-                a_mps2: a,
-                accel_cmd_mps2: accel_cmd,
-                lane,
-                target_lane,
-                lateral_m,
-                yaw_rad: yaw,
-                grade_rad: road.grade_rad,
-                speed_limit_mps: road.speed_limit_mps,
-            })?;
+            rec.write(
+                ch.ego_state,
+                t,
+                &EgoStateMsg {
+                    time_s: t,
+                    s_m: s,
+                    v_mps: v,
+                    a_mps2: a,
+                    accel_cmd_mps2: accel_cmd,
+                    lane,
+                    target_lane,
+                    lateral_m,
+                    yaw_rad: yaw,
+                    grade_rad: road.grade_rad,
+                    speed_limit_mps: road.speed_limit_mps,
+                },
+            )?;
             self.model.do_step(t, h)?;
             k += 1;
             let t1 = k as f64 * h;
@@ -319,43 +388,78 @@ impl CoSimulation<'_> {
         ch: &RunChannels,
     ) -> Result<(), RunError> {
         let (kind, text) = match *ev {
-            LaneChangeEvent::Started { origin, target, mandatory } => {
+            LaneChangeEvent::Started {
+                origin,
+                target,
+                mandatory,
+            } => {
                 if let Some(end) = lanes.last_change_end_s {
                     let gap = t - end;
-                    fig.min_time_between_lane_changes_s =
-                        Some(fig.min_time_between_lane_changes_s.map_or(gap, |m| m.min(gap)));
+                    fig.min_time_between_lane_changes_s = Some(
+                        fig.min_time_between_lane_changes_s
+                            .map_or(gap, |m| m.min(gap)),
+                    );
                 }
-                let why = if mandatory { "mandatory" } else { "discretionary" };
-                ("lane_change_started", format!("{why} lane change {origin} → {target}"))
+                let why = if mandatory {
+                    "mandatory"
+                } else {
+                    "discretionary"
+                };
+                (
+                    "lane_change_started",
+                    format!("{why} lane change {origin} → {target}"),
+                )
             }
-            LaneChangeEvent::Completed { origin, target, mandatory } => {
+            LaneChangeEvent::Completed {
+                origin,
+                target,
+                mandatory,
+            } => {
                 lanes.lane = target as u8;
                 lanes.last_change_end_s = Some(t);
                 fig.lane_changes += 1;
                 if mandatory {
                     fig.mandatory_lane_changes += 1;
                 }
-                ("lane_change_completed", format!("lane change {origin} → {target} completed"))
+                (
+                    "lane_change_completed",
+                    format!("lane change {origin} → {target} completed"),
+                )
             }
-            LaneChangeEvent::Aborted { origin, target, progress, .. } => {
+            LaneChangeEvent::Aborted {
+                origin,
+                target,
+                progress,
+                ..
+            } => {
                 fig.aborted_lane_changes += 1;
                 (
                     "lane_change_aborted",
-                    format!("lane change {origin} → {target} aborted at {:.0} %", progress * 100.0),
+                    format!(
+                        "lane change {origin} → {target} aborted at {:.0} %",
+                        progress * 100.0
+                    ),
                 )
             }
             LaneChangeEvent::AbortCompleted { origin, .. } => {
                 lanes.lane = origin as u8;
                 lanes.last_change_end_s = Some(t);
-                ("lane_change_abort_completed", format!("back in lane {origin}"))
+                (
+                    "lane_change_abort_completed",
+                    format!("back in lane {origin}"),
+                )
             }
         };
-        rec.write(ch.events, t, &EventMsg {
-            time_s: t,
-            kind,
-            text,
-            data: serde_json::to_value(ev).unwrap_or(serde_json::Value::Null),
-        })?;
+        rec.write(
+            ch.events,
+            t,
+            &EventMsg {
+                time_s: t,
+                kind,
+                text,
+                data: serde_json::to_value(ev).unwrap_or(serde_json::Value::Null),
+            },
+        )?;
         Ok(())
     }
 
@@ -370,12 +474,7 @@ impl CoSimulation<'_> {
         Ok(())
     }
 
-    fn log_traffic(
-        &self,
-        rec: &mut Recorder,
-        ch: &RunChannels,
-        t: f64,
-    ) -> Result<(), RunError> {
+    fn log_traffic(&self, rec: &mut Recorder, ch: &RunChannels, t: f64) -> Result<(), RunError> {
         let kind_name = |k: VehicleKind| match k {
             VehicleKind::Car => "car",
             VehicleKind::Truck => "truck",
@@ -394,7 +493,14 @@ impl CoSimulation<'_> {
                 a_mps2: v.a_mps2,
             })
             .collect();
-        rec.write(ch.traffic, t, &TrafficMsg { time_s: t, vehicles })?;
+        rec.write(
+            ch.traffic,
+            t,
+            &TrafficMsg {
+                time_s: t,
+                vehicles,
+            },
+        )?;
         Ok(())
     }
 
@@ -416,17 +522,36 @@ impl CoSimulation<'_> {
             (Some(o), Some(tg)) => centre(o) + lat.fraction * (centre(tg) - centre(o)),
             _ => centre(usize::from(ego.lane)),
         };
-        let mut cubes = vec![vehicle_cube(ego.s_m, p.ego_length_m, ego_y, p.ego_width_m, 0.0, EGO_COLOR)];
+        let mut cubes = vec![vehicle_cube(
+            ego.s_m,
+            p.ego_length_m,
+            ego_y,
+            p.ego_width_m,
+            0.0,
+            EGO_COLOR,
+        )];
         let lanes_here = f64::from(self.world.road_at(ego.s_m).lanes);
         cubes.push(Cube {
             pose: Pose {
-                position: Vec3 { x: ego.s_m, y: 0.5 * lanes_here * w, z: -0.05 },
+                position: Vec3 {
+                    x: ego.s_m,
+                    y: 0.5 * lanes_here * w,
+                    z: -0.05,
+                },
                 orientation: Quat::yaw(0.0),
             },
-            size: Vec3 { x: 2.0 * p.scene_range_m, y: lanes_here * w, z: 0.1 },
+            size: Vec3 {
+                x: 2.0 * p.scene_range_m,
+                y: lanes_here * w,
+                z: 0.1,
+            },
             color: ROAD_COLOR,
         });
-        for v in self.world.vehicles().filter(|v| (v.s_m - ego.s_m).abs() <= p.scene_range_m) {
+        for v in self
+            .world
+            .vehicles()
+            .filter(|v| (v.s_m - ego.s_m).abs() <= p.scene_range_m)
+        {
             let color = if v.scripted {
                 SCRIPTED_COLOR
             } else if v.kind == VehicleKind::Truck {
@@ -434,7 +559,14 @@ impl CoSimulation<'_> {
             } else {
                 CAR_COLOR
             };
-            cubes.push(vehicle_cube(v.s_m, v.length_m, v.lateral_m, v.width_m, 0.0, color));
+            cubes.push(vehicle_cube(
+                v.s_m,
+                v.length_m,
+                v.lateral_m,
+                v.width_m,
+                0.0,
+                color,
+            ));
         }
         let scene = SceneUpdate {
             deletions: Vec::new(),

@@ -99,7 +99,11 @@ impl RunChannels {
     /// Adds every channel of a run to `rec`.
     pub fn add(rec: &mut Recorder) -> Result<Self, RecordError> {
         Ok(Self {
-            ego_state: rec.add_channel(TOPIC_EGO_STATE, "multicruise.EgoState", EGO_STATE_SCHEMA)?,
+            ego_state: rec.add_channel(
+                TOPIC_EGO_STATE,
+                "multicruise.EgoState",
+                EGO_STATE_SCHEMA,
+            )?,
             ego_plan: rec.add_channel(TOPIC_EGO_PLAN, "multicruise.Decision", EGO_PLAN_SCHEMA)?,
             ego_fmu: rec.add_channel(TOPIC_EGO_FMU, "multicruise.FmuOutputs", EGO_FMU_SCHEMA)?,
             traffic: rec.add_channel(TOPIC_TRAFFIC, "multicruise.Traffic", TRAFFIC_SCHEMA)?,
@@ -244,7 +248,14 @@ pub struct SceneUpdate {
 }
 
 /// A road-aligned box: front bumper at `front_m`, centre line at `lateral_m`.
-pub fn vehicle_cube(front_m: f64, length_m: f64, lateral_m: f64, width_m: f64, yaw_rad: f64, color: Color) -> Cube {
+pub fn vehicle_cube(
+    front_m: f64,
+    length_m: f64,
+    lateral_m: f64,
+    width_m: f64,
+    yaw_rad: f64,
+    color: Color,
+) -> Cube {
     Cube {
         pose: Pose {
             position: Vec3 {
@@ -263,8 +274,33 @@ pub fn vehicle_cube(front_m: f64, length_m: f64, lateral_m: f64, width_m: f64, y
     }
 }
 
-pub const EGO_COLOR: Color = Color { r: 0.1, g: 0.5, b: 1.0, a: 1.0 };
-pub const CAR_COLOR: Color = Color { r: 0.7, g: 0.7, b: 0.7, a: 1.0 };
-pub const TRUCK_COLOR: Color = Color { r: 0.9, g: 0.6, b: 0.2, a: 1.0 };
-pub const SCRIPTED_COLOR: Color = Color { r: 0.9, g: 0.2, b: 0.2, a: 1.0 };
-pub const ROAD_COLOR: Color = Color { r: 0.25, g: 0.25, b: 0.25, a: 1.0 };
+pub const EGO_COLOR: Color = Color {
+    r: 0.1,
+    g: 0.5,
+    b: 1.0,
+    a: 1.0,
+};
+pub const CAR_COLOR: Color = Color {
+    r: 0.7,
+    g: 0.7,
+    b: 0.7,
+    a: 1.0,
+};
+pub const TRUCK_COLOR: Color = Color {
+    r: 0.9,
+    g: 0.6,
+    b: 0.2,
+    a: 1.0,
+};
+pub const SCRIPTED_COLOR: Color = Color {
+    r: 0.9,
+    g: 0.2,
+    b: 0.2,
+    a: 1.0,
+};
+pub const ROAD_COLOR: Color = Color {
+    r: 0.25,
+    g: 0.25,
+    b: 0.25,
+    a: 1.0,
+};

@@ -75,7 +75,10 @@ pub fn observe(world: &World, ego: &EgoKinematics, p: &CoSimParams) -> Observati
     let road = world.road_at(ego.s_m);
     let lane_count = road.lanes.max(ego.lane + 1);
     let exists = |lane: u8| map.lane_exists(lane, ego.s_m);
-    let left = ego.lane.checked_add(1).filter(|&l| l < lane_count && exists(l));
+    let left = ego
+        .lane
+        .checked_add(1)
+        .filter(|&l| l < lane_count && exists(l));
     let right = ego.lane.checked_sub(1).filter(|&l| exists(l));
 
     let road_preview = world

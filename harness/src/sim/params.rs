@@ -88,7 +88,10 @@ mod tests {
     fn default_rates_are_100_hz_and_10_hz() {
         let p = CoSimParams::default();
         assert_eq!(p.steps_per_tick().unwrap(), 10);
-        let bad = CoSimParams { plan_step_s: 0.105, ..p };
+        let bad = CoSimParams {
+            plan_step_s: 0.105,
+            ..p
+        };
         assert!(bad.steps_per_tick().is_err());
     }
 }

@@ -111,7 +111,13 @@ mod tests {
     use super::*;
 
     fn car(front_m: f64, y_m: f64, v_mps: f64) -> Footprint {
-        Footprint { front_m, length_m: 4.8, y_m, width_m: 1.85, v_mps }
+        Footprint {
+            front_m,
+            length_m: 4.8,
+            y_m,
+            width_m: 1.85,
+            v_mps,
+        }
     }
 
     #[test]
