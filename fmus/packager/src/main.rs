@@ -1,7 +1,8 @@
 //! `fmu-packager`: writes a standard FMI 2.0 `.fmu` (zip) from a built `vdpt` shared library and a
 //! vehicle folder, byte-identical for identical inputs:
 //!   modelDescription.xml            generated from vdpt's variable table and the vehicle folder
-//!   binaries/linux64/vdpt.so        the cdylib
+//!   binaries/linux64/<id>.so        the cdylib, named after the vehicle's model identifier
+//!                                   (`vdpt` unless vehicle.toml sets `model_identifier`)
 //!   resources/…                     the vehicle folder, file by file
 //! Entries are sorted, timestamps fixed at 1980-01-01 00:00:00, permissions fixed (0644 files,
 //! 0755 the library, 0755 directories), deflate compression.
@@ -13,7 +14,6 @@ use anyhow::{Context, Result, bail};
 use clap::Parser;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use vdpt::MODEL_IDENTIFIER;
 use vdpt::model_description::{generate, resource_files};
 use vdpt::vehicle_data::VehicleData;
 use zip::write::SimpleFileOptions;
@@ -100,7 +100,11 @@ fn package(resources: &Path, binary: &Path, out: &Path, platform: &str) -> Resul
     let mut files: Vec<(String, Vec<u8>, u32)> = vec![
         ("modelDescription.xml".into(), xml.into_bytes(), 0o644),
         (
-            format!("binaries/{}/{MODEL_IDENTIFIER}.so", args.platform),
+            format!(
+                "binaries/{}/{}.so",
+                args.platform,
+                data.spec.model_identifier()
+            ),
             library,
             0o755,
         ),

@@ -3,7 +3,6 @@
 //! out) and of every resource file, so that identical sources give a byte-identical FMU and the
 //! binary can check, at instantiation, that its resources are the ones described.
 
-use crate::MODEL_IDENTIFIER;
 use crate::error::VehicleDataError;
 use crate::parameters::Parameters;
 use crate::variables::{Causality, UNITS, VARIABLES, Value, VarType, start_value};
@@ -38,11 +37,12 @@ fn escape(s: &str) -> String {
 /// The XML with the GUID placeholder, for the vehicle `data`.
 fn body(data: &VehicleData) -> String {
     let p = Parameters::defaults(data);
+    let id = data.spec.model_identifier();
     let mut x = String::new();
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{MODEL_IDENTIFIER}" guid="{GUID_PLACEHOLDER}" description="{}" author="MultiCruise project" version="{}" generationTool="vdpt {}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{GUID_PLACEHOLDER}" description="{}" author="MultiCruise project" version="{}" generationTool="vdpt {}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
         escape(&format!(
             "VD&PT vehicle '{}': {}",
             data.spec.name, data.spec.description
@@ -52,7 +52,7 @@ fn body(data: &VehicleData) -> String {
     );
     let _ = writeln!(
         x,
-        r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false" providesDirectionalDerivative="false"/>"#
+        r#"  <CoSimulation modelIdentifier="{id}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false" providesDirectionalDerivative="false"/>"#
     );
     x.push_str("  <UnitDefinitions>\n");
     for u in UNITS {

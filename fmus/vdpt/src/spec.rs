@@ -8,6 +8,12 @@ use serde::Deserialize;
 pub struct VehicleSpec {
     pub name: String,
     pub description: String,
+    /// FMI `modelIdentifier` and `modelName` of the FMU packaged from this folder (a C
+    /// identifier; also the name of the shared library in `binaries/`). Optional: defaults to
+    /// [`crate::MODEL_IDENTIFIER`] (`vdpt`, the bundled sedan), so that a second vehicle packaged
+    /// from the same binary can be told apart by tools that key on it.
+    #[serde(default)]
+    pub model_identifier: Option<String>,
     pub interface: InterfaceSpec,
     pub body: BodySpec,
     pub driveline: DrivelineSpec,
@@ -78,6 +84,15 @@ pub struct BrakeSpec {
     pub max_brake_force_n: f64,
 }
 
+impl VehicleSpec {
+    /// The FMU's model identifier: `model_identifier` or [`crate::MODEL_IDENTIFIER`].
+    pub fn model_identifier(&self) -> &str {
+        self.model_identifier
+            .as_deref()
+            .unwrap_or(crate::MODEL_IDENTIFIER)
+    }
+}
+
 /// Names of the table files, relative to the vehicle folder.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -89,10 +104,18 @@ pub struct TableFiles {
     pub torque_converter: String,
 }
 
+/// Engine label of the generated table headers when `engine_label` is not given.
+pub const DEFAULT_ENGINE_LABEL: &str = "2.5 L A25A-FKS-class engine";
+
 /// Parameters of the Willans-line construction of the fuel map (see `engine_map_construction`).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EngineMapConstruction {
+    /// Engine named in the generated tables' headers, e.g. "3.5 L 2GR-FKS-class engine".
+    /// Optional: defaults to [`DEFAULT_ENGINE_LABEL`], the bundled sedan's engine, whose committed
+    /// tables were generated before this key existed (so they regenerate byte-identically).
+    #[serde(default)]
+    pub engine_label: Option<String>,
     pub eta_indicated: f64,
     pub fmep_scale: f64,
     pub fmep_c0_kpa: f64,

@@ -121,8 +121,24 @@ pub fn read_spec(folder: &Path) -> Result<VehicleSpec, VehicleDataError> {
     })
 }
 
+/// A C identifier (`[A-Za-z_][A-Za-z0-9_]*`), as FMI requires of a `modelIdentifier`.
+fn is_c_identifier(s: &str) -> bool {
+    let mut chars = s.chars();
+    chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
 fn check_spec(spec: &VehicleSpec) -> Result<(), VehicleDataError> {
     let p = |k: &str| format!("{VEHICLE_FILE} {k}");
+    if !is_c_identifier(spec.model_identifier()) {
+        return Err(VehicleDataError::invalid(
+            p("model_identifier"),
+            format!("{:?}", spec.model_identifier()),
+            "a C identifier: a letter or '_', then letters, digits or '_'",
+        ));
+    }
     let b = &spec.body;
     positive(&p("body.mass_kg"), b.mass_kg)?;
     non_negative(&p("body.roadload_a_n"), b.roadload_a_n)?;
