@@ -324,6 +324,13 @@ impl<'a> CruiseContext<'a> {
                 break;
             }
             checked += 1;
+            // A memoised Γ that is infeasible or no better than the best is skipped whatever the
+            // gaps: the same outcome as checking the gaps first, without the check.
+            if let Some(c) = e.cost
+                && c.is_none_or(|c| best.as_ref().is_some_and(|b| c.total_g >= b.1.total_g))
+            {
+                continue;
+            }
             if !self.gaps_ok(&e.trajectory, &gaps) {
                 continue;
             }

@@ -196,6 +196,9 @@ pub struct FuelTable {
     accels: Axis,
     /// Row-major: `rates[i_speed * n_accels + j_accel]` [g/s].
     rates_gps: Vec<f64>,
+    /// Lowest of `rates_gps` [g/s], computed once at construction (the planner's lower bounds
+    /// ask for it per candidate).
+    min_rate_gps: f64,
 }
 
 impl FuelTable {
@@ -262,6 +265,7 @@ impl FuelTable {
         Ok(Self {
             speeds: Axis::new(speeds_mps),
             accels: Axis::new(accels_mps2),
+            min_rate_gps: rates_gps.iter().copied().fold(f64::INFINITY, f64::min),
             rates_gps,
         })
     }
@@ -441,7 +445,7 @@ impl FuelTable {
 
     /// Lowest fuel rate anywhere in the table [g/s] (bilinear interpolation never goes below).
     pub fn min_rate_gps(&self) -> f64 {
-        self.rates_gps.iter().copied().fold(f64::INFINITY, f64::min)
+        self.min_rate_gps
     }
 
     /// Row-major rates [g/s], `[i_speed * n_accels + j_accel]`.

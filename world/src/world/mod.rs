@@ -81,6 +81,14 @@ pub struct World {
     stats: WorldStats,
     /// Scratch: per-vehicle acceleration of the current step.
     acc: Vec<f64>,
+    /// Scratch: per-vehicle desired speed [m/s] of the current step, at its position before
+    /// integration (computed once per step; the accelerations and every lane-change decision
+    /// of the step read it).
+    v0: Vec<f64>,
+    /// Scratch: per lane, the front positions \[m\] of the vehicles in `lanes` (same order),
+    /// mirrored while lane changes are decided so that the neighbour searches read one
+    /// contiguous array instead of the vehicles.
+    lane_s: Vec<Vec<f64>>,
     /// Scratch: vehicles to remove this step.
     remove: Vec<bool>,
 }
@@ -119,6 +127,8 @@ impl World {
             ego: None,
             stats: WorldStats::default(),
             acc: Vec::new(),
+            v0: Vec::new(),
+            lane_s: Vec::new(),
             remove: Vec::new(),
         };
         w.build_boundaries();

@@ -77,6 +77,7 @@ impl World {
     /// Per-vehicle acceleration: for each lane it occupies, IDM (or scripted) behind its leader
     /// there, the lane end and signals; the minimum over its lanes.
     fn compute_accelerations(&mut self) {
+        self.compute_desired_speeds();
         let mut acc = std::mem::take(&mut self.acc);
         acc.clear();
         acc.resize(self.vehicles.len(), f64::INFINITY);
@@ -100,7 +101,7 @@ impl World {
                         }
                     }),
                 };
-                let v0 = self.desired_speed(v, v.s_m);
+                let v0 = self.v0[i as usize];
                 let a = self.accel_in_lane(v, v0, lane as u8, lead);
                 let slot = &mut acc[i as usize];
                 if a < *slot {
@@ -111,8 +112,19 @@ impl World {
         self.acc = acc;
     }
 
+    /// Every vehicle's desired speed at its current position, in id order. Positions and speeds
+    /// do not change until [`Self::integrate`], so one evaluation per vehicle serves the whole
+    /// step (a vehicle changing lanes is listed twice, and MOBIL asks again for followers).
+    fn compute_desired_speeds(&mut self) {
+        let mut v0 = std::mem::take(&mut self.v0);
+        v0.clear();
+        v0.extend(self.vehicles.iter().map(|v| self.desired_speed(v, v.s_m)));
+        self.v0 = v0;
+    }
+
     /// Leader (first at or ahead of `s`) and follower (last behind `s`) in `lane`, skipping
-    /// vehicle `skip`, the ego included if it occupies the lane.
+    /// vehicle `skip`, the ego included if it occupies the lane. Reads the position mirror
+    /// `lane_s`, so only while lane changes are decided.
     pub(crate) fn neighbours(
         &self,
         lane: u8,
@@ -120,7 +132,8 @@ impl World {
         skip: usize,
     ) -> (Option<Agent>, Option<Agent>) {
         let list = &self.lanes[lane as usize];
-        let p = list.partition_point(|&j| self.vehicles[j as usize].s_m < s);
+        debug_assert_eq!(self.lane_s[lane as usize].len(), list.len());
+        let p = self.lane_s[lane as usize].partition_point(|&x| x < s);
         let mut leader = list[p..]
             .iter()
             .map(|&j| j as usize)
@@ -172,7 +185,7 @@ impl World {
         match follower {
             Agent::Traffic(i) => {
                 let v = &self.vehicles[i];
-                self.follow_accel(v, self.desired_speed(v, v.s_m), lead)
+                self.follow_accel(v, self.v0[i], lead)
             }
             Agent::Ego => {
                 let Some(e) = self.ego else { return 0.0 };
@@ -204,6 +217,7 @@ impl World {
         if self.lanes.len() < 2 {
             return;
         }
+        self.mirror_lane_positions();
         for i in 0..self.vehicles.len() {
             let v = &self.vehicles[i];
             if v.scripted.is_some() || v.lane_change.is_some() || v.cooldown_s > 0.0 {
@@ -215,6 +229,17 @@ impl World {
         }
     }
 
+    /// Fills `lane_s` from `lanes` (positions do not change while lane changes are decided;
+    /// [`Self::begin_lane_change`] keeps both in step).
+    fn mirror_lane_positions(&mut self) {
+        let vs = &self.vehicles;
+        self.lane_s.resize_with(self.lanes.len(), Vec::new);
+        for (keys, list) in self.lane_s.iter_mut().zip(&self.lanes) {
+            keys.clear();
+            keys.extend(list.iter().map(|&j| vs[j as usize].s_m));
+        }
+    }
+
     /// The best lane change for vehicle `i` now, if any is safe and worthwhile (or mandatory).
     fn choose_lane_change(&self, i: usize) -> Option<u8> {
         let v = &self.vehicles[i];
@@ -223,7 +248,7 @@ impl World {
         let here = self.map.lane_interval_at(lane, v.s_m)?;
         let mandatory =
             here.end == LaneEnd::Drop && here.end_m - v.s_m < p.mandatory_lane_change_distance_m;
-        let v0 = self.desired_speed(v, v.s_m);
+        let v0 = self.v0[i];
         let own_now = self.acc[i];
         let (old_leader, old_follower) = self.neighbours(lane, v.s_m, i);
         let mut best: Option<(u8, f64)> = None;
@@ -308,10 +333,10 @@ impl World {
             elapsed_s: 0.0,
         });
         v.lane = target;
-        let list = &mut self.lanes[target as usize];
-        let vs = &self.vehicles;
-        let pos = list.partition_point(|&j| vs[j as usize].s_m <= s);
-        list.insert(pos, i as u32);
+        let keys = &mut self.lane_s[target as usize];
+        let pos = keys.partition_point(|&x| x <= s);
+        keys.insert(pos, s);
+        self.lanes[target as usize].insert(pos, i as u32);
         self.stats.lane_changes += 1;
     }
 
