@@ -28,6 +28,14 @@ pub enum Command {
     /// /ego/fmu, /traffic, /events, /scene as foxglove.SceneUpdate). A failed run still writes
     /// both, and the command then exits non-zero.
     Run(RunArgs),
+    /// Run the paper's experiments: the simple scenario and Maps A–F × moderate/heavy × both
+    /// protocols × seeds, in parallel, each run isolated in its own process.
+    Suite(crate::suite::SuiteArgs),
+    /// Write DIR/report.html: a self-contained validation report of a suite's results.
+    Report(crate::report::ReportArgs),
+    /// Compare a suite's results against a baseline results.json: exit 1 if any run's fuel got
+    /// worse than the tolerance or any safety figure regressed.
+    Regress(crate::regress::RegressArgs),
     /// Measure the planner's fuel table F(v, a) [g/s] on a mapped FMU.
     ///
     /// Holds each speed of the grid (0–45 m/s by 1 m/s) on a road grade asin(a/g) for each
@@ -180,10 +188,19 @@ pub enum CliError {
     Scenario(#[from] crate::scenario::ScenarioError),
     #[error(transparent)]
     Calibrate(#[from] crate::calibrate::CalibrateError),
+    #[error(transparent)]
+    Suite(#[from] crate::suite::SuiteError),
+    #[error(transparent)]
+    Report(#[from] crate::report::ReportError),
+    #[error(transparent)]
+    Regress(#[from] crate::regress::RegressError),
     #[error("run failed ({out}/summary.json has the figures up to the failure): {error}")]
     RunFailed { out: PathBuf, error: String },
     #[error("cannot write {path}: {source}")]
-    Write { path: PathBuf, source: std::io::Error },
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("fmu check: {failed} of {total} checks failed for {path}")]
     CheckFailed {
         failed: usize,
@@ -225,6 +242,9 @@ fn mapping(p: Option<&Path>) -> Result<Mapping, CliError> {
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Run(args) => run_scenario(args),
+        Command::Suite(args) => Ok(crate::suite::main(args)?),
+        Command::Report(args) => Ok(crate::report::main(args)?),
+        Command::Regress(args) => Ok(crate::regress::main(args)?),
         Command::Calibrate(args) => calibrate(args),
         Command::Cycle(args) => cycle(args),
         Command::Fmu(FmuCommand::Path) => {
@@ -312,13 +332,18 @@ fn run_scenario(args: RunArgs) -> Result<(), CliError> {
         summary.fuel_g,
         summary.l_per_100km,
         summary.distance_m,
-        summary.travel_time_s.map_or("—".into(), |t| format!("{t:.1}")),
+        summary
+            .travel_time_s
+            .map_or("—".into(), |t| format!("{t:.1}")),
         summary.lane_changes,
         summary.collisions,
     );
     match summary.error {
         None => Ok(()),
-        Some(error) => Err(CliError::RunFailed { out: args.out, error }),
+        Some(error) => Err(CliError::RunFailed {
+            out: args.out,
+            error,
+        }),
     }
 }
 
@@ -327,20 +352,34 @@ fn calibrate(args: CalibrateArgs) -> Result<(), CliError> {
     let mapping = mapping(args.fmu.fmu_map.as_deref())?;
     let archive = fmu::FmuArchive::open(&path)?;
     archive.require_cosimulation_binary()?;
-    let resolved = mapping.resolve(&archive.description, &path).map_err(FmuError::from)?;
+    let resolved = mapping
+        .resolve(&archive.description, &path)
+        .map_err(FmuError::from)?;
     let params = crate::calibrate::CalibrationParams::default();
-    let bar = progress_bar(0, "{spinner} calibrate [{bar:40}] {pos}/{len} speeds ({eta} left)", String::new());
-    let cal = crate::calibrate::calibrate(&archive, &resolved, args.fmu.backend, &params, &mut |done, total| {
-        if let Some(b) = &bar {
-            b.set_length(total as u64);
-            b.set_position(done as u64);
-        }
-    })?;
+    let bar = progress_bar(
+        0,
+        "{spinner} calibrate [{bar:40}] {pos}/{len} speeds ({eta} left)",
+        String::new(),
+    );
+    let cal = crate::calibrate::calibrate(
+        &archive,
+        &resolved,
+        args.fmu.backend,
+        &params,
+        &mut |done, total| {
+            if let Some(b) = &bar {
+                b.set_length(total as u64);
+                b.set_position(done as u64);
+            }
+        },
+    )?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    std::fs::write(&args.out, cal.to_csv(&params))
-        .map_err(|source| CliError::Write { path: args.out.clone(), source })?;
+    std::fs::write(&args.out, cal.to_csv(&params)).map_err(|source| CliError::Write {
+        path: args.out.clone(),
+        source,
+    })?;
     println!(
         "fuel table {} x {} written to {} ({} saturated points)",
         cal.table.speeds_mps().len(),

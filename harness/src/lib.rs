@@ -12,5 +12,8 @@ pub mod cycle;
 pub mod fmu;
 pub mod info;
 pub mod recorder;
+pub mod regress;
+pub mod report;
 pub mod scenario;
 pub mod sim;
+pub mod suite;

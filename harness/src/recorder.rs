@@ -179,14 +179,14 @@ mod tests {
         let path = dir.path().join("run.mcap");
         {
             let mut rec = Recorder::create(&path).unwrap();
-            let ch = rec
-                .add_channel("/x", "x", r#"{"type":"object"}"#)
-                .unwrap();
+            let ch = rec.add_channel("/x", "x", r#"{"type":"object"}"#).unwrap();
             rec.write(ch, 0.1, &serde_json::json!({"v": 1.0})).unwrap();
             // dropped without finish(), as on an error path
         }
         let bytes = std::fs::read(&path).unwrap();
-        let summary = mcap::Summary::read(&bytes).unwrap().expect("summary written");
+        let summary = mcap::Summary::read(&bytes)
+            .unwrap()
+            .expect("summary written");
         assert_eq!(summary.stats.unwrap().message_count, 1);
         // MCAP files end with the magic bytes.
         assert_eq!(&bytes[bytes.len() - 8..], b"\x89MCAP0\r\n");

@@ -22,7 +22,14 @@ fn summary(dir: &Path) -> Value {
     serde_json::from_str(&text).expect("summary.json is JSON")
 }
 
-fn scenario(map: &str, traffic: &str, protocol: &str, seed: u64, out: &Path, extra: &[&str]) -> (Output, Value) {
+fn scenario(
+    map: &str,
+    traffic: &str,
+    protocol: &str,
+    seed: u64,
+    out: &Path,
+    extra: &[&str],
+) -> (Output, Value) {
     let seed = seed.to_string();
     let mut args = vec![
         "run",
@@ -49,17 +56,32 @@ fn scenario(map: &str, traffic: &str, protocol: &str, seed: u64, out: &Path, ext
 fn read_mcap(path: &Path) -> Value {
     let root = workspace_root();
     let python = root.join(".venv/bin/python");
-    assert!(python.is_file(), "no project venv at {}: run scripts/setup", python.display());
+    assert!(
+        python.is_file(),
+        "no project venv at {}: run scripts/setup",
+        python.display()
+    );
     let o = Command::new(python)
         .arg(root.join("tests/scripts/read_mcap.py"))
         .arg(path)
         .output()
         .expect("run the python mcap reader");
-    assert!(o.status.success(), "python mcap reader failed: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "python mcap reader failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     serde_json::from_slice(&o.stdout).expect("reader prints JSON")
 }
 
-const TOPICS: [&str; 6] = ["/ego/state", "/ego/plan", "/ego/fmu", "/traffic", "/events", "/scene"];
+const TOPICS: [&str; 6] = [
+    "/ego/state",
+    "/ego/plan",
+    "/ego/fmu",
+    "/traffic",
+    "/events",
+    "/scene",
+];
 
 fn assert_mcap_matches_summary(dir: &Path, s: &Value) {
     let r = read_mcap(&dir.join("run.mcap"));
@@ -68,8 +90,14 @@ fn assert_mcap_matches_summary(dir: &Path, s: &Value) {
     let mut total = 0;
     for topic in TOPICS {
         let t = &r["topics"][topic];
-        assert!(t.is_object(), "channel {topic} missing from the MCAP file: {r}");
-        assert_eq!(t["count"], counts[topic], "{topic}: reader count vs summary");
+        assert!(
+            t.is_object(),
+            "channel {topic} missing from the MCAP file: {r}"
+        );
+        assert_eq!(
+            t["count"], counts[topic],
+            "{topic}: reader count vs summary"
+        );
         assert_eq!(t["all_json"], true, "{topic}: a message is not JSON");
         assert_eq!(t["message_encoding"], "json");
         assert_eq!(t["schema_encoding"], "jsonschema");
@@ -86,10 +114,32 @@ fn tmp() -> tempfile::TempDir {
 #[test]
 fn simple_scenario_multicruise_overtakes_with_two_lane_changes_and_arrives_earlier() {
     let d = tmp();
-    let (mc_out, mc) = scenario("maps/simple.toml", "moderate", "multicruise", 1, &d.path().join("mc"), &[]);
-    let (lf_out, lf) = scenario("maps/simple.toml", "moderate", "lane-following", 1, &d.path().join("lf"), &[]);
-    assert!(mc_out.status.success(), "{}", String::from_utf8_lossy(&mc_out.stderr));
-    assert!(lf_out.status.success(), "{}", String::from_utf8_lossy(&lf_out.stderr));
+    let (mc_out, mc) = scenario(
+        "maps/simple.toml",
+        "moderate",
+        "multicruise",
+        1,
+        &d.path().join("mc"),
+        &[],
+    );
+    let (lf_out, lf) = scenario(
+        "maps/simple.toml",
+        "moderate",
+        "lane-following",
+        1,
+        &d.path().join("lf"),
+        &[],
+    );
+    assert!(
+        mc_out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&mc_out.stderr)
+    );
+    assert!(
+        lf_out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&lf_out.stderr)
+    );
     for s in [&mc, &lf] {
         assert_eq!(s["status"], "ok");
         assert_eq!(s["collisions"], 0);
@@ -97,9 +147,18 @@ fn simple_scenario_multicruise_overtakes_with_two_lane_changes_and_arrives_earli
     }
     assert_eq!(mc["lane_changes"], 2, "out and back: {mc}");
     assert_eq!(mc["aborted_lane_changes"], 0);
-    assert_eq!(lf["lane_changes"], 0, "the baseline stays behind the slow lead");
-    let (t_mc, t_lf) = (mc["travel_time_s"].as_f64().unwrap(), lf["travel_time_s"].as_f64().unwrap());
-    assert!(t_mc < t_lf - 10.0, "MultiCruise {t_mc} s vs baseline {t_lf} s");
+    assert_eq!(
+        lf["lane_changes"], 0,
+        "the baseline stays behind the slow lead"
+    );
+    let (t_mc, t_lf) = (
+        mc["travel_time_s"].as_f64().unwrap(),
+        lf["travel_time_s"].as_f64().unwrap(),
+    );
+    assert!(
+        t_mc < t_lf - 10.0,
+        "MultiCruise {t_mc} s vs baseline {t_lf} s"
+    );
     // MultiCruise keeps close to the 112 km/h limit; the baseline only speeds up again once the
     // lead has left the road at its end.
     assert!(mc["end_speed_mps"].as_f64().unwrap() > 29.0);
@@ -110,11 +169,24 @@ fn simple_scenario_multicruise_overtakes_with_two_lane_changes_and_arrives_earli
 #[test]
 fn fuel_mass_equals_the_integral_of_fuel_rate_and_summary_is_consistent() {
     let d = tmp();
-    let (o, s) = scenario("tests/fixtures/maps/short_mixed.toml", "heavy", "multicruise", 2, d.path(), &[]);
+    let (o, s) = scenario(
+        "tests/fixtures/maps/short_mixed.toml",
+        "heavy",
+        "multicruise",
+        2,
+        d.path(),
+        &[],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (fuel, integral) = (s["fuel_g"].as_f64().unwrap(), s["fuel_rate_integral_g"].as_f64().unwrap());
+    let (fuel, integral) = (
+        s["fuel_g"].as_f64().unwrap(),
+        s["fuel_rate_integral_g"].as_f64().unwrap(),
+    );
     assert!(fuel > 50.0);
-    assert!((fuel - integral).abs() / fuel < 1e-3, "fuel_mass {fuel} g vs ∫fuel_rate {integral} g");
+    assert!(
+        (fuel - integral).abs() / fuel < 1e-3,
+        "fuel_mass {fuel} g vs ∫fuel_rate {integral} g"
+    );
     let fuel_l = s["fuel_l"].as_f64().unwrap();
     assert!((fuel_l - fuel / 745.0).abs() < 1e-9);
     let km = s["distance_m"].as_f64().unwrap() / 1000.0;
@@ -180,17 +252,31 @@ fail_time = 5.0
         "multicruise",
         1,
         &out,
-        &["--fmu", fmu.to_str().unwrap(), "--fmu-map", map_file.to_str().unwrap()],
+        &[
+            "--fmu",
+            fmu.to_str().unwrap(),
+            "--fmu-map",
+            map_file.to_str().unwrap(),
+        ],
     );
     assert!(!o.status.success(), "a failing FMU must fail the run");
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("fmi2DoStep") || err.contains("doStep"), "{err}");
+    assert!(
+        err.contains("fmi2DoStep") || err.contains("doStep"),
+        "{err}"
+    );
     assert_eq!(s["status"], "failed");
     let e = s["error"].as_str().unwrap();
-    assert!(e.contains("5.0") || e.contains("t = 5"), "error names the time: {e}");
+    assert!(
+        e.contains("5.0") || e.contains("t = 5"),
+        "error names the time: {e}"
+    );
     let t = s["sim_time_s"].as_f64().unwrap();
     assert!((4.9..=5.1).contains(&t), "stopped at {t} s");
     assert_mcap_matches_summary(&out, &s);
     let r = read_mcap(&out.join("run.mcap"));
-    assert!(r["topics"]["/events"]["count"].as_u64().unwrap() >= 2, "start and error events");
+    assert!(
+        r["topics"]["/events"]["count"].as_u64().unwrap() >= 2,
+        "start and error events"
+    );
 }

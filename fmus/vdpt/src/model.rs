@@ -258,23 +258,29 @@ impl VehicleModel {
             let n_e = nt;
             let losses = eng.accessory_torque_n_m(n_e) + dl.pump_drag_torque_n_m;
             let crank_req = turbine_req + losses;
-            // Overrun: once the driver asks for no positive engine torque the throttle closes and
-            // fuel is cut (the engine then motors, the brakes add what is missing); fuelling
-            // resumes when a positive torque above the exit threshold is asked for (hysteresis).
-            let threshold = if s.fuel_cut {
-                eng.fuel_cut_exit_torque_n_m
-            } else {
-                eng.fuel_cut_enter_torque_n_m
-            };
+            // Overrun: once the demand asks for no more crank torque than the motoring engine
+            // gives, fuel is cut (the engine then motors, the brakes add what is missing);
+            // fuelling resumes when the request rises above the exit threshold (hysteresis).
+            // Thresholds are relative to the motoring torque, so that a gentle deceleration
+            // demand (less than engine braking) is met with a lightly fuelled engine instead
+            // of being overshot — an acceleration-tracking controller, not a driver lifting off
+            // (a released accelerator pedal asks for −∞ and always cuts).
+            let motoring = eng.motoring_torque_n_m(n_e);
+            let threshold = motoring
+                + if s.fuel_cut {
+                    eng.fuel_cut_exit_torque_n_m
+                } else {
+                    eng.fuel_cut_enter_torque_n_m
+                };
             let overrun = fuel_cut_allowed && crank_req <= threshold;
             // Entry delay (drivability): fuel is cut only after the overrun has lasted
             // fuel_cut_delay_s; meanwhile the engine runs closed-throttle with fuel.
             let cut = overrun && (s.fuel_cut || s.overrun_s >= eng.fuel_cut_delay_s);
             pending_overrun = overrun && !cut;
             let crank = if cut {
-                eng.motoring_torque_n_m(n_e)
+                motoring
             } else {
-                crank_req.clamp(0.0, eng.full_load_torque_n_m(n_e))
+                crank_req.clamp(motoring.min(0.0), eng.full_load_torque_n_m(n_e))
             };
             (n_e, crank, crank - losses, cut, crank_req)
         } else {

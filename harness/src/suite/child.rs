@@ -1,0 +1,278 @@
+//! One run in its own child process: `<current exe> run … --out DIR/runs/<id>`, so that a
+//! crashing FMU, a panic or an abort fails that run only. The child's stdout and stderr go to
+//! `runs/<id>/run.log`; the run's record is built from its summary.json and exit status.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitStatus, Stdio};
+use std::time::Instant;
+
+use super::inputs::RunInputs;
+use super::plan::PlannedRun;
+use super::results::{RunMetrics, RunRecord, StoredInputs};
+
+/// Stderr lines kept in a failed run's record.
+pub const STDERR_TAIL_LINES: usize = 10;
+
+/// How to call the child: the executable and the options every run shares.
+#[derive(Debug, Clone)]
+pub struct ChildCommand {
+    pub exe: PathBuf,
+    pub traffic_presets: PathBuf,
+    pub fmu: PathBuf,
+    pub fmu_map: Option<PathBuf>,
+    pub backend: String,
+    pub fuel_table: Option<PathBuf>,
+    pub planner_params: Option<PathBuf>,
+}
+
+impl ChildCommand {
+    /// Arguments of `multicruise run` for `run` into `out`.
+    pub fn args(&self, run: &PlannedRun, out: &Path) -> Vec<std::ffi::OsString> {
+        let mut a: Vec<std::ffi::OsString> = Vec::new();
+        let mut push = |k: &str, v: &std::ffi::OsStr| {
+            a.push(k.into());
+            a.push(v.to_owned());
+        };
+        push("--map", run.map.path.as_os_str());
+        push("--traffic", run.key.traffic.as_ref());
+        push("--traffic-presets", self.traffic_presets.as_os_str());
+        push("--protocol", run.key.protocol.as_ref());
+        push("--seed", run.key.seed.to_string().as_ref());
+        push("--fmu", self.fmu.as_os_str());
+        if let Some(m) = &self.fmu_map {
+            push("--fmu-map", m.as_os_str());
+        }
+        push("--backend", self.backend.as_ref());
+        if let Some(f) = &self.fuel_table {
+            push("--fuel-table", f.as_os_str());
+        }
+        if let Some(p) = &self.planner_params {
+            push("--planner-params", p.as_os_str());
+        }
+        push("--out", out.as_os_str());
+        let mut all: Vec<std::ffi::OsString> = vec!["run".into()];
+        all.extend(a);
+        all
+    }
+}
+
+/// A finished run: its record and the child's wall time [s].
+#[derive(Debug, Clone)]
+pub struct Finished {
+    pub record: RunRecord,
+    pub wall_time_s: f64,
+    pub summary_wall_time_s: Option<f64>,
+    pub skipped: bool,
+}
+
+/// Reads summary.json of a run folder: its metrics, status, error and wall time.
+pub fn read_summary(dir: &Path) -> Option<(RunMetrics, String, Option<String>, Option<f64>)> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let f = |k: &str| v.get(k).and_then(serde_json::Value::as_f64);
+    let u = |k: &str| v.get(k).and_then(serde_json::Value::as_u64);
+    let m = RunMetrics {
+        fuel_g: f("fuel_g")?,
+        fuel_g_ke_corrected: f("fuel_g_ke_corrected")?,
+        fuel_l: f("fuel_l")?,
+        l_per_100km: f("l_per_100km")?,
+        distance_m: f("distance_m")?,
+        travel_time_s: f("travel_time_s"),
+        start_speed_mps: f("start_speed_mps")?,
+        end_speed_mps: f("end_speed_mps")?,
+        lane_changes: u32::try_from(u("lane_changes")?).ok()?,
+        mandatory_lane_changes: u32::try_from(u("mandatory_lane_changes")?).ok()?,
+        aborted_lane_changes: u32::try_from(u("aborted_lane_changes")?).ok()?,
+        collisions: u("collisions")?,
+        min_gap_m: f("min_gap_m"),
+        min_ttc_s: f("min_ttc_s"),
+        fallback_ticks: u("fallback_ticks")?,
+        planner_ticks: u("planner_ticks")?,
+        sim_time_s: f("sim_time_s")?,
+    };
+    let status = v.get("status")?.as_str()?.to_owned();
+    let error = v.get("error").and_then(|e| e.as_str()).map(str::to_owned);
+    Some((m, status, error, f("wall_time_s")))
+}
+
+fn base_record(run: &PlannedRun, fingerprint: &str) -> RunRecord {
+    let id = run.key.id();
+    RunRecord {
+        key: run.key.clone(),
+        dir: PathBuf::from("runs").join(&id),
+        id,
+        map_name: run.map.name.clone(),
+        background_traffic: run.map.background_traffic,
+        status: "failed".into(),
+        error: None,
+        exit_status: None,
+        stderr_tail: Vec::new(),
+        fingerprint: fingerprint.to_owned(),
+        metrics: None,
+    }
+}
+
+/// The earlier result of `run` in `suite_dir`, if it finished ok with the same inputs.
+pub fn reuse(suite_dir: &Path, run: &PlannedRun, inputs: &RunInputs) -> Option<Finished> {
+    let dir = suite_dir.join("runs").join(run.key.id());
+    let stored: StoredInputs =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("suite_inputs.json")).ok()?).ok()?;
+    let fingerprint = inputs.fingerprint();
+    if stored.inputs != *inputs || stored.fingerprint != fingerprint {
+        return None;
+    }
+    let (metrics, status, _, wall) = read_summary(&dir)?;
+    if status != "ok" {
+        return None;
+    }
+    let mut record = base_record(run, &fingerprint);
+    record.status = status;
+    record.metrics = Some(metrics);
+    Some(Finished {
+        record,
+        wall_time_s: 0.0,
+        summary_wall_time_s: wall,
+        skipped: true,
+    })
+}
+
+fn describe(status: ExitStatus) -> String {
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        if let Some(sig) = status.signal() {
+            let name = match sig {
+                libc_signal::SIGABRT => " (SIGABRT)",
+                libc_signal::SIGSEGV => " (SIGSEGV)",
+                libc_signal::SIGBUS => " (SIGBUS)",
+                libc_signal::SIGFPE => " (SIGFPE)",
+                libc_signal::SIGILL => " (SIGILL)",
+                libc_signal::SIGKILL => " (SIGKILL)",
+                libc_signal::SIGTERM => " (SIGTERM)",
+                libc_signal::SIGINT => " (SIGINT)",
+                _ => "",
+            };
+            return format!("signal {sig}{name}");
+        }
+    }
+    match status.code() {
+        Some(c) => format!("exit code {c}"),
+        None => "terminated".into(),
+    }
+}
+
+/// POSIX signal numbers (Linux values) for naming how a child died.
+mod libc_signal {
+    pub const SIGINT: i32 = 2;
+    pub const SIGILL: i32 = 4;
+    pub const SIGABRT: i32 = 6;
+    pub const SIGBUS: i32 = 7;
+    pub const SIGFPE: i32 = 8;
+    pub const SIGKILL: i32 = 9;
+    pub const SIGSEGV: i32 = 11;
+    pub const SIGTERM: i32 = 15;
+}
+
+/// Runs `run` in a child process and records the outcome. Never fails: a run that cannot even
+/// start is a failed run whose error says why.
+pub fn execute(
+    cmd: &ChildCommand,
+    suite_dir: &Path,
+    run: &PlannedRun,
+    inputs: &RunInputs,
+) -> Finished {
+    let rel_dir = PathBuf::from("runs").join(run.key.id());
+    let dir = suite_dir.join(&rel_dir);
+    let fingerprint = inputs.fingerprint();
+    let mut record = base_record(run, &fingerprint);
+    let started = Instant::now();
+    // A stale summary or inputs file must not be mistaken for this run's.
+    for f in ["summary.json", "suite_inputs.json"] {
+        let _ = std::fs::remove_file(dir.join(f));
+    }
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        record.error = Some(format!("cannot create {}: {e}", dir.display()));
+        return Finished {
+            record,
+            wall_time_s: 0.0,
+            summary_wall_time_s: None,
+            skipped: false,
+        };
+    }
+    let output = Command::new(&cmd.exe)
+        .args(cmd.args(run, &dir))
+        .stdin(Stdio::null())
+        .output();
+    let wall_time_s = started.elapsed().as_secs_f64();
+    let output = match output {
+        Ok(o) => o,
+        Err(e) => {
+            record.error = Some(format!("cannot start {} run: {e}", cmd.exe.display()));
+            return Finished {
+                record,
+                wall_time_s,
+                summary_wall_time_s: None,
+                skipped: false,
+            };
+        }
+    };
+    let mut log = output.stdout.clone();
+    log.extend_from_slice(&output.stderr);
+    let _ = std::fs::write(dir.join("run.log"), &log);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let summary = read_summary(&dir);
+    let summary_wall_time_s = summary.as_ref().and_then(|s| s.3);
+    let summary_ok = summary.as_ref().is_some_and(|s| s.1 == "ok");
+    if output.status.success() && summary_ok {
+        record.status = "ok".into();
+        record.metrics = summary.map(|s| s.0);
+        let stored = StoredInputs {
+            fingerprint,
+            inputs: inputs.clone(),
+        };
+        let text = serde_json::to_string_pretty(&stored).unwrap_or_default();
+        if let Err(e) =
+            super::results::write_atomic(&dir.join("suite_inputs.json"), text.as_bytes())
+        {
+            // The run is fine; only its reuse by a later suite is lost.
+            eprintln!("multicruise suite: warning: {e}");
+        }
+    } else {
+        let tail: Vec<String> = stderr
+            .lines()
+            .filter(|l| !l.trim().is_empty())
+            .map(str::to_owned)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .take(STDERR_TAIL_LINES)
+            .rev()
+            .collect();
+        let exit = if output.status.success() {
+            "exit code 0".to_owned()
+        } else {
+            describe(output.status)
+        };
+        let error = match &summary {
+            Some((_, _, Some(e), _)) => e.clone(),
+            Some((_, status, None, _)) if status != "ok" => {
+                format!("summary status `{status}` without an error")
+            }
+            Some(_) => format!("the child exited with {exit} although its summary says ok"),
+            None => format!(
+                "{exit}, no summary.json; last stderr line: {}",
+                tail.last().map_or("(none)", String::as_str)
+            ),
+        };
+        record.error = Some(error);
+        record.exit_status = Some(exit);
+        record.stderr_tail = tail;
+        record.metrics = summary.map(|s| s.0);
+    }
+    Finished {
+        record,
+        wall_time_s,
+        summary_wall_time_s,
+        skipped: false,
+    }
+}

@@ -1,0 +1,55 @@
+//! Errors that stop a suite (a failing run does not: it is recorded and the suite carries on).
+
+use std::path::PathBuf;
+
+/// Errors of `multicruise suite` and of reading its files.
+#[derive(Debug, thiserror::Error)]
+pub enum SuiteError {
+    #[error("cannot read {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error("cannot write {path}: {source}")]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("--maps {path}: no map files (*.toml other than the traffic presets) in this folder")]
+    NoMaps { path: PathBuf },
+    #[error("--maps {path}: neither a map file nor a folder")]
+    NotAMap { path: PathBuf },
+    #[error(
+        "--maps: map file stem `{stem}` appears twice ({first} and {second}); run folders are named by it"
+    )]
+    DuplicateMap {
+        stem: String,
+        first: PathBuf,
+        second: PathBuf,
+    },
+    #[error("no run matches the filters (--only {only:?}, --traffic, --protocols)")]
+    NothingToRun { only: Vec<String> },
+    #[error("--seeds must be at least 1")]
+    NoSeeds,
+    #[error("--jobs must be at least 1")]
+    NoJobs,
+    #[error("map {path}: {message}")]
+    Map { path: PathBuf, message: String },
+    #[error("FMU {path}: {message}")]
+    Fmu { path: PathBuf, message: String },
+    #[error("cannot start `{exe} run`: {source}")]
+    Spawn {
+        exe: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot find the multicruise executable to run child processes: {0}")]
+    CurrentExe(std::io::Error),
+    #[error("{failed} of {total} runs failed (see {results} and runs/<id>/run.log)")]
+    RunsFailed {
+        failed: usize,
+        total: usize,
+        results: PathBuf,
+    },
+}

@@ -1,0 +1,97 @@
+//! What a run depends on, and its fingerprint: a finished run is reused by a rerun of the
+//! suite only if its stored inputs equal the current ones.
+//!
+//! Files enter by content digest (64-bit FNV-1a, hex; a change detector, not a cryptographic
+//! hash) and path; the FMU also by its GUID. The harness enters by its package version only, so
+//! a rebuilt binary of the same version reuses earlier runs — delete the run folders (or use
+//! another `--out`) after changing the harness's code.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::error::SuiteError;
+
+/// 64-bit FNV-1a of `bytes`, as 16 hex digits.
+pub fn fnv1a_hex(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// A file the runs read: path as given and content digest.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FileDigest {
+    pub path: PathBuf,
+    pub digest: String,
+}
+
+impl FileDigest {
+    pub fn of(path: &Path) -> Result<Self, SuiteError> {
+        let bytes = std::fs::read(path).map_err(|source| SuiteError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        Ok(Self {
+            path: path.to_owned(),
+            digest: fnv1a_hex(&bytes),
+        })
+    }
+}
+
+/// The FMU every run uses.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FmuInputs {
+    pub file: FileDigest,
+    pub guid: String,
+    pub model_name: String,
+    /// Variable mapping; `null` = the bundled FMU's mapping.
+    pub mapping: Option<FileDigest>,
+    /// `native` or `fmpy`.
+    pub backend: String,
+}
+
+/// Inputs common to all runs of a suite (results.json `inputs`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SuiteInputs {
+    pub harness_version: String,
+    /// Map files, in the order found.
+    pub maps: Vec<FileDigest>,
+    pub traffic_presets: FileDigest,
+    pub fmu: FmuInputs,
+    /// `null` = the bundled fuel table.
+    pub fuel_table: Option<FileDigest>,
+    /// `null` = the planner's defaults.
+    pub planner_params: Option<FileDigest>,
+    /// Seeds 1..=N.
+    pub seeds: u64,
+    pub traffic_levels: Vec<String>,
+    pub protocols: Vec<String>,
+    /// `--only` patterns, if any.
+    pub only: Vec<String>,
+}
+
+/// Everything one run depends on (stored as runs/<id>/suite_inputs.json).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RunInputs {
+    pub harness_version: String,
+    pub map: FileDigest,
+    pub traffic_presets: FileDigest,
+    pub traffic: String,
+    pub protocol: String,
+    pub seed: u64,
+    pub fmu: FmuInputs,
+    pub fuel_table: Option<FileDigest>,
+    pub planner_params: Option<FileDigest>,
+}
+
+impl RunInputs {
+    /// Digest of the inputs' canonical JSON form.
+    pub fn fingerprint(&self) -> String {
+        // Struct fields serialise in declaration order: the form is canonical.
+        fnv1a_hex(serde_json::to_string(self).unwrap_or_default().as_bytes())
+    }
+}
