@@ -3,29 +3,14 @@
 //! the JUnit file parses (Python's xml.etree) and counts the failures; the rules on a
 //! hand-made set.
 
+mod common;
+use common::{multicruise, text};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 use multicruise::regress::{RegressParams, Verdict, compare, junit_xml};
 use multicruise::suite::results::{Results, RunRecord};
-use multicruise_tests::{bundled_fmu, workspace_root};
-
-fn multicruise(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_multicruise"))
-        .args(args)
-        .current_dir(workspace_root())
-        .env("MULTICRUISE_FMU", bundled_fmu())
-        .output()
-        .expect("run multicruise")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use multicruise_tests::workspace_root;
 
 /// The simple scenario, both protocols, seed 1, into `out`.
 fn simple_suite(out: &Path, extra: &[&str]) {

@@ -2,22 +2,14 @@
 //! scenario and the short_mixed fixture, both protocols), rendered to report.html and read back
 //! through headless Chromium's DOM.
 
+mod common;
+use common::multicruise;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-use multicruise_tests::{bundled_fmu, workspace_root};
 use serde_json::Value;
-
-fn multicruise(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_multicruise"))
-        .args(args)
-        .current_dir(workspace_root())
-        .env("MULTICRUISE_FMU", bundled_fmu())
-        .output()
-        .expect("run multicruise")
-}
 
 /// Runs one scenario into `suite/runs/<map>_<traffic>_<protocol>_s<seed>/` as the suite lays
 /// them out; returns its summary.

@@ -2,20 +2,13 @@
 //! the planner and traffic; the MCAP file read back by an independent reader (the Python `mcap`
 //! package in the project's venv).
 
+mod common;
+use common::multicruise;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use multicruise_tests::{bundled_fmu, fixture, workspace_root};
+use multicruise_tests::{fixture, workspace_root};
 use serde_json::Value;
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_multicruise"))
-        .args(args)
-        .current_dir(workspace_root())
-        .env("MULTICRUISE_FMU", bundled_fmu())
-        .output()
-        .expect("run multicruise")
-}
 
 fn summary(dir: &Path) -> Value {
     let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json written");
@@ -47,7 +40,7 @@ fn scenario(
         out.to_str().unwrap(),
     ];
     args.extend_from_slice(extra);
-    let o = run(&args);
+    let o = multicruise(&args);
     let s = summary(out);
     (o, s)
 }
@@ -226,24 +219,7 @@ fn the_same_inputs_give_byte_identical_summary_and_mcap() {
 #[test]
 fn an_fmu_failing_midway_still_leaves_a_summary_and_a_finished_mcap() {
     let d = tmp();
-    let map_file = d.path().join("failing.map.toml");
-    std::fs::write(
-        &map_file,
-        r#"interface = "acceleration"
-[signals]
-accel_demand = { variable = "accel_demand", unit = "m/s2" }
-road_grade = { variable = "road_grade", unit = "rad" }
-vehicle_speed = { variable = "vehicle_speed", unit = "m/s" }
-vehicle_accel = { variable = "vehicle_accel", unit = "m/s2" }
-distance = { variable = "distance", unit = "m" }
-fuel_rate = { variable = "fuel_rate", unit = "g/s" }
-fuel_mass = { variable = "fuel_mass", unit = "g" }
-initial_speed = { variable = "initial_speed", unit = "m/s" }
-[parameters]
-fail_time = 5.0
-"#,
-    )
-    .unwrap();
+    let map_file = common::pointmass_failing_at_5s_mapping(d.path());
     let fmu: PathBuf = fixture("pointmass");
     let out = d.path().join("run");
     let (o, s) = scenario(

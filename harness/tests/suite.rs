@@ -2,22 +2,14 @@
 //! run, reuse of finished runs, a failing run isolated from the others; results.json round
 //! trip and the aggregates on a hand-made set.
 
+mod common;
+use common::{multicruise, text};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use multicruise::suite::aggregate::aggregate;
 use multicruise::suite::results::{Results, RunKey, RunMetrics, RunRecord};
-use multicruise_tests::{bundled_fmu, fixture, workspace_root};
+use multicruise_tests::{fixture, workspace_root};
 use serde_json::Value;
-
-fn multicruise(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_multicruise"))
-        .args(args)
-        .current_dir(workspace_root())
-        .env("MULTICRUISE_FMU", bundled_fmu())
-        .output()
-        .expect("run multicruise")
-}
 
 fn tmp() -> tempfile::TempDir {
     tempfile::tempdir().expect("temp dir")
@@ -40,14 +32,6 @@ fn json(path: &Path) -> Value {
         &std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())),
     )
     .expect("valid JSON")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 #[test]
@@ -177,24 +161,7 @@ fn a_suite_runs_every_combination_writes_its_files_and_a_rerun_skips_finished_ru
 #[test]
 fn a_failing_run_is_recorded_and_the_others_still_finish() {
     let d = tmp();
-    let mapping = d.path().join("failing.map.toml");
-    std::fs::write(
-        &mapping,
-        r#"interface = "acceleration"
-[signals]
-accel_demand = { variable = "accel_demand", unit = "m/s2" }
-road_grade = { variable = "road_grade", unit = "rad" }
-vehicle_speed = { variable = "vehicle_speed", unit = "m/s" }
-vehicle_accel = { variable = "vehicle_accel", unit = "m/s2" }
-distance = { variable = "distance", unit = "m" }
-fuel_rate = { variable = "fuel_rate", unit = "g/s" }
-fuel_mass = { variable = "fuel_mass", unit = "g" }
-initial_speed = { variable = "initial_speed", unit = "m/s" }
-[parameters]
-fail_time = 5.0
-"#,
-    )
-    .unwrap();
+    let mapping = common::pointmass_failing_at_5s_mapping(d.path());
     let fmu = fixture("pointmass");
     let out = d.path().join("suite");
     // tiny.toml ends after ≈3.3 s, before the FMU's scripted failure at 5 s; simple.toml does not.
