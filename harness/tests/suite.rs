@@ -397,3 +397,56 @@ fn results_json_round_trips() {
         "{e}"
     );
 }
+
+#[test]
+fn a_run_past_the_time_limit_is_killed_and_recorded_as_failed() {
+    let d = tmp();
+    // short_mixed with traffic takes about 2 s of wall time; tiny.toml about 0.05 s.
+    let maps = maps_folder(
+        d.path(),
+        &[
+            "tests/fixtures/maps/short_mixed.toml",
+            "tests/fixtures/maps/tiny.toml",
+        ],
+    );
+    let out = d.path().join("suite");
+    let started = std::time::Instant::now();
+    let o = multicruise(&[
+        "suite",
+        "--maps",
+        maps.to_str().unwrap(),
+        "--traffic-presets",
+        "maps/traffic.toml",
+        "--traffic",
+        "heavy",
+        "--protocols",
+        "lane-following",
+        "--seeds",
+        "1",
+        "--run-timeout-s",
+        "0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success(), "{}", text(&o));
+    let r = json(&out.join("results.json"));
+    let runs = r["runs"].as_array().unwrap();
+    let slow = runs
+        .iter()
+        .find(|x| x["map"] == "short_mixed")
+        .expect("short_mixed run");
+    assert_eq!(slow["status"], "failed", "{slow}");
+    let e = slow["error"].as_str().unwrap();
+    assert!(
+        e.contains("killed after exceeding the run time limit of 0.5 s"),
+        "{e}"
+    );
+    assert!(
+        slow["exit_status"].as_str().unwrap().contains("signal 9"),
+        "{slow}"
+    );
+    let quick = runs.iter().find(|x| x["map"] == "tiny").expect("tiny run");
+    assert_eq!(quick["status"], "ok", "{quick}");
+    // Killed, not waited for: the whole suite ends well before the run would have.
+    assert!(started.elapsed().as_secs_f64() < 60.0);
+}

@@ -1,10 +1,12 @@
 //! One run in its own child process: `<current exe> run … --out DIR/runs/<id>`, so that a
-//! crashing FMU, a panic or an abort fails that run only. The child's stdout and stderr go to
-//! `runs/<id>/run.log`; the run's record is built from its summary.json and exit status.
+//! crashing FMU, a panic or an abort fails that run only, and a run that hangs past the time
+//! limit is killed and fails. The child's stdout and stderr go to `runs/<id>/run.log`; the
+//! run's record is built from its summary.json and exit status.
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitStatus, Stdio};
-use std::time::Instant;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
 
 use super::inputs::RunInputs;
 use super::plan::PlannedRun;
@@ -23,6 +25,52 @@ pub struct ChildCommand {
     pub backend: String,
     pub fuel_table: Option<PathBuf>,
     pub planner_params: Option<PathBuf>,
+    /// Wall-clock limit of one run; past it the child is killed and the run fails.
+    pub timeout: Option<Duration>,
+}
+
+/// What a finished (or killed) child left: exit status, its output, and whether it was killed
+/// for exceeding the time limit.
+struct ChildOutput {
+    status: ExitStatus,
+    stdout: Vec<u8>,
+    stderr: Vec<u8>,
+    timed_out: bool,
+}
+
+/// Waits for `child`, reading its pipes on two threads (so that a full pipe cannot block it),
+/// and kills it once `timeout` has passed.
+fn wait_with_timeout(mut child: Child, timeout: Option<Duration>) -> std::io::Result<ChildOutput> {
+    fn drain(pipe: Option<impl Read + Send + 'static>) -> std::thread::JoinHandle<Vec<u8>> {
+        std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            if let Some(mut p) = pipe {
+                let _ = p.read_to_end(&mut buf);
+            }
+            buf
+        })
+    }
+    let out = drain(child.stdout.take());
+    let err = drain(child.stderr.take());
+    let started = Instant::now();
+    let mut timed_out = false;
+    let status = loop {
+        if let Some(status) = child.try_wait()? {
+            break status;
+        }
+        if timeout.is_some_and(|t| started.elapsed() >= t) {
+            timed_out = true;
+            let _ = child.kill();
+            break child.wait()?;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    Ok(ChildOutput {
+        status,
+        stdout: out.join().unwrap_or_default(),
+        stderr: err.join().unwrap_or_default(),
+        timed_out,
+    })
 }
 
 impl ChildCommand {
@@ -202,7 +250,10 @@ pub fn execute(
     let output = Command::new(&cmd.exe)
         .args(cmd.args(run, &dir))
         .stdin(Stdio::null())
-        .output();
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .and_then(|child| wait_with_timeout(child, cmd.timeout));
     let wall_time_s = started.elapsed().as_secs_f64();
     let output = match output {
         Ok(o) => o,
@@ -254,6 +305,10 @@ pub fn execute(
             describe(output.status)
         };
         let error = match &summary {
+            _ if output.timed_out => format!(
+                "killed after exceeding the run time limit of {} s (--run-timeout-s)",
+                cmd.timeout.map_or(0.0, |t| t.as_secs_f64())
+            ),
             Some((_, _, Some(e), _)) => e.clone(),
             Some((_, status, None, _)) if status != "ok" => {
                 format!("summary status `{status}` without an error")

@@ -75,7 +75,7 @@ pub mod results;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 pub use error::SuiteError;
 
@@ -119,6 +119,10 @@ pub struct SuiteArgs {
     /// shell-style patterns (`*`, `?`), e.g. `--only 'map_a_*' 'simple_*'`.
     #[arg(long, value_name = "GLOB", num_args = 1..)]
     pub only: Vec<String>,
+    /// Wall-clock limit of one run [s]; a run still going then (a hung FMU) is killed and
+    /// recorded as failed. 0 = no limit.
+    #[arg(long, default_value_t = 3600.0, value_name = "S")]
+    pub run_timeout_s: f64,
     /// Traffic presets file. Default: traffic.toml in the first --maps folder (or beside the
     /// first map file).
     #[arg(long, value_name = "T.toml")]
@@ -343,6 +347,9 @@ pub fn main(args: SuiteArgs) -> Result<(), SuiteError> {
         backend: args.fmu.backend.as_str().into(),
         fuel_table: args.fuel_table.clone(),
         planner_params: args.planner_params.clone(),
+        timeout: (args.run_timeout_s > 0.0)
+            .then(|| Duration::try_from_secs_f64(args.run_timeout_s).ok())
+            .flatten(),
     };
     let next = AtomicUsize::new(0);
     let (tx, rx) = std::sync::mpsc::channel::<Finished>();
