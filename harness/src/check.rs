@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use crate::cli::error_chain;
+use crate::errors::error_chain;
 use crate::fmu::{
     self, Backend, FmuArchive, InterfaceKind, Mapping, ModelStart, Signal, VehicleModel,
 };

@@ -1,14 +1,26 @@
 //! `multicruise`: the MultiCruise vehicle-in-the-loop co-simulation harness.
 //!
-//! This crate holds the FMU runtime ([`fmu`]), the drive-cycle runner ([`cycle`]), the
-//! co-simulation master ([`sim`]) and one scenario run ([`scenario`]), the MCAP recorder
-//! ([`recorder`]), the fuel-table calibration ([`calibrate`]) and the command line ([`cli`]);
-//! the binary `multicruise` is a thin wrapper over [`cli::run`].
+//! Libraries, bottom up (ARCHITECTURE.md has the map and the data flow of one run):
+//! - [`fmu`]: the FMU runtime (archive checks, model description, variable mapping, the
+//!   `native` and `fmpy` backends behind one `VehicleModel` trait, the pedal driver);
+//! - [`stats`]: every figure computed from results (relative fuel, spread, KE correction,
+//!   unit conversions), one home each;
+//! - [`sim`]: the co-simulation master over FMU, planner and traffic, and its MCAP channels;
+//!   [`recorder`]: the MCAP writer;
+//! - [`scenario`]: one run (`run`) with its `summary.json`; [`cycle`]: a drive cycle;
+//!   [`calibrate`]: the planner's fuel table of an FMU;
+//! - [`suite`]: many runs in child processes and `results.json`; [`report`]: the HTML
+//!   report; [`regress`]: the fuel-regression gate;
+//! - [`info`], [`check`]: `fmu info` and `fmu check`; [`errors`]: errors as one line.
+//!
+//! On top, imported by nothing: [`commands`], the command line (every argument struct, progress
+//! display, the single error message and the exit status); the binary is `commands::main`.
 
 pub mod calibrate;
 pub mod check;
-pub mod cli;
+pub mod commands;
 pub mod cycle;
+pub mod errors;
 pub mod fmu;
 pub mod info;
 pub mod recorder;
@@ -16,4 +28,5 @@ pub mod regress;
 pub mod report;
 pub mod scenario;
 pub mod sim;
+pub mod stats;
 pub mod suite;

@@ -12,12 +12,8 @@ use crate::fmu::pedal_driver::PedalDriverParams;
 use crate::fmu::{self, Backend, FmuIdentity, Mapping, ModelStart, Signal, VehicleModel};
 use crate::recorder::Recorder;
 use crate::sim::{CoSimParams, CoSimulation, RunFigures};
-
-/// US gallon [L] and mile [m], for the mpg figure.
-const US_GALLON_L: f64 = 3.785_411_784;
-const MILE_M: f64 = 1609.344;
-/// Gasoline density used for litres [g/L].
-pub const FUEL_DENSITY_G_PER_L: f64 = 745.0;
+use crate::stats::energy::{ke_corrected_fuel_g, kinetic_energy_change_j};
+use crate::stats::units;
 
 /// The bundled fuel table F(v, a), calibrated from the bundled FMU by `multicruise calibrate`.
 pub const BUNDLED_FUEL_TABLE: &str = include_str!("../data/fuel_table_vdpt.csv");
@@ -199,13 +195,6 @@ fn merge(
     Ok(())
 }
 
-fn protocol_name(p: Protocol) -> &'static str {
-    match p {
-        Protocol::MultiCruise => "multicruise",
-        Protocol::LaneFollowing => "lane-following",
-    }
-}
-
 /// Runs one scenario and writes its summary and MCAP into `spec.out`. Returns the summary
 /// (status "failed" on any run-time error); `Err` only when the output cannot be written.
 pub fn run_scenario(
@@ -227,7 +216,7 @@ pub fn run_scenario(
             .unwrap_or_default(),
         map_file: spec.map.clone(),
         traffic: spec.traffic.clone(),
-        protocol: protocol_name(spec.protocol),
+        protocol: spec.protocol.as_str(),
         seed: spec.seed,
         fmu: None,
         fuel_table: String::new(),
@@ -263,7 +252,7 @@ pub fn run_scenario(
     let outcome = execute(spec, &mut rec, &mut summary, progress);
     if let Err(e) = &outcome {
         summary.status = "failed".into();
-        summary.error = Some(crate::cli::error_chain(&**e));
+        summary.error = Some(crate::errors::error_chain(&**e));
     }
     summary.mcap_message_counts = rec.message_counts().clone();
     rec.finish()?;
@@ -357,23 +346,13 @@ fn vehicle_mass_kg(md: &fmu::description::ModelDescription) -> Option<f64> {
 fn fill(s: &mut RunSummary, f: &RunFigures, p: &CoSimParams) {
     s.fuel_g = f.fuel_mass_g.unwrap_or(f.fuel_rate_integral_g);
     s.fuel_rate_integral_g = f.fuel_rate_integral_g;
-    s.fuel_l = s.fuel_g / FUEL_DENSITY_G_PER_L;
-    // Ending faster stores kinetic energy that cost fuel: credit it back so that runs ending at
-    // different speeds compare fairly.
-    let d_ke_j = 0.5 * p.ke_mass_kg * (f.end_speed_mps.powi(2) - f.start_speed_mps.powi(2));
-    s.fuel_g_ke_corrected = s.fuel_g - d_ke_j * p.ke_fuel_g_per_j;
+    s.fuel_l = units::fuel_volume_l(s.fuel_g, units::FUEL_DENSITY_G_PER_L);
+    let d_ke_j = kinetic_energy_change_j(p.ke_mass_kg, f.start_speed_mps, f.end_speed_mps);
+    s.fuel_g_ke_corrected = ke_corrected_fuel_g(s.fuel_g, d_ke_j, p.ke_fuel_g_per_j);
     s.distance_m = f.distance_m;
     s.travel_time_s = f.travel_time_s;
-    s.l_per_100km = if f.distance_m > 0.0 {
-        s.fuel_l / (f.distance_m / 100_000.0)
-    } else {
-        0.0
-    };
-    s.mpg = if s.fuel_l > 0.0 {
-        (f.distance_m / MILE_M) / (s.fuel_l / US_GALLON_L)
-    } else {
-        0.0
-    };
+    s.l_per_100km = units::l_per_100km(s.fuel_l, f.distance_m);
+    s.mpg = units::mpg_us(f.distance_m, s.fuel_l);
     s.start_speed_mps = f.start_speed_mps;
     s.end_speed_mps = f.end_speed_mps;
     s.lane_changes = f.lane_changes;

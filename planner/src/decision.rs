@@ -20,6 +20,43 @@ pub enum Protocol {
     LaneFollowing,
 }
 
+impl Protocol {
+    /// Every protocol, in the order suites and reports list them.
+    pub const ALL: [Protocol; 2] = [Protocol::MultiCruise, Protocol::LaneFollowing];
+
+    /// The name used on the command line, in file names, `summary.json` and `results.json`
+    /// (the same as its serde name).
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Protocol::MultiCruise => "multicruise",
+            Protocol::LaneFollowing => "lane-following",
+        }
+    }
+}
+
+impl fmt::Display for Protocol {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for Protocol {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|p| p.as_str() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = Self::ALL.iter().map(|p| p.as_str()).collect();
+                format!(
+                    "unknown protocol '{s}': expected one of {}",
+                    names.join(", ")
+                )
+            })
+    }
+}
+
 /// One tick's output.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Decision {

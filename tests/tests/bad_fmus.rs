@@ -25,7 +25,7 @@ fn open_err(path: &std::path::Path) -> String {
         &ModelStart::default(),
     )
     .unwrap_err();
-    multicruise::cli::error_chain(&e)
+    multicruise::errors::error_chain(&e)
 }
 
 #[test]

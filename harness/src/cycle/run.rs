@@ -10,12 +10,7 @@ use super::driver::{SpeedFollowerParams, accel_command};
 use super::error::CycleError;
 use super::trace::SpeedTrace;
 
-/// Metres per mile.
-pub const M_PER_MILE: f64 = 1609.344;
-/// Litres per US gallon.
-pub const L_PER_US_GALLON: f64 = 3.785_411_784;
-/// 2 mph in m/s (EPA trace tolerance).
-pub const TWO_MPH_MPS: f64 = 2.0 * M_PER_MILE / 3600.0;
+use crate::stats::units::{self, TWO_MPH_MPS};
 
 /// Parameters of a drive-cycle run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -26,8 +21,8 @@ pub struct CycleParams {
     pub follower: SpeedFollowerParams,
     /// The pedal driver (pedal-interface FMUs only).
     pub pedal: PedalDriverParams,
-    /// Fuel density for volumes, kg/L. Default 0.745 (gasoline, EPA test fuel class).
-    pub fuel_density_kg_per_l: f64,
+    /// Fuel density for volumes, g/L. Default [`units::FUEL_DENSITY_G_PER_L`] (745 g/L).
+    pub fuel_density_g_per_l: f64,
     /// Trace tolerance: speed band, m/s. Default 2 mph (EPA, 40 CFR 1066.425).
     pub tolerance_speed_mps: f64,
     /// Trace tolerance: time window, s. Default 1.0 (EPA).
@@ -42,7 +37,7 @@ impl Default for CycleParams {
             step_s: 0.01,
             follower: SpeedFollowerParams::default(),
             pedal: PedalDriverParams::default(),
-            fuel_density_kg_per_l: 0.745,
+            fuel_density_g_per_l: units::FUEL_DENSITY_G_PER_L,
             tolerance_speed_mps: TWO_MPH_MPS,
             tolerance_time_s: 1.0,
             min_idle_time_s: 10.0,
@@ -243,7 +238,7 @@ fn summarize(
         ),
     };
     let distance_m = col(Signal::Distance).map_or_else(|| trapezoid(speed), diff);
-    let fuel_l = fuel_g / 1000.0 / params.fuel_density_kg_per_l;
+    let fuel_l = units::fuel_volume_l(fuel_g, params.fuel_density_g_per_l);
 
     let (mut max_err, mut sq, mut outside) = (0.0_f64, 0.0, 0usize);
     for r in rows {
@@ -275,21 +270,21 @@ fn summarize(
     CycleSummary {
         fuel_g,
         fuel_l,
-        l_per_100km: fuel_l / (distance_m / 100_000.0),
-        mpg: (distance_m / M_PER_MILE) / (fuel_l / L_PER_US_GALLON),
+        l_per_100km: units::l_per_100km(fuel_l, distance_m),
+        mpg: units::mpg_us(distance_m, fuel_l),
         distance_m,
         trace_distance_m: trace.distance_m(),
         max_speed_error_mps: max_err,
         rms_speed_error_mps: (sq / rows.len() as f64).sqrt(),
         time_outside_tolerance_s: outside as f64 * h,
         idle_fuel_rate_lph: idle_fuel_rate_gps
-            .map(|g| g * 3600.0 / 1000.0 / params.fuel_density_kg_per_l),
+            .map(|g| units::gps_to_lph(g, params.fuel_density_g_per_l)),
         idle_fuel_rate_gps,
         idle_time_s,
         sim_time_s: rows.last().expect("rows").time_s - rows[0].time_s,
         wall_time_s,
         step_s: h,
-        fuel_density_kg_per_l: params.fuel_density_kg_per_l,
+        fuel_density_kg_per_l: params.fuel_density_g_per_l / 1000.0,
         fuel_source,
         trace: trace.path.clone(),
         fmu: SummaryFmu {

@@ -216,7 +216,7 @@ pub fn load(dir: &Path) -> Result<SuiteData, ReportError> {
     let (results, results_json_problem) = if results_file.is_file() {
         match Results::read(&results_file) {
             Ok(r) => (Some(r), None),
-            Err(e) => (None, Some(crate::cli::error_chain(&e))),
+            Err(e) => (None, Some(crate::errors::error_chain(&e))),
         }
     } else {
         (None, None)

@@ -15,7 +15,8 @@ use super::data::{FmuRecord, RunEntry, RunRecord, SuiteData};
 use super::paper::PaperResults;
 use super::plots::{self, Bar, BarChart, Curve};
 use super::series::{self, RunSeries};
-use super::stats::{self, LANE_FOLLOWING, MULTICRUISE, RelativeFuel, Spread};
+use super::stats::{self, LANE_FOLLOWING, MULTICRUISE, RelativeFuel};
+use crate::stats::{Spread, relative_pct};
 
 const CSS: &str = r#"
 body{font-family:"DejaVu Sans",Helvetica,Arial,sans-serif;color:#1d1d1d;margin:24px auto;max-width:1180px;padding:0 16px;line-height:1.4;font-size:14px}
@@ -82,13 +83,11 @@ fn signed(x: f64, prec: usize) -> String {
     if x > 0.0 && !zero { format!("+{s}") } else { s }
 }
 
-fn spread_cell(s: Option<Spread>) -> String {
-    match s {
-        None => "—".into(),
-        Some(Spread {
-            mean, sd: Some(sd), ..
-        }) => format!("{} ± {}", signed(mean, 2), num(sd, 2)),
-        Some(Spread { mean, sd: None, .. }) => signed(mean, 2),
+fn spread_cell(s: &Spread) -> String {
+    match (s.mean, s.sd) {
+        (None, _) => "—".into(),
+        (Some(mean), Some(sd)) => format!("{} ± {}", signed(mean, 2), num(sd, 2)),
+        (Some(mean), None) => signed(mean, 2),
     }
 }
 
@@ -298,7 +297,13 @@ fn simple_section(h: &mut String, data: &SuiteData, paper: &PaperResults, params
     );
     for (e, r) in &runs {
         let l100 = if r.distance_m > 0.0 {
-            r.fuel_g / crate::scenario::FUEL_DENSITY_G_PER_L / (r.distance_m / 100_000.0)
+            crate::stats::units::l_per_100km(
+                crate::stats::units::fuel_volume_l(
+                    r.fuel_g,
+                    crate::stats::units::FUEL_DENSITY_G_PER_L,
+                ),
+                r.distance_m,
+            )
         } else {
             f64::NAN
         };
@@ -327,8 +332,8 @@ fn simple_section(h: &mut String, data: &SuiteData, paper: &PaperResults, params
         .map(|(_, r)| *r);
     match (mc, lf) {
         (Some(mc), Some(lf)) => {
-            let raw = stats::relative_pct(mc.fuel_g, lf.fuel_g);
-            let ke = stats::relative_pct(mc.fuel_g_ke_corrected, lf.fuel_g_ke_corrected);
+            let raw = relative_pct(mc.fuel_g, lf.fuel_g);
+            let ke = relative_pct(mc.fuel_g_ke_corrected, lf.fuel_g_ke_corrected);
             let paper_rel = -ps.fuel_saving_vs_lane_following_pct;
             let dt = mc.travel_time_s.zip(lf.travel_time_s).map(|(a, b)| a - b);
             let _ = writeln!(
@@ -528,8 +533,8 @@ fn maps_section(h: &mut String, data: &SuiteData, paper: &PaperResults, params: 
             c.paired_seeds.len(),
             opt(c.mean_fuel_g.map(|f| f.0), 1),
             opt(c.mean_fuel_g.map(|f| f.1), 1),
-            spread_cell(c.raw_pct),
-            spread_cell(c.ke_corrected_pct),
+            spread_cell(&c.raw_pct),
+            spread_cell(&c.ke_corrected_pct),
             paper_cell,
             esc(&left_out)
         );
@@ -590,9 +595,11 @@ fn bar_chart(h: &mut String, rel: &[RelativeFuel], paper: &PaperResults) {
                 let bars = maps
                     .iter()
                     .map(|m| {
-                        find(m, t).and_then(|c| c.raw_pct).map(|s| Bar {
-                            value: s.mean,
-                            spread: s.sd,
+                        find(m, t).and_then(|c| {
+                            c.raw_pct.mean.map(|value| Bar {
+                                value,
+                                spread: c.raw_pct.sd,
+                            })
                         })
                     })
                     .collect();
@@ -691,7 +698,7 @@ fn table_one(h: &mut String, data: &SuiteData, paper: &PaperResults, rel: &[Rela
             esc(&map_label(paper, m)),
             opt(p.as_ref().map(|p| p.overall_km), 2),
             opt(route_km, 2),
-            opt(stats::spread(&driven).map(|s| s.mean), 2),
+            opt(crate::stats::spread::mean(driven.iter().copied()), 2),
             opt(p.as_ref().map(|p| p.highway_km), 2),
             opt(figs.as_ref().map(|f| f.highway_km), 2),
             opt(p.as_ref().map(|p| p.highway_limit_kmh), 0),

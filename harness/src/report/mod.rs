@@ -21,25 +21,7 @@ pub mod plots;
 pub mod series;
 pub mod stats;
 
-use std::path::PathBuf;
-
-/// Command-line arguments of `multicruise report`.
-#[derive(Debug, clap::Args)]
-pub struct ReportArgs {
-    /// Suite output folder: DIR/runs/<map>_<traffic>_<protocol>_s<seed>/summary.json (+ run.mcap),
-    /// optionally DIR/results.json.
-    #[arg(value_name = "DIR")]
-    pub dir: PathBuf,
-    /// The paper's figures (JSON as data/paper_results.json). Default: the built-in copy.
-    #[arg(long, value_name = "P.json")]
-    pub paper: Option<PathBuf>,
-    /// Output file. Default: DIR/report.html.
-    #[arg(long, value_name = "FILE.html")]
-    pub out: Option<PathBuf>,
-    /// Sample rate of the simple scenario's plotted curves [Hz] (the MCAP has 100 Hz).
-    #[arg(long, default_value_t = ReportParams::default().sample_rate_hz, value_name = "HZ")]
-    pub plot_rate_hz: f64,
-}
+use std::path::{Path, PathBuf};
 
 /// What the report shows and how.
 #[derive(Debug, Clone)]
@@ -95,35 +77,46 @@ pub enum ReportError {
     },
 }
 
-/// Runs `multicruise report`.
-pub fn main(args: ReportArgs) -> Result<(), ReportError> {
-    if !(0.1..=100.0).contains(&args.plot_rate_hz) {
-        return Err(ReportError::PlotRate(args.plot_rate_hz));
+/// What [`write_report`] wrote.
+#[derive(Debug, Clone)]
+pub struct ReportOutcome {
+    /// The report file.
+    pub file: PathBuf,
+    /// Run folders read, and how many of them failed (or had no readable summary).
+    pub runs: usize,
+    pub failed_runs: usize,
+}
+
+/// Writes the report of the suite folder `dir` to `out` (default `dir/report.html`), with the
+/// paper's figures from `paper` (default: the built-in copy).
+pub fn write_report(
+    dir: &Path,
+    paper: Option<&Path>,
+    out: Option<PathBuf>,
+    params: &ReportParams,
+) -> Result<ReportOutcome, ReportError> {
+    if !(0.1..=100.0).contains(&params.sample_rate_hz) {
+        return Err(ReportError::PlotRate(params.sample_rate_hz));
     }
-    let params = ReportParams {
-        sample_rate_hz: args.plot_rate_hz,
-        ..ReportParams::default()
-    };
-    let paper = match &args.paper {
+    let paper = match paper {
         Some(p) => paper::PaperResults::load(p)?,
         None => paper::PaperResults::bundled()?,
     };
-    let data = data::load(&args.dir)?;
-    let html = html::render(&data, &paper, &params);
-    let out = args.out.unwrap_or_else(|| args.dir.join("report.html"));
-    std::fs::write(&out, html).map_err(|source| ReportError::Write {
-        file: out.clone(),
+    let data = data::load(dir)?;
+    let html = html::render(&data, &paper, params);
+    let file = out.unwrap_or_else(|| dir.join("report.html"));
+    std::fs::write(&file, html).map_err(|source| ReportError::Write {
+        file: file.clone(),
         source,
     })?;
-    let failed = data
+    let failed_runs = data
         .runs
         .iter()
         .filter(|e| e.record.as_ref().map_or(true, |r| !r.ok()))
         .count();
-    println!(
-        "report of {} runs ({failed} failed) written to {}",
-        data.runs.len(),
-        out.display()
-    );
-    Ok(())
+    Ok(ReportOutcome {
+        file,
+        runs: data.runs.len(),
+        failed_runs,
+    })
 }

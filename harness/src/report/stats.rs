@@ -8,41 +8,13 @@
 use std::collections::BTreeMap;
 
 use super::data::{RunRecord, SuiteData};
-use crate::suite::aggregate::Spread as SuiteSpread;
+use crate::stats::spread::mean;
+use crate::stats::{Spread, relative_pct};
 use crate::suite::results::Results;
 
 /// The protocol names as `summary.json` spells them.
-pub const MULTICRUISE: &str = "multicruise";
-pub const LANE_FOLLOWING: &str = "lane-following";
-
-/// Mean and sample standard deviation of a set of figures.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Spread {
-    pub mean: f64,
-    /// Sample standard deviation (n − 1); `None` for a single value.
-    pub sd: Option<f64>,
-    pub n: usize,
-}
-
-/// Mean and spread of `xs`, `None` if empty.
-pub fn spread(xs: &[f64]) -> Option<Spread> {
-    let n = xs.len();
-    if n == 0 {
-        return None;
-    }
-    let mean = xs.iter().sum::<f64>() / n as f64;
-    let sd = (n > 1).then(|| {
-        let ss: f64 = xs.iter().map(|x| (x - mean).powi(2)).sum();
-        (ss / (n - 1) as f64).sqrt()
-    });
-    Some(Spread { mean, sd, n })
-}
-
-/// (fuel − baseline) / baseline · 100 [%], `None` unless the baseline is positive and finite.
-pub fn relative_pct(fuel_g: f64, baseline_g: f64) -> Option<f64> {
-    (baseline_g.is_finite() && baseline_g > 0.0 && fuel_g.is_finite())
-        .then(|| (fuel_g - baseline_g) / baseline_g * 100.0)
-}
+pub const MULTICRUISE: &str = multicruise_planner::Protocol::MultiCruise.as_str();
+pub const LANE_FOLLOWING: &str = multicruise_planner::Protocol::LaneFollowing.as_str();
 
 /// A map × traffic level.
 pub type Case = (String, String);
@@ -53,9 +25,9 @@ pub struct RelativeFuel {
     pub map: String,
     pub traffic: String,
     /// Relative fuel from `fuel_g` [%] over the paired seeds.
-    pub raw_pct: Option<Spread>,
+    pub raw_pct: Spread,
     /// Relative fuel from `fuel_g_ke_corrected` [%] over the paired seeds.
-    pub ke_corrected_pct: Option<Spread>,
+    pub ke_corrected_pct: Spread,
     /// Seeds with an "ok" run of both protocols.
     pub paired_seeds: Vec<u64>,
     /// Seeds left out (a protocol missing or failed).
@@ -116,30 +88,20 @@ pub fn relative_fuel(data: &SuiteData) -> Vec<RelativeFuel> {
                     _ => unpaired.push(*seed),
                 }
             }
-            let mean_fuel_g = spread(&fuel_mc)
-                .zip(spread(&fuel_lf))
-                .map(|(a, b)| (a.mean, b.mean));
+            let mean_fuel_g = mean(fuel_mc.iter().copied()).zip(mean(fuel_lf.iter().copied()));
             RelativeFuel {
                 map,
                 traffic,
-                raw_pct: spread(&raw),
-                ke_corrected_pct: spread(&ke),
+                raw_pct: Spread::of(raw),
+                ke_corrected_pct: Spread::of(ke),
                 paired_seeds: paired,
                 unpaired_seeds: unpaired,
                 mean_fuel_g,
-                mean_distance_m: spread(&dist).map(|s| s.mean),
+                mean_distance_m: mean(dist.iter().copied()),
                 from_suite: false,
             }
         })
         .collect()
-}
-
-fn from_suite_spread(s: &SuiteSpread) -> Option<Spread> {
-    s.mean.map(|mean| Spread {
-        mean,
-        sd: s.sd,
-        n: s.per_seed.len(),
-    })
 }
 
 /// Replaces the relative figures by the suite's aggregates where results.json has the case
@@ -159,8 +121,8 @@ pub fn apply_suite_aggregates(rel: &mut [RelativeFuel], results: &Results) {
             .iter_mut()
             .find(|c| c.map == map && c.traffic == a.traffic)
         {
-            c.raw_pct = from_suite_spread(&a.rel_fuel_pct);
-            c.ke_corrected_pct = from_suite_spread(&a.rel_fuel_ke_pct);
+            c.raw_pct = a.rel_fuel_pct.clone();
+            c.ke_corrected_pct = a.rel_fuel_ke_pct.clone();
             c.unpaired_seeds.retain(|s| !a.paired_seeds.contains(s));
             c.unpaired_seeds.extend(
                 c.paired_seeds
@@ -238,26 +200,4 @@ pub fn safety(data: &SuiteData) -> Vec<SafetyRow> {
         row.lane_changes += r.lane_changes;
     }
     rows.into_values().collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn spread_is_mean_and_sample_sd() {
-        let s = spread(&[1.0, 2.0, 3.0, 4.0]).unwrap();
-        assert!((s.mean - 2.5).abs() < 1e-12);
-        assert!((s.sd.unwrap() - (5.0f64 / 3.0).sqrt()).abs() < 1e-12);
-        assert_eq!(s.n, 4);
-        assert_eq!(spread(&[7.0]).unwrap().sd, None);
-        assert!(spread(&[]).is_none());
-    }
-
-    #[test]
-    fn relative_fuel_is_negative_for_a_saving() {
-        assert!((relative_pct(90.0, 100.0).unwrap() + 10.0).abs() < 1e-12);
-        assert!((relative_pct(132.0, 100.0).unwrap() - 32.0).abs() < 1e-12);
-        assert_eq!(relative_pct(1.0, 0.0), None);
-    }
 }

@@ -178,7 +178,7 @@ impl CoSimulation<'_> {
                 kind: "start",
                 text: format!(
                     "{} on {} ({} m)",
-                    self.planner.protocol_name(),
+                    self.planner.protocol().as_str(),
                     self.world.map().name,
                     route_m.round()
                 ),
@@ -593,19 +593,5 @@ fn world_ego(e: &EgoKinematics, p: &CoSimParams) -> Ego {
         target_lane: e.target_lane,
         length_m: p.ego_length_m,
         width_m: p.ego_width_m,
-    }
-}
-
-/// Name of a planner's protocol for logs.
-trait ProtocolName {
-    fn protocol_name(&self) -> &'static str;
-}
-
-impl ProtocolName for Box<dyn Planner + Send> {
-    fn protocol_name(&self) -> &'static str {
-        match self.protocol() {
-            multicruise_planner::Protocol::MultiCruise => "multicruise",
-            multicruise_planner::Protocol::LaneFollowing => "lane-following",
-        }
     }
 }

@@ -7,43 +7,14 @@
 //! t_MultiCruise − t_lane-following [s]. Only seeds where both protocols finished ok (and,
 //! for the time, both reached the end) are paired. Failed runs count in `failed_runs` only.
 
+use multicruise_planner::Protocol;
 use serde::{Deserialize, Serialize};
 
+pub use crate::stats::Spread;
+use crate::stats::relative_pct;
+use crate::stats::spread::{mean, min_present as min_opt};
+
 use super::results::RunRecord;
-
-/// Per-seed values and their mean, sample standard deviation (n − 1), min and max. Every
-/// statistic is `null` without values; `sd` also with a single value.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct Spread {
-    /// Per paired seed, in seed order.
-    pub per_seed: Vec<f64>,
-    pub mean: Option<f64>,
-    pub sd: Option<f64>,
-    pub min: Option<f64>,
-    pub max: Option<f64>,
-}
-
-impl Spread {
-    pub fn of(values: Vec<f64>) -> Self {
-        let n = values.len();
-        if n == 0 {
-            return Self::default();
-        }
-        let mean = values.iter().sum::<f64>() / n as f64;
-        let sd = (n >= 2).then(|| {
-            (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
-        });
-        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
-        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        Self {
-            per_seed: values,
-            mean: Some(mean),
-            sd,
-            min: Some(min),
-            max: Some(max),
-        }
-    }
-}
 
 /// One protocol's runs of a map × traffic level (ok runs only in the means).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -89,15 +60,6 @@ pub struct Aggregate {
     pub failed_runs: usize,
 }
 
-fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
-    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    (n > 0).then(|| s / n as f64)
-}
-
-fn min_opt(v: impl Iterator<Item = Option<f64>>) -> Option<f64> {
-    v.flatten().reduce(f64::min)
-}
-
 fn protocol_stats(runs: &[&RunRecord]) -> ProtocolStats {
     let ok: Vec<_> = runs
         .iter()
@@ -120,10 +82,6 @@ fn protocol_stats(runs: &[&RunRecord]) -> ProtocolStats {
     }
 }
 
-fn rel_pct(new: f64, base: f64) -> Option<f64> {
-    (base.abs() > 0.0).then(|| (new - base) / base * 100.0)
-}
-
 /// Aggregates of `runs` (any order) per map × traffic level, sorted by (map, traffic).
 pub fn aggregate(runs: &[RunRecord]) -> Vec<Aggregate> {
     let mut groups: std::collections::BTreeMap<(&str, &str), Vec<&RunRecord>> = Default::default();
@@ -143,7 +101,10 @@ pub fn aggregate(runs: &[RunRecord]) -> Vec<Aggregate> {
                     .filter(|r| r.key.protocol == p)
                     .collect()
             };
-            let (mc, lf) = (of("multicruise"), of("lane-following"));
+            let (mc, lf) = (
+                of(Protocol::MultiCruise.as_str()),
+                of(Protocol::LaneFollowing.as_str()),
+            );
             let ok_by_seed =
                 |rs: &[&RunRecord]| -> std::collections::BTreeMap<u64, super::results::RunMetrics> {
                     rs.iter()
@@ -166,14 +127,14 @@ pub fn aggregate(runs: &[RunRecord]) -> Vec<Aggregate> {
                 rel_fuel_pct: Spread::of(
                     pairs
                         .iter()
-                        .filter_map(|(_, m, l)| rel_pct(m.fuel_g, l.fuel_g))
+                        .filter_map(|(_, m, l)| relative_pct(m.fuel_g, l.fuel_g))
                         .collect(),
                 ),
                 rel_fuel_ke_pct: Spread::of(
                     pairs
                         .iter()
                         .filter_map(|(_, m, l)| {
-                            rel_pct(m.fuel_g_ke_corrected, l.fuel_g_ke_corrected)
+                            relative_pct(m.fuel_g_ke_corrected, l.fuel_g_ke_corrected)
                         })
                         .collect(),
                 ),

@@ -69,7 +69,6 @@ pub mod child;
 pub mod error;
 pub mod inputs;
 pub mod plan;
-pub mod progress;
 pub mod results;
 
 use std::collections::BTreeMap;
@@ -79,72 +78,41 @@ use std::time::{Duration, Instant};
 
 pub use error::SuiteError;
 
-use crate::cli::{FmuArgs, ProtocolArg};
-use child::{ChildCommand, Finished};
+use crate::errors::error_chain;
+use crate::fmu::Backend;
+use child::ChildCommand;
+pub use child::Finished;
 use inputs::{FileDigest, FmuInputs, RunInputs, SuiteInputs};
+use multicruise_planner::Protocol;
 use results::{Results, RunKey, RunTiming, Timing};
 
-/// Command-line arguments of `multicruise suite`.
-#[derive(Debug, clap::Args)]
-pub struct SuiteArgs {
-    /// Map folders and/or map files. A folder contributes every *.toml in it except the traffic
-    /// presets (traffic.toml), sorted by name.
-    #[arg(long, value_name = "PATH", num_args = 1.., default_value = "maps")]
+/// What `multicruise suite` runs (see the module documentation for each field's meaning).
+#[derive(Debug, Clone)]
+pub struct SuiteSpec {
+    /// Map folders and/or map files.
     pub maps: Vec<PathBuf>,
     /// Seeds 1..=N per map × traffic × protocol.
-    #[arg(long, default_value_t = 3, value_name = "N")]
     pub seeds: u64,
-    /// Runs in parallel (child processes). Default: the available cores.
-    #[arg(long, value_name = "N")]
+    /// Runs in parallel (child processes); `None` = the available cores.
     pub jobs: Option<usize>,
-    /// Traffic levels (preset names), comma-separated. Maps without background traffic run with
-    /// the first one only.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "moderate,heavy",
-        value_name = "LEVEL,…"
-    )]
+    /// Traffic levels (preset names).
     pub traffic: Vec<String>,
-    /// Protocols, comma-separated.
-    #[arg(
-        long,
-        value_enum,
-        value_delimiter = ',',
-        default_value = "multicruise,lane-following",
-        value_name = "P,…"
-    )]
-    pub protocols: Vec<ProtocolArg>,
-    /// Keep only runs whose id `<map>_<traffic>_<protocol>_s<seed>` matches one of these
-    /// shell-style patterns (`*`, `?`), e.g. `--only 'map_a_*' 'simple_*'`.
-    #[arg(long, value_name = "GLOB", num_args = 1..)]
+    pub protocols: Vec<Protocol>,
+    /// Shell-style patterns (`*`, `?`) a run id must match one of (none = every run).
     pub only: Vec<String>,
-    /// Wall-clock limit of one run [s]; a run still going then (a hung FMU) is killed and
-    /// recorded as failed. 0 = no limit.
-    #[arg(long, default_value_t = 3600.0, value_name = "S")]
+    /// Wall-clock limit of one run [s]; 0 = none.
     pub run_timeout_s: f64,
-    /// Traffic presets file. Default: traffic.toml in the first --maps folder (or beside the
+    /// Traffic presets file; `None` = traffic.toml in the first maps folder (or beside the
     /// first map file).
-    #[arg(long, value_name = "T.toml")]
     pub traffic_presets: Option<PathBuf>,
-    #[command(flatten)]
-    pub fmu: FmuArgs,
-    /// Planner fuel table CSV for every run. Default: the bundled table.
-    #[arg(long, value_name = "F.csv")]
+    /// The vehicle FMU; `None` = the bundled one.
+    pub fmu: Option<PathBuf>,
+    pub fmu_map: Option<PathBuf>,
+    pub backend: Backend,
     pub fuel_table: Option<PathBuf>,
-    /// Planner parameter overrides (TOML) for every run.
-    #[arg(long, value_name = "P.toml")]
     pub planner_params: Option<PathBuf>,
     /// Output folder: runs/<id>/, results.json, results.csv, aggregates.csv.
-    #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-}
-
-fn protocol_name(p: ProtocolArg) -> &'static str {
-    match p {
-        ProtocolArg::Multicruise => "multicruise",
-        ProtocolArg::LaneFollowing => "lane-following",
-    }
 }
 
 fn default_presets(maps: &[PathBuf]) -> PathBuf {
@@ -221,8 +189,18 @@ impl State {
     }
 }
 
-/// Runs `multicruise suite`.
-pub fn main(args: SuiteArgs) -> Result<(), SuiteError> {
+/// Told how a suite advances (the command layer shows it as a progress bar or lines).
+pub trait SuiteProgress {
+    /// Before anything runs: how many runs are planned.
+    fn planned(&mut self, runs: usize);
+    /// A run finished, or was reused from an earlier suite (`f.skipped`).
+    fn finished(&mut self, f: &Finished);
+}
+
+/// Runs the suite `args` describes, telling `progress` as it goes. Returns the results as
+/// written to `args.out`; failed runs are in them (the command exits non-zero when
+/// `failed_runs > 0`, see [`SuiteError::RunsFailed`]).
+pub fn run(args: &SuiteSpec, progress: &mut dyn SuiteProgress) -> Result<Results, SuiteError> {
     let started = Instant::now();
     if args.seeds == 0 {
         return Err(SuiteError::NoSeeds);
@@ -240,28 +218,23 @@ pub fn main(args: SuiteArgs) -> Result<(), SuiteError> {
     let traffic_presets = FileDigest::of(&presets_path)?;
     let maps = plan::find_maps(&args.maps, Some(&presets_path))?;
 
-    let fmu_path = match args.fmu.fmu.clone() {
+    let fmu_path = match args.fmu.clone() {
         Some(p) => p,
         None => crate::fmu::locate::bundled_fmu().map_err(|e| SuiteError::Fmu {
             path: PathBuf::from("(bundled)"),
-            message: crate::cli::error_chain(&e),
+            message: error_chain(&e),
         })?,
     };
     let archive = crate::fmu::FmuArchive::open(&fmu_path).map_err(|e| SuiteError::Fmu {
         path: fmu_path.clone(),
-        message: crate::cli::error_chain(&e),
+        message: error_chain(&e),
     })?;
     let fmu = FmuInputs {
         file: FileDigest::of(&fmu_path)?,
         guid: archive.description.guid.clone(),
         model_name: archive.description.model_name.clone(),
-        mapping: args
-            .fmu
-            .fmu_map
-            .as_deref()
-            .map(FileDigest::of)
-            .transpose()?,
-        backend: args.fmu.backend.as_str().into(),
+        mapping: args.fmu_map.as_deref().map(FileDigest::of).transpose()?,
+        backend: args.backend.as_str().into(),
     };
     let fuel_table = args.fuel_table.as_deref().map(FileDigest::of).transpose()?;
     let planner_params = args
@@ -272,7 +245,7 @@ pub fn main(args: SuiteArgs) -> Result<(), SuiteError> {
     let mut protocols: Vec<String> = args
         .protocols
         .iter()
-        .map(|p| protocol_name(*p).to_owned())
+        .map(|p| p.as_str().to_owned())
         .collect();
     protocols.dedup();
     let mut traffic = args.traffic.clone();
@@ -325,7 +298,7 @@ pub fn main(args: SuiteArgs) -> Result<(), SuiteError> {
         started,
         finished: BTreeMap::new(),
     };
-    let mut progress = progress::Progress::new(planned.len());
+    progress.planned(planned.len());
     let mut todo = Vec::new();
     for run in &planned {
         let ri = run_inputs(run)?;
@@ -343,8 +316,8 @@ pub fn main(args: SuiteArgs) -> Result<(), SuiteError> {
         exe,
         traffic_presets: presets_path,
         fmu: fmu_path,
-        fmu_map: args.fmu.fmu_map.clone(),
-        backend: args.fmu.backend.as_str().into(),
+        fmu_map: args.fmu_map.clone(),
+        backend: args.backend.as_str().into(),
         fuel_table: args.fuel_table.clone(),
         planner_params: args.planner_params.clone(),
         timeout: (args.run_timeout_s > 0.0)
@@ -378,82 +351,8 @@ pub fn main(args: SuiteArgs) -> Result<(), SuiteError> {
             }
         }
     });
-    progress.finish();
     if let Some(e) = write_error {
         return Err(e);
     }
-    let results = state.write()?;
-    print_summary(&results, &args.out);
-    if results.failed_runs > 0 {
-        return Err(SuiteError::RunsFailed {
-            failed: results.failed_runs,
-            total: results.runs.len(),
-            results: args.out.join("results.json"),
-        });
-    }
-    Ok(())
-}
-
-fn fmt_opt(v: Option<f64>, prec: usize) -> String {
-    v.map_or("—".into(), |x| format!("{x:.prec$}"))
-}
-
-fn print_summary(r: &Results, out: &Path) {
-    let t = &r.timing;
-    println!(
-        "suite: {} runs ({} executed, {} skipped, {} failed) in {:.1} s wall on {} jobs; Σ run wall {:.1} s, \
-         parallel efficiency {:.2}",
-        r.runs.len(),
-        t.runs_executed,
-        t.runs_skipped,
-        r.failed_runs,
-        t.suite_wall_time_s,
-        t.jobs,
-        t.sum_run_wall_time_s,
-        t.parallel_efficiency
-    );
-    println!(
-        "{:<14} {:<9} {:>5} {:>16} {:>16} {:>8} {:>9} {:>5} {:>8} {:>8} {:>6}",
-        "map",
-        "traffic",
-        "seeds",
-        "fuel Δ% (sd)",
-        "KE-corr Δ% (sd)",
-        "Δt s",
-        "LC mc/lf",
-        "coll",
-        "gap m",
-        "TTC s",
-        "failed"
-    );
-    for a in &r.aggregates {
-        let spread =
-            |s: &aggregate::Spread| format!("{} ({})", fmt_opt(s.mean, 2), fmt_opt(s.sd, 2));
-        println!(
-            "{:<14} {:<9} {:>5} {:>16} {:>16} {:>8} {:>9} {:>5} {:>8} {:>8} {:>6}",
-            a.map,
-            a.traffic,
-            a.paired_seeds.len(),
-            spread(&a.rel_fuel_pct),
-            spread(&a.rel_fuel_ke_pct),
-            fmt_opt(a.travel_time_diff_s.mean, 1),
-            format!(
-                "{}/{}",
-                fmt_opt(a.multicruise.lane_changes_mean, 1),
-                fmt_opt(a.lane_following.lane_changes_mean, 1)
-            ),
-            a.collisions_sum,
-            fmt_opt(a.min_gap_m, 1),
-            fmt_opt(a.min_ttc_s, 1),
-            a.failed_runs
-        );
-    }
-    for run in r.runs.iter().filter(|x| !x.is_ok()) {
-        println!(
-            "FAILED {}: {}",
-            run.id,
-            run.error.as_deref().unwrap_or("unknown error")
-        );
-    }
-    println!("results: {}", out.join("results.json").display());
+    state.write()
 }

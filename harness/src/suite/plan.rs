@@ -69,7 +69,7 @@ pub fn find_maps(args: &[PathBuf], presets: Option<&Path>) -> Result<Vec<MapEntr
     for path in files {
         let map = multicruise_world::Map::load(&path).map_err(|e| SuiteError::Map {
             path: path.clone(),
-            message: crate::cli::error_chain(&e),
+            message: crate::errors::error_chain(&e),
         })?;
         let stem = path
             .file_stem()

@@ -22,54 +22,26 @@
 //!
 //! Exit status: 0 when nothing regressed, 1 when something did (after printing the table and
 //! writing the JUnit file), 2 when the results cannot be compared (unreadable or malformed
-//! files, unwritable JUnit file; the error is printed as `multicruise: error: …`). `main`
-//! therefore ends the process itself with [`std::process::exit`] for 1 and 2, once everything
-//! is printed and written; clap's usage errors also exit 2.
+//! files, unwritable JUnit file); the command layer (`commands::regress`) maps a [`Comparison`]
+//! and a [`RegressError`] to them. clap's usage errors also exit 2.
 //!
 //! The JUnit file (`--junit FILE`) has one `<testsuite name="multicruise regress">` with one
 //! `<testcase classname="regress.<map>.<traffic>" name="<run id>">` per run: a `<failure>`
 //! (message: the reasons) for a regressed run, `<skipped>` for a new run or one failed in both.
 
-use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+pub mod junit;
+pub mod table;
+
+pub use junit::junit_xml;
+pub use table::render_table;
+
+use crate::stats::relative_pct;
 use crate::suite::results::{Results, RunKey, RunMetrics, RunRecord};
 
-/// Command-line arguments of `multicruise regress`.
-#[derive(Debug, clap::Args)]
-pub struct RegressArgs {
-    /// The baseline's results.json (from an earlier `multicruise suite`).
-    #[arg(long, value_name = "OLD/results.json")]
-    pub baseline: PathBuf,
-    /// The suite folder to check (its results.json), or the results.json itself.
-    #[arg(value_name = "DIR")]
-    pub dir: PathBuf,
-    /// Largest allowed relative fuel increase per run [%].
-    #[arg(long, default_value_t = RegressParams::default().fuel_tolerance_pct, value_name = "X")]
-    pub tolerance_pct: f64,
-    /// Largest allowed relative travel-time increase per run [%].
-    #[arg(long, default_value_t = RegressParams::default().time_tolerance_pct, value_name = "X")]
-    pub time_tolerance_pct: f64,
-    /// Fuel figure compared: ke-corrected (fuel_g_ke_corrected) or raw (fuel_g).
-    #[arg(long, value_enum, default_value_t = FuelMetric::KeCorrected)]
-    pub fuel_metric: FuelMetric,
-    /// Min-gap floor [m]: a run whose min gap falls below it regresses.
-    #[arg(long, default_value_t = RegressParams::default().min_gap_floor_m, value_name = "M")]
-    pub min_gap_floor_m: f64,
-    /// Min-TTC floor [s]: a run whose min TTC falls below it regresses.
-    #[arg(long, default_value_t = RegressParams::default().min_ttc_floor_s, value_name = "S")]
-    pub min_ttc_floor_s: f64,
-    /// Largest allowed relative drop of min gap / min TTC below their relevance limits [%].
-    #[arg(long, default_value_t = RegressParams::default().safety_margin_pct, value_name = "X")]
-    pub safety_margin_pct: f64,
-    /// Write a JUnit XML report here (one testcase per run).
-    #[arg(long, value_name = "FILE.xml")]
-    pub junit: Option<PathBuf>,
-}
-
 /// Which fuel figure a fuel regression is judged on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FuelMetric {
     /// `fuel_g_ke_corrected` [g] (default).
     KeCorrected,
@@ -78,13 +50,13 @@ pub enum FuelMetric {
 }
 
 impl FuelMetric {
-    fn of(self, m: &RunMetrics) -> f64 {
+    pub fn of(self, m: &RunMetrics) -> f64 {
         match self {
             FuelMetric::KeCorrected => m.fuel_g_ke_corrected,
             FuelMetric::Raw => m.fuel_g,
         }
     }
-    fn name(self) -> &'static str {
+    pub fn name(self) -> &'static str {
         match self {
             FuelMetric::KeCorrected => "fuel_g_ke_corrected",
             FuelMetric::Raw => "fuel_g",
@@ -207,14 +179,10 @@ impl Comparison {
     }
 }
 
-fn rel_pct(old: f64, new: f64) -> f64 {
-    if old.abs() > 0.0 {
-        (new - old) / old.abs() * 100.0
-    } else if new == old {
-        0.0
-    } else {
-        f64::INFINITY
-    }
+/// Relative change new against old [%] (positive = the new run is worse for fuel and time);
+/// against a zero or missing reference, 0 when equal and +∞ otherwise, so that it fails.
+fn change_pct(old: f64, new: f64) -> f64 {
+    relative_pct(new, old).unwrap_or(if new == old { 0.0 } else { f64::INFINITY })
 }
 
 /// A drop of a safety distance/time (`what`, `unit`) from `old` to `new`, judged against the
@@ -239,7 +207,7 @@ fn safety_drop(
     if n < relevant && n < o * (1.0 - margin_pct / 100.0) {
         return Some(format!(
             "{what} dropped {o:.2} → {n:.2} {unit} ({:+.1} %, more than {margin_pct} % below {relevant} {unit})",
-            rel_pct(o, n)
+            change_pct(o, n)
         ));
     }
     None
@@ -248,7 +216,7 @@ fn safety_drop(
 fn compare_metrics(p: &RegressParams, o: &RunMetrics, n: &RunMetrics) -> Vec<String> {
     let mut reasons = Vec::new();
     let (fo, fn_) = (p.fuel_metric.of(o), p.fuel_metric.of(n));
-    let df = rel_pct(fo, fn_);
+    let df = change_pct(fo, fn_);
     if df > p.fuel_tolerance_pct {
         reasons.push(format!(
             "fuel ({}) {fo:.2} → {fn_:.2} g ({df:+.2} %, tolerance {} %)",
@@ -258,7 +226,7 @@ fn compare_metrics(p: &RegressParams, o: &RunMetrics, n: &RunMetrics) -> Vec<Str
     }
     match (o.travel_time_s, n.travel_time_s) {
         (Some(to), Some(tn)) => {
-            let dt = rel_pct(to, tn);
+            let dt = change_pct(to, tn);
             if dt > p.time_tolerance_pct {
                 reasons.push(format!(
                     "travel time {to:.1} → {tn:.1} s ({dt:+.1} %, tolerance {} %)",
@@ -421,175 +389,8 @@ pub fn compare(baseline: &Results, new: &Results, params: &RegressParams) -> Com
     }
 }
 
-fn pair(o: Option<f64>, n: Option<f64>, prec: usize) -> String {
-    let f = |v: Option<f64>| v.map_or("—".into(), |x| format!("{x:.prec$}"));
-    format!("{} → {}", f(o), f(n))
-}
-
-fn delta(o: Option<f64>, n: Option<f64>) -> String {
-    match (o, n) {
-        (Some(o), Some(n)) => format!("{:+.2}", rel_pct(o, n)),
-        _ => "—".into(),
-    }
-}
-
-/// The table printed by `regress`: one line per run, then the reasons of each regression.
-pub fn render_table(c: &Comparison) -> String {
-    let mut s = String::new();
-    let p = &c.params;
-    let fuel = |r: &Option<RunRecord>| {
-        r.as_ref()
-            .and_then(|r| r.metrics.as_ref())
-            .map(|m| p.fuel_metric.of(m))
-    };
-    let time = |r: &Option<RunRecord>| {
-        r.as_ref()
-            .and_then(|r| r.metrics.as_ref())
-            .and_then(|m| m.travel_time_s)
-    };
-    let metric = |r: &Option<RunRecord>, f: fn(&RunMetrics) -> Option<f64>| {
-        r.as_ref().and_then(|r| r.metrics.as_ref()).and_then(f)
-    };
-    for line in &c.input_changes {
-        let _ = writeln!(s, "inputs changed: {line}");
-    }
-    let _ = writeln!(
-        s,
-        "{:<42} {:>19} {:>8} {:>17} {:>8} {:>7} {:>15} {:>13} {:>9}  verdict",
-        format!("run (fuel: {})", p.fuel_metric.name()),
-        "fuel g old → new",
-        "Δ%",
-        "time s old → new",
-        "Δ%",
-        "coll",
-        "min gap m",
-        "min TTC s",
-        "fallback"
-    );
-    for r in &c.runs {
-        let coll = pair(
-            metric(&r.old, |m| Some(m.collisions as f64)),
-            metric(&r.new, |m| Some(m.collisions as f64)),
-            0,
-        );
-        let fb = pair(
-            metric(&r.old, |m| Some(m.fallback_ticks as f64)),
-            metric(&r.new, |m| Some(m.fallback_ticks as f64)),
-            0,
-        );
-        let _ = writeln!(
-            s,
-            "{:<42} {:>19} {:>8} {:>17} {:>8} {:>7} {:>15} {:>13} {:>9}  {}",
-            r.id,
-            pair(fuel(&r.old), fuel(&r.new), 2),
-            delta(fuel(&r.old), fuel(&r.new)),
-            pair(time(&r.old), time(&r.new), 1),
-            delta(time(&r.old), time(&r.new)),
-            coll,
-            pair(
-                metric(&r.old, |m| m.min_gap_m),
-                metric(&r.new, |m| m.min_gap_m),
-                1
-            ),
-            pair(
-                metric(&r.old, |m| m.min_ttc_s),
-                metric(&r.new, |m| m.min_ttc_s),
-                1
-            ),
-            fb,
-            r.verdict.as_str()
-        );
-    }
-    for r in c.runs.iter().filter(|r| !r.reasons.is_empty()) {
-        let _ = writeln!(s, "REGRESSED {}: {}", r.id, r.reasons.join("; "));
-    }
-    let count = |v: Verdict| c.runs.iter().filter(|r| r.verdict == v).count();
-    let _ = writeln!(
-        s,
-        "regress: {} runs: {} pass, {} regressed, {} new, {} fixed, {} still failed, {} gone (were failed) — {}",
-        c.runs.len(),
-        count(Verdict::Pass),
-        count(Verdict::Regressed),
-        count(Verdict::New),
-        count(Verdict::Fixed),
-        count(Verdict::StillFailed),
-        count(Verdict::GoneFailed),
-        if c.regressed() == 0 { "PASS" } else { "FAIL" }
-    );
-    s
-}
-
-fn xml_escape(s: &str) -> String {
-    let mut o = String::with_capacity(s.len());
-    for ch in s.chars() {
-        match ch {
-            '&' => o.push_str("&amp;"),
-            '<' => o.push_str("&lt;"),
-            '>' => o.push_str("&gt;"),
-            '"' => o.push_str("&quot;"),
-            '\'' => o.push_str("&apos;"),
-            // XML 1.0 forbids most control characters, even escaped.
-            c if (c as u32) < 0x20 && !matches!(c, '\t' | '\n' | '\r') => o.push(' '),
-            c => o.push(c),
-        }
-    }
-    o
-}
-
-/// The JUnit XML document: one testsuite, one testcase per run.
-pub fn junit_xml(c: &Comparison) -> String {
-    let failures = c.regressed();
-    let skipped = c
-        .runs
-        .iter()
-        .filter(|r| {
-            matches!(
-                r.verdict,
-                Verdict::New | Verdict::StillFailed | Verdict::GoneFailed
-            )
-        })
-        .count();
-    let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    let _ = writeln!(
-        s,
-        "<testsuite name=\"multicruise regress\" tests=\"{}\" failures=\"{failures}\" errors=\"0\" skipped=\"{skipped}\">",
-        c.runs.len()
-    );
-    for r in &c.runs {
-        let _ = write!(
-            s,
-            "  <testcase classname=\"regress.{}.{}\" name=\"{}\"",
-            xml_escape(&r.key.map),
-            xml_escape(&r.key.traffic),
-            xml_escape(&r.id)
-        );
-        match r.verdict {
-            Verdict::Regressed => {
-                let msg = r.reasons.join("; ");
-                let _ = writeln!(
-                    s,
-                    ">\n    <failure type=\"regression\" message=\"{}\">{}</failure>\n  </testcase>",
-                    xml_escape(&msg),
-                    xml_escape(&r.reasons.join("\n"))
-                );
-            }
-            Verdict::New | Verdict::StillFailed | Verdict::GoneFailed => {
-                let _ = writeln!(
-                    s,
-                    ">\n    <skipped message=\"{}\"/>\n  </testcase>",
-                    xml_escape(r.verdict.as_str())
-                );
-            }
-            Verdict::Pass | Verdict::Fixed => {
-                let _ = writeln!(s, "/>");
-            }
-        }
-    }
-    s.push_str("</testsuite>\n");
-    s
-}
-
-fn results_path(p: &Path) -> PathBuf {
+/// The results.json of `p`: `p` itself, or `p/results.json` for a suite folder.
+pub fn results_path(p: &Path) -> PathBuf {
     if p.is_dir() {
         p.join("results.json")
     } else {
@@ -597,7 +398,8 @@ fn results_path(p: &Path) -> PathBuf {
     }
 }
 
-fn check_option(option: &'static str, value: f64) -> Result<f64, RegressError> {
+/// Checks a threshold given on the command line: finite and ≥ 0.
+pub fn check_threshold(option: &'static str, value: f64) -> Result<f64, RegressError> {
     if value.is_finite() && value >= 0.0 {
         Ok(value)
     } else {
@@ -605,55 +407,24 @@ fn check_option(option: &'static str, value: f64) -> Result<f64, RegressError> {
     }
 }
 
-/// Parameters from the command line.
-pub fn params(args: &RegressArgs) -> Result<RegressParams, RegressError> {
-    Ok(RegressParams {
-        fuel_tolerance_pct: check_option("tolerance-pct", args.tolerance_pct)?,
-        time_tolerance_pct: check_option("time-tolerance-pct", args.time_tolerance_pct)?,
-        fuel_metric: args.fuel_metric,
-        min_gap_floor_m: check_option("min-gap-floor-m", args.min_gap_floor_m)?,
-        min_ttc_floor_s: check_option("min-ttc-floor-s", args.min_ttc_floor_s)?,
-        safety_margin_pct: check_option("safety-margin-pct", args.safety_margin_pct)?,
-        ..RegressParams::default()
+/// Reads the baseline and the new results (a results.json or a suite folder) and compares them.
+pub fn compare_files(
+    baseline: &Path,
+    new: &Path,
+    params: &RegressParams,
+) -> Result<Comparison, RegressError> {
+    let old = Results::read(baseline).map_err(RegressError::Baseline)?;
+    let new = Results::read(&results_path(new)).map_err(RegressError::Current)?;
+    Ok(compare(&old, &new, params))
+}
+
+/// Writes the JUnit XML of `c` to `path`, atomically.
+pub fn write_junit(c: &Comparison, path: &Path) -> Result<(), RegressError> {
+    crate::suite::results::write_atomic(path, junit::junit_xml(c).as_bytes()).map_err(|e| match e {
+        crate::suite::SuiteError::Write { path, source } => RegressError::Junit { path, source },
+        other => RegressError::Junit {
+            path: path.to_owned(),
+            source: std::io::Error::other(other.to_string()),
+        },
     })
-}
-
-/// Reads both files, compares, prints the table and writes the JUnit file.
-pub fn run(args: &RegressArgs) -> Result<Comparison, RegressError> {
-    let p = params(args)?;
-    let baseline = Results::read(&args.baseline).map_err(RegressError::Baseline)?;
-    let new = Results::read(&results_path(&args.dir)).map_err(RegressError::Current)?;
-    let c = compare(&baseline, &new, &p);
-    print!("{}", render_table(&c));
-    if let Some(path) = &args.junit {
-        crate::suite::results::write_atomic(path, junit_xml(&c).as_bytes()).map_err(
-            |e| match e {
-                crate::suite::SuiteError::Write { path, source } => {
-                    RegressError::Junit { path, source }
-                }
-                other => RegressError::Junit {
-                    path: path.clone(),
-                    source: std::io::Error::other(other.to_string()),
-                },
-            },
-        )?;
-    }
-    Ok(c)
-}
-
-/// Runs `multicruise regress`: exits the process with 1 if a run regressed and with 2 if the
-/// comparison was impossible (see the module documentation); returns only on success.
-pub fn main(args: RegressArgs) -> Result<(), RegressError> {
-    match run(&args) {
-        Ok(c) if c.regressed() == 0 => Ok(()),
-        Ok(_) => {
-            let _ = std::io::stdout().flush();
-            std::process::exit(1)
-        }
-        Err(e) => {
-            let _ = std::io::stdout().flush();
-            eprintln!("multicruise: error: {}", crate::cli::error_chain(&e));
-            std::process::exit(2)
-        }
-    }
 }

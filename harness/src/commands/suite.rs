@@ -1,0 +1,173 @@
+//! `multicruise suite`: the paper's experiments, each run in its own child process.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::Args;
+
+use super::CliError;
+use super::args::{FmuArgs, ProtocolArg};
+use super::progress::SuiteBar;
+use crate::suite::results::Results;
+use crate::suite::{SuiteError, SuiteSpec};
+
+/// Command-line arguments of `multicruise suite` (the runs, the files and results.json are
+/// described in [`crate::suite`]).
+#[derive(Debug, Args)]
+pub struct SuiteArgs {
+    /// Map folders and/or map files. A folder contributes every *.toml in it except the traffic
+    /// presets (traffic.toml), sorted by name.
+    #[arg(long, value_name = "PATH", num_args = 1.., default_value = "maps")]
+    pub maps: Vec<PathBuf>,
+    /// Seeds 1..=N per map × traffic × protocol.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    pub seeds: u64,
+    /// Runs in parallel (child processes). Default: the available cores.
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Traffic levels (preset names), comma-separated. Maps without background traffic run with
+    /// the first one only.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "moderate,heavy",
+        value_name = "LEVEL,…"
+    )]
+    pub traffic: Vec<String>,
+    /// Protocols, comma-separated.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "multicruise,lane-following",
+        value_name = "P,…"
+    )]
+    pub protocols: Vec<ProtocolArg>,
+    /// Keep only runs whose id `<map>_<traffic>_<protocol>_s<seed>` matches one of these
+    /// shell-style patterns (`*`, `?`), e.g. `--only 'map_a_*' 'simple_*'`.
+    #[arg(long, value_name = "GLOB", num_args = 1..)]
+    pub only: Vec<String>,
+    /// Wall-clock limit of one run [s]; a run still going then (a hung FMU) is killed and
+    /// recorded as failed. 0 = no limit.
+    #[arg(long, default_value_t = 3600.0, value_name = "S")]
+    pub run_timeout_s: f64,
+    /// Traffic presets file. Default: traffic.toml in the first --maps folder (or beside the
+    /// first map file).
+    #[arg(long, value_name = "T.toml")]
+    pub traffic_presets: Option<PathBuf>,
+    #[command(flatten)]
+    pub fmu: FmuArgs,
+    /// Planner fuel table CSV for every run. Default: the bundled table.
+    #[arg(long, value_name = "F.csv")]
+    pub fuel_table: Option<PathBuf>,
+    /// Planner parameter overrides (TOML) for every run.
+    #[arg(long, value_name = "P.toml")]
+    pub planner_params: Option<PathBuf>,
+    /// Output folder: runs/<id>/, results.json, results.csv, aggregates.csv.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+impl SuiteArgs {
+    /// The library's specification of these arguments.
+    pub fn spec(&self) -> SuiteSpec {
+        SuiteSpec {
+            maps: self.maps.clone(),
+            seeds: self.seeds,
+            jobs: self.jobs,
+            traffic: self.traffic.clone(),
+            protocols: self.protocols.iter().map(|p| (*p).into()).collect(),
+            only: self.only.clone(),
+            run_timeout_s: self.run_timeout_s,
+            traffic_presets: self.traffic_presets.clone(),
+            fmu: self.fmu.fmu.clone(),
+            fmu_map: self.fmu.fmu_map.clone(),
+            backend: self.fmu.backend.into(),
+            fuel_table: self.fuel_table.clone(),
+            planner_params: self.planner_params.clone(),
+            out: self.out.clone(),
+        }
+    }
+}
+
+/// Runs `multicruise suite`: prints the aggregates, and fails if any run failed.
+pub fn run(args: SuiteArgs) -> Result<ExitCode, CliError> {
+    let mut bar = SuiteBar::default();
+    let result = crate::suite::run(&args.spec(), &mut bar);
+    bar.finish();
+    let results = result?;
+    print_summary(&results, &args.out);
+    if results.failed_runs > 0 {
+        return Err(SuiteError::RunsFailed {
+            failed: results.failed_runs,
+            total: results.runs.len(),
+            results: args.out.join("results.json"),
+        }
+        .into());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn fmt_opt(v: Option<f64>, prec: usize) -> String {
+    v.map_or("—".into(), |x| format!("{x:.prec$}"))
+}
+
+fn print_summary(r: &Results, out: &Path) {
+    let t = &r.timing;
+    println!(
+        "suite: {} runs ({} executed, {} skipped, {} failed) in {:.1} s wall on {} jobs; Σ run wall {:.1} s, \
+         parallel efficiency {:.2}",
+        r.runs.len(),
+        t.runs_executed,
+        t.runs_skipped,
+        r.failed_runs,
+        t.suite_wall_time_s,
+        t.jobs,
+        t.sum_run_wall_time_s,
+        t.parallel_efficiency
+    );
+    println!(
+        "{:<14} {:<9} {:>5} {:>16} {:>16} {:>8} {:>9} {:>5} {:>8} {:>8} {:>6}",
+        "map",
+        "traffic",
+        "seeds",
+        "fuel Δ% (sd)",
+        "KE-corr Δ% (sd)",
+        "Δt s",
+        "LC mc/lf",
+        "coll",
+        "gap m",
+        "TTC s",
+        "failed"
+    );
+    for a in &r.aggregates {
+        let spread =
+            |s: &crate::stats::Spread| format!("{} ({})", fmt_opt(s.mean, 2), fmt_opt(s.sd, 2));
+        println!(
+            "{:<14} {:<9} {:>5} {:>16} {:>16} {:>8} {:>9} {:>5} {:>8} {:>8} {:>6}",
+            a.map,
+            a.traffic,
+            a.paired_seeds.len(),
+            spread(&a.rel_fuel_pct),
+            spread(&a.rel_fuel_ke_pct),
+            fmt_opt(a.travel_time_diff_s.mean, 1),
+            format!(
+                "{}/{}",
+                fmt_opt(a.multicruise.lane_changes_mean, 1),
+                fmt_opt(a.lane_following.lane_changes_mean, 1)
+            ),
+            a.collisions_sum,
+            fmt_opt(a.min_gap_m, 1),
+            fmt_opt(a.min_ttc_s, 1),
+            a.failed_runs
+        );
+    }
+    for run in r.runs.iter().filter(|x| !x.is_ok()) {
+        println!(
+            "FAILED {}: {}",
+            run.id,
+            run.error.as_deref().unwrap_or("unknown error")
+        );
+    }
+    println!("results: {}", out.join("results.json").display());
+}
