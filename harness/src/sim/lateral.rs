@@ -1,21 +1,28 @@
-//! Ego lateral kinematics: a lane change moves the lateral offset along a quintic.
-//!
-//! The quintic y(τ) = y0 + Δy·(10τ³ − 15τ⁴ + 6τ⁵), τ = t / T_lc, starts and ends with zero lateral
-//! speed and acceleration (the minimum-jerk profile). Yaw follows from the path: ψ = atan(ẏ / v).
+//! Ego lateral kinematics: a lane change moves the lateral offset along the planner's quintic
+//! (y(τ) = y0 + Δy·(10τ³ − 15τ⁴ + 6τ⁵), τ = t / T_lc: zero lateral speed and acceleration at
+//! both ends, the minimum-jerk profile). Yaw follows from the path: ψ = atan(ẏ / v).
 
-/// Lateral offset [m] at normalised progress `tau` ∈ [0, 1] of a change from `y0` to `y1` [m].
-pub fn quintic_offset_m(y0: f64, y1: f64, tau: f64) -> f64 {
-    let t = tau.clamp(0.0, 1.0);
-    y0 + (y1 - y0) * t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
+use multicruise_planner::LateralPosition;
+
+/// Lateral position of the ego's centre [m] and its rate [m/s] from the planner's lane-change
+/// state `lat` (the quintic is the planner's, `multicruise_planner::lane_change`): between the
+/// origin and target lane centres during a change, else the centre of `idle_lane`.
+pub fn ego_lateral(lat: &LateralPosition, idle_lane: usize, lane_width_m: f64) -> (f64, f64) {
+    match (lat.origin, lat.target) {
+        (Some(o), Some(tg)) => {
+            let (yo, yt) = (
+                lane_centre_m(o, lane_width_m),
+                lane_centre_m(tg, lane_width_m),
+            );
+            (yo + lat.fraction * (yt - yo), lat.rate_per_s * (yt - yo))
+        }
+        _ => (lane_centre_m(idle_lane, lane_width_m), 0.0),
+    }
 }
 
-/// Lateral speed [m/s] at progress `tau` of a change from `y0` to `y1` [m] lasting `duration_s`.
-pub fn quintic_rate_mps(y0: f64, y1: f64, tau: f64, duration_s: f64) -> f64 {
-    if !(0.0..=1.0).contains(&tau) || duration_s <= 0.0 {
-        return 0.0;
-    }
-    let t = tau;
-    (y1 - y0) / duration_s * 30.0 * t * t * (1.0 - t) * (1.0 - t)
+/// Lateral position [m] of the centre of `lane` (0 = rightmost) from the right road edge.
+pub fn lane_centre_m(lane: usize, lane_width_m: f64) -> f64 {
+    (lane as f64 + 0.5) * lane_width_m
 }
 
 /// Yaw angle [rad] relative to the road of a vehicle at longitudinal speed `v_mps` moving
@@ -33,33 +40,36 @@ mod tests {
     use super::*;
 
     #[test]
-    fn quintic_starts_and_ends_at_rest_in_the_lanes() {
-        assert_eq!(quintic_offset_m(0.0, 3.5, 0.0), 0.0);
-        assert!((quintic_offset_m(0.0, 3.5, 1.0) - 3.5).abs() < 1e-12);
-        assert!((quintic_offset_m(0.0, 3.5, 0.5) - 1.75).abs() < 1e-12);
-        assert_eq!(quintic_rate_mps(0.0, 3.5, 0.0, 4.0), 0.0);
-        assert!(quintic_rate_mps(0.0, 3.5, 1.0, 4.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn rate_is_the_derivative_of_the_offset() {
-        let (y0, y1, dur) = (3.5, 0.0, 4.0);
-        for i in 1..20 {
-            let tau = i as f64 / 20.0;
-            let h = 1e-6;
-            let numeric = (quintic_offset_m(y0, y1, tau + h) - quintic_offset_m(y0, y1, tau - h))
-                / (2.0 * h)
-                / dur;
-            assert!((numeric - quintic_rate_mps(y0, y1, tau, dur)).abs() < 1e-6);
-        }
+    fn idle_is_the_lane_centre_and_a_change_interpolates() {
+        let idle = LateralPosition {
+            fraction: 0.0,
+            rate_per_s: 0.0,
+            origin: None,
+            target: None,
+        };
+        assert_eq!(ego_lateral(&idle, 1, 3.5), (5.25, 0.0));
+        let half = LateralPosition {
+            fraction: 0.5,
+            rate_per_s: 0.25,
+            origin: Some(0),
+            target: Some(1),
+        };
+        assert_eq!(ego_lateral(&half, 0, 3.5), (3.5, 0.875));
+        // Back to the right: the rate is negative.
+        let back = LateralPosition {
+            origin: Some(1),
+            target: Some(0),
+            ..half
+        };
+        assert_eq!(ego_lateral(&back, 1, 3.5), (3.5, -0.875));
     }
 
     #[test]
     fn peak_yaw_of_a_4s_change_at_highway_speed_is_small() {
         // 3.5 m in 4 s: peak lateral speed 1.875·3.5/4 = 1.64 m/s; at 30 m/s yaw ≈ 3.1°.
-        let peak = quintic_rate_mps(0.0, 3.5, 0.5, 4.0);
-        assert!((peak - 1.640625).abs() < 1e-9);
+        let peak = 1.875 * 3.5 / 4.0;
         let yaw = yaw_rad(peak, 30.0).to_degrees();
         assert!(yaw > 3.0 && yaw < 3.2, "{yaw}");
+        assert_eq!(yaw_rad(1.0, 0.05), 0.0);
     }
 }

@@ -1,4 +1,4 @@
-//! The co-simulation master (DESIGN §3): one fixed-step, multi-rate loop.
+//! The co-simulation master (ARCHITECTURE.md, "One run"): one fixed-step, multi-rate loop.
 //!
 //! ```text
 //!  every FMU step h_fmu (10 ms)                     every planner tick h_plan (100 ms)
@@ -18,11 +18,14 @@ use multicruise_planner::{LaneChangeEvent, LaneChangeState, Planner};
 use multicruise_world::{Ego, VehicleKind, World};
 
 use super::actuator::Actuator;
-use super::lateral::yaw_rad;
+use super::events::Events;
+use super::lateral::{ego_lateral, yaw_rad};
 use super::messages::*;
 use super::observe::{EgoKinematics, observe};
+use super::odometer::Odometer;
 use super::params::CoSimParams;
 use super::safety::{Footprint, SafetyMonitor};
+use super::traffic_snapshot::TrafficSnapshot;
 use crate::fmu::pedal_driver::PedalDriverParams;
 use crate::fmu::{FmuError, Signal, VehicleModel};
 use crate::recorder::{RecordError, Recorder};
@@ -89,9 +92,28 @@ pub struct CoSimulation<'a> {
     pub pedal: PedalDriverParams,
 }
 
+/// The ego's lane between lane changes and the end of its last change.
 struct LaneTrack {
     lane: u8,
     last_change_end_s: Option<f64>,
+}
+
+/// When the sparse channels (`/traffic`, `/scene`) are next due [s].
+#[derive(Default)]
+struct LogSchedule {
+    next_traffic_s: f64,
+    next_scene_s: f64,
+}
+
+impl LogSchedule {
+    /// Whether a message due at `*next` is due at `t`; if so, the next one is `period_s` on.
+    fn due(next: &mut f64, t: f64, period_s: f64) -> bool {
+        let due = t + 1e-9 >= *next;
+        if due {
+            *next = t + period_s;
+        }
+        due
+    }
 }
 
 impl CoSimulation<'_> {
@@ -110,27 +132,18 @@ impl CoSimulation<'_> {
         let result = self.run_inner(rec, &ch, &mut fig, progress);
         let error = result.err();
         if let Some(e) = &error {
-            {
-                let _ = rec.write(
-                    ch.events,
-                    fig.sim_time_s,
-                    &EventMsg {
-                        time_s: fig.sim_time_s,
-                        kind: if matches!(e, RunError::Collision { .. }) {
-                            "collision"
-                        } else {
-                            "error"
-                        },
-                        text: e.to_string(),
-                        data: serde_json::Value::Null,
-                    },
-                );
-            }
+            let kind = if matches!(e, RunError::Collision { .. }) {
+                "collision"
+            } else {
+                "error"
+            };
+            let _ = Events::new(ch.events).emit(rec, fig.sim_time_s, kind, e.to_string());
         }
         fig.message_counts = rec.message_counts().clone();
         (fig, error)
     }
 
+    /// The loop of the module figure: steps 1–5 every FMU step, step 2 every planner tick.
     fn run_inner(
         &mut self,
         rec: &mut Recorder,
@@ -138,243 +151,204 @@ impl CoSimulation<'_> {
         fig: &mut RunFigures,
         progress: &mut dyn FnMut(f64, f64),
     ) -> Result<(), RunError> {
-        let ch = *ch;
         let p = self.params.clone();
-        let steps_per_tick = p.steps_per_tick().map_err(RunError::Params)?;
+        let steps_per_tick = u64::from(p.steps_per_tick().map_err(RunError::Params)?);
         let h = p.fmu_step_s;
         let route_m = self.world.route_length_m();
-        let start = self.world.map().ego_start;
         let limit_s = 120.0 + p.timeout_s_per_km * route_m / 1000.0;
-        let lane_width = self.world.map().lane_width_m;
-        let centre = |lane: u8| (f64::from(lane) + 0.5) * lane_width;
-
+        let events = Events::new(ch.events);
         let mut actuator = Actuator::new(self.model, self.pedal);
         let mut safety = SafetyMonitor::default();
         let mut lanes = LaneTrack {
-            lane: start.lane,
+            lane: self.world.map().ego_start.lane,
             last_change_end_s: None,
         };
-        let has_distance = self.model.has(Signal::Distance);
-        let has_fuel_mass = self.model.has(Signal::FuelMass);
-        let fuel_mass_0 = if has_fuel_mass {
-            self.model.output(Signal::FuelMass)?
-        } else {
-            0.0
-        };
-        let mut fuel_rate_prev = self.model.output(Signal::FuelRate)?;
-        let mut s_integral = 0.0;
-        let mut v_prev = self.model.output(Signal::VehicleSpeed)?;
-        fig.start_speed_mps = v_prev;
-        let mut accel_cmd = 0.0;
-        let mut next_traffic_log_s = 0.0;
-        let mut next_scene_s = 0.0;
-        let mut traffic_snapshot: Vec<(u64, Footprint)> = Vec::new();
+        let mut odometer = Odometer::start(self.model)?;
+        fig.start_speed_mps = odometer.start_speed_mps();
+        let (mut accel_cmd, mut logs) = (0.0, LogSchedule::default());
+        let mut traffic = TrafficSnapshot::default();
+        let start = format!(
+            "{} on {} ({} m)",
+            self.planner.protocol().as_str(),
+            self.world.map().name,
+            route_m.round()
+        );
+        events.emit(rec, 0.0, "start", start)?;
 
-        rec.write(
-            ch.events,
-            0.0,
-            &EventMsg {
-                time_s: 0.0,
-                kind: "start",
-                text: format!(
-                    "{} on {} ({} m)",
-                    self.planner.protocol().as_str(),
-                    self.world.map().name,
-                    route_m.round()
-                ),
-                data: serde_json::Value::Null,
-            },
-        )?;
-
-        let mut k: u64 = 0;
-        loop {
+        for k in 0u64.. {
             let t = k as f64 * h;
             fig.sim_time_s = t;
-
             // 1. FMU outputs → ego longitudinal state.
-            let v = self.model.output(Signal::VehicleSpeed)?;
-            let a = if self.model.has(Signal::VehicleAccel) {
-                self.model.output(Signal::VehicleAccel)?
-            } else {
-                (v - v_prev) / h
-            };
-            let driven_m = if has_distance {
-                self.model.output(Signal::Distance)?
-            } else {
-                s_integral
-            };
-            let s = start.s_m + driven_m;
-            fig.distance_m = driven_m;
-            fig.end_speed_mps = v;
-            if s >= route_m {
+            let ego = self.ego_kinematics(&odometer, &lanes, h, fig)?;
+            if ego.s_m >= route_m {
                 fig.travel_time_s = Some(t);
-                rec.write(
-                    ch.events,
+                events.emit(
+                    rec,
                     t,
-                    &EventMsg {
-                        time_s: t,
-                        kind: "arrived",
-                        text: format!("destination reached after {t:.1} s"),
-                        data: serde_json::Value::Null,
-                    },
+                    "arrived",
+                    format!("destination reached after {t:.1} s"),
                 )?;
                 break;
             }
             if t > limit_s {
                 return Err(RunError::Timeout {
                     limit_s,
-                    s_m: s,
+                    s_m: ego.s_m,
                     route_m,
                 });
             }
-            let (lane, target_lane) = match self.planner.lane_change().state() {
-                LaneChangeState::Idle => (lanes.lane, None),
-                LaneChangeState::Changing { origin, target, .. }
-                | LaneChangeState::Aborting { origin, target, .. } => {
-                    (origin as u8, Some(target as u8))
-                }
-            };
-            let ego = EgoKinematics {
-                s_m: s,
-                v_mps: v,
-                a_mps2: a,
-                lane,
-                target_lane,
-            };
-
             // 2. Planner tick: traffic to t, observation, decision.
-            if k % u64::from(steps_per_tick) == 0 {
-                if k > 0 {
-                    self.world.step(p.plan_step_s, Some(&world_ego(&ego, &p)))?;
-                }
-                let obs = observe(&self.world, &ego, &p);
-                let d = self.planner.plan(&obs);
-                accel_cmd = d.accel_cmd_mps2;
-                fig.planner_ticks += 1;
-                if d.fallback {
-                    fig.fallback_ticks += 1;
-                    rec.write(
-                        ch.events,
-                        t,
-                        &EventMsg {
-                            time_s: t,
-                            kind: "fallback",
-                            text: "no feasible candidate: emergency braking".into(),
-                            data: serde_json::Value::Null,
-                        },
-                    )?;
-                }
-                for ev in &d.events {
-                    self.on_lane_change_event(ev, t, &mut lanes, fig, rec, &ch)?;
-                }
-                rec.write(ch.ego_plan, t, &d)?;
-                traffic_snapshot = self
-                    .world
-                    .vehicles()
-                    .map(|tv| {
-                        (
-                            u64::from(tv.id.0),
-                            Footprint {
-                                front_m: tv.s_m,
-                                length_m: tv.length_m,
-                                y_m: tv.lateral_m,
-                                width_m: tv.width_m,
-                                v_mps: tv.v_mps,
-                            },
-                        )
-                    })
-                    .collect();
-                if t + 1e-9 >= next_traffic_log_s {
-                    next_traffic_log_s = t + p.traffic_log_period_s;
-                    self.log_traffic(rec, &ch, t)?;
-                }
-                if t + 1e-9 >= next_scene_s {
-                    next_scene_s = t + p.scene_period_s;
-                    self.log_scene(rec, &ch, t, &ego)?;
-                }
-                progress(s, route_m);
+            if k % steps_per_tick == 0 {
+                accel_cmd = self.planner_tick(k, t, &ego, &mut lanes, fig, rec, ch)?;
+                traffic = TrafficSnapshot::capture(&self.world);
+                self.log_sparse(rec, ch, t, &ego, &mut logs)?;
+                progress(ego.s_m, route_m);
             }
-
             // 3. Ego lateral motion from the lane-change state.
             let lat = self.planner.lane_change().lateral(t);
-            let (lateral_m, lateral_rate) = match (lat.origin, lat.target) {
-                (Some(o), Some(tg)) => {
-                    let (yo, yt) = (centre(o as u8), centre(tg as u8));
-                    (yo + lat.fraction * (yt - yo), lat.rate_per_s * (yt - yo))
-                }
-                _ => (centre(lanes.lane), 0.0),
-            };
-            let yaw = yaw_rad(lateral_rate, v);
-
+            let (lateral_m, lateral_rate) =
+                ego_lateral(&lat, usize::from(lanes.lane), self.world.map().lane_width_m);
             // 4. Safety monitor: traffic extrapolated from the last tick at constant speed.
-            let since_tick = (k % u64::from(steps_per_tick)) as f64 * h;
-            let ego_box = Footprint {
-                front_m: s,
-                length_m: p.ego_length_m,
-                y_m: lateral_m,
-                width_m: p.ego_width_m,
-                v_mps: v,
-            };
-            let moved: Vec<(u64, Footprint)> = traffic_snapshot
-                .iter()
-                .map(|(id, f)| {
-                    (
-                        *id,
-                        Footprint {
-                            front_m: f.front_m + f.v_mps * since_tick,
-                            ..*f
-                        },
-                    )
-                })
-                .collect();
-            if safety.check(t, &ego_box, moved.iter().map(|(id, f)| (*id, f))) {
-                let c = safety.collisions.last().cloned().expect("just recorded");
-                fig.collisions = safety.collisions.clone();
-                return Err(RunError::Collision {
-                    time_s: c.time_s,
-                    other: c.other_vehicle,
-                    s_m: c.ego_s_m,
-                });
-            }
-            fig.min_gap_m = safety.min_gap_m.is_finite().then_some(safety.min_gap_m);
-            fig.min_ttc_s = safety.min_ttc_s.is_finite().then_some(safety.min_ttc_s);
-
+            let since_tick_s = (k % steps_per_tick) as f64 * h;
+            self.check_safety(&mut safety, t, &ego, lateral_m, &traffic, since_tick_s, fig)?;
             // 5. FMU inputs and doStep.
-            let road = self.world.road_at(s);
+            let road = self.world.road_at(ego.s_m);
             actuator.apply(self.model, accel_cmd, road.grade_rad, h)?;
-            rec.write(
-                ch.ego_state,
-                t,
-                &EgoStateMsg {
-                    time_s: t,
-                    s_m: s,
-                    v_mps: v,
-                    a_mps2: a,
-                    accel_cmd_mps2: accel_cmd,
-                    lane,
-                    target_lane,
-                    lateral_m,
-                    yaw_rad: yaw,
-                    grade_rad: road.grade_rad,
-                    speed_limit_mps: road.speed_limit_mps,
-                },
-            )?;
+            let state = EgoStateMsg {
+                time_s: t,
+                s_m: ego.s_m,
+                v_mps: ego.v_mps,
+                a_mps2: ego.a_mps2,
+                accel_cmd_mps2: accel_cmd,
+                lane: ego.lane,
+                target_lane: ego.target_lane,
+                lateral_m,
+                yaw_rad: yaw_rad(lateral_rate, ego.v_mps),
+                grade_rad: road.grade_rad,
+                speed_limit_mps: road.speed_limit_mps,
+            };
+            rec.write(ch.ego_state, t, &state)?;
             self.model.do_step(t, h)?;
-            k += 1;
-            let t1 = k as f64 * h;
-            let fuel_rate = self.model.output(Signal::FuelRate)?;
-            fig.fuel_rate_integral_g += 0.5 * (fuel_rate + fuel_rate_prev) * h;
-            fuel_rate_prev = fuel_rate;
-            let v1 = self.model.output(Signal::VehicleSpeed)?;
-            s_integral += 0.5 * (v + v1) * h;
-            v_prev = v;
-            if has_fuel_mass {
-                fig.fuel_mass_g = Some(self.model.output(Signal::FuelMass)? - fuel_mass_0);
-            }
-            self.log_fmu(rec, &ch, t1)?;
+            odometer.after_step(self.model, ego.v_mps, h, fig)?;
+            self.log_fmu(rec, ch, (k + 1) as f64 * h)?;
         }
         fig.collisions = safety.collisions.clone();
         self.model.terminate()?;
+        Ok(())
+    }
+
+    /// Step 1: the ego's position, speed, acceleration and lanes from the FMU outputs.
+    fn ego_kinematics(
+        &self,
+        odometer: &Odometer,
+        lanes: &LaneTrack,
+        h: f64,
+        fig: &mut RunFigures,
+    ) -> Result<EgoKinematics, RunError> {
+        let v = self.model.output(Signal::VehicleSpeed)?;
+        let a = odometer.accel_mps2(self.model, v, h)?;
+        let driven_m = odometer.driven_m(self.model)?;
+        fig.distance_m = driven_m;
+        fig.end_speed_mps = v;
+        let (lane, target_lane) = match self.planner.lane_change().state() {
+            LaneChangeState::Idle => (lanes.lane, None),
+            LaneChangeState::Changing { origin, target, .. }
+            | LaneChangeState::Aborting { origin, target, .. } => {
+                (origin as u8, Some(target as u8))
+            }
+        };
+        Ok(EgoKinematics {
+            s_m: self.world.map().ego_start.s_m + driven_m,
+            v_mps: v,
+            a_mps2: a,
+            lane,
+            target_lane,
+        })
+    }
+
+    /// Step 2 (k-th FMU step, a planner tick): traffic to `t`, observation, decision, and
+    /// the decision's log and events. Returns the acceleration command [m/s²].
+    #[allow(clippy::too_many_arguments)]
+    fn planner_tick(
+        &mut self,
+        k: u64,
+        t: f64,
+        ego: &EgoKinematics,
+        lanes: &mut LaneTrack,
+        fig: &mut RunFigures,
+        rec: &mut Recorder,
+        ch: &RunChannels,
+    ) -> Result<f64, RunError> {
+        let p = &self.params;
+        if k > 0 {
+            self.world.step(p.plan_step_s, Some(&world_ego(ego, p)))?;
+        }
+        let obs = observe(&self.world, ego, p);
+        let d = self.planner.plan(&obs);
+        fig.planner_ticks += 1;
+        if d.fallback {
+            fig.fallback_ticks += 1;
+            let text = "no feasible candidate: emergency braking".to_owned();
+            Events::new(ch.events).emit(rec, t, "fallback", text)?;
+        }
+        for ev in &d.events {
+            self.on_lane_change_event(ev, t, lanes, fig, rec, ch)?;
+        }
+        rec.write(ch.ego_plan, t, &d)?;
+        Ok(d.accel_cmd_mps2)
+    }
+
+    /// `/traffic` and `/scene`, each at its own period.
+    fn log_sparse(
+        &self,
+        rec: &mut Recorder,
+        ch: &RunChannels,
+        t: f64,
+        ego: &EgoKinematics,
+        logs: &mut LogSchedule,
+    ) -> Result<(), RunError> {
+        let p = &self.params;
+        if LogSchedule::due(&mut logs.next_traffic_s, t, p.traffic_log_period_s) {
+            self.log_traffic(rec, ch, t)?;
+        }
+        if LogSchedule::due(&mut logs.next_scene_s, t, p.scene_period_s) {
+            self.log_scene(rec, ch, t, ego)?;
+        }
+        Ok(())
+    }
+
+    /// Step 4: the ego's box against the traffic; a collision ends the run.
+    #[allow(clippy::too_many_arguments)]
+    fn check_safety(
+        &self,
+        safety: &mut SafetyMonitor,
+        t: f64,
+        ego: &EgoKinematics,
+        lateral_m: f64,
+        traffic: &TrafficSnapshot,
+        since_tick_s: f64,
+        fig: &mut RunFigures,
+    ) -> Result<(), RunError> {
+        let p = &self.params;
+        let ego_box = Footprint {
+            front_m: ego.s_m,
+            length_m: p.ego_length_m,
+            y_m: lateral_m,
+            width_m: p.ego_width_m,
+            v_mps: ego.v_mps,
+        };
+        let moved = traffic.extrapolated(since_tick_s);
+        if safety.check(t, &ego_box, moved.iter().map(|(id, f)| (*id, f))) {
+            let c = safety.collisions.last().cloned().expect("just recorded");
+            fig.collisions = safety.collisions.clone();
+            return Err(RunError::Collision {
+                time_s: c.time_s,
+                other: c.other_vehicle,
+                s_m: c.ego_s_m,
+            });
+        }
+        fig.min_gap_m = safety.min_gap_m.is_finite().then_some(safety.min_gap_m);
+        fig.min_ttc_s = safety.min_ttc_s.is_finite().then_some(safety.min_ttc_s);
         Ok(())
     }
 
@@ -450,16 +424,8 @@ impl CoSimulation<'_> {
                 )
             }
         };
-        rec.write(
-            ch.events,
-            t,
-            &EventMsg {
-                time_s: t,
-                kind,
-                text,
-                data: serde_json::to_value(ev).unwrap_or(serde_json::Value::Null),
-            },
-        )?;
+        let data = serde_json::to_value(ev).unwrap_or(serde_json::Value::Null);
+        Events::new(ch.events).emit_with(rec, t, kind, text, data)?;
         Ok(())
     }
 
@@ -517,11 +483,9 @@ impl CoSimulation<'_> {
         let zero = FoxTime { sec: 0, nsec: 0 };
         let lat = self.planner.lane_change().lateral(t);
         let w = self.world.map().lane_width_m;
-        let centre = |lane: usize| (lane as f64 + 0.5) * w;
-        let ego_y = match (lat.origin, lat.target) {
-            (Some(o), Some(tg)) => centre(o) + lat.fraction * (centre(tg) - centre(o)),
-            _ => centre(usize::from(ego.lane)),
-        };
+        // At a tick the scene is drawn before a lane change completed by this decision
+        // moves the ego's lane: the idle lane is the one observed (`ego.lane`).
+        let (ego_y, _) = ego_lateral(&lat, usize::from(ego.lane), w);
         let mut cubes = vec![vehicle_cube(
             ego.s_m,
             p.ego_length_m,

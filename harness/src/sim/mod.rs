@@ -2,12 +2,15 @@
 //! with the ego's lateral kinematics, the safety monitor and the MCAP channels.
 
 pub mod actuator;
+pub mod events;
 pub mod lateral;
 pub mod master;
 pub mod messages;
 pub mod observe;
+pub mod odometer;
 pub mod params;
 pub mod safety;
+pub mod traffic_snapshot;
 
 pub use master::{CoSimulation, RunError, RunFigures};
 pub use params::CoSimParams;

@@ -1,0 +1,97 @@
+//! The ego's longitudinal state and its integrals from the FMU outputs: position, acceleration,
+//! distance and fuel (the FMU's cumulative `fuel_mass` where mapped, and always the harness's
+//! own trapezoidal integral of `fuel_rate`).
+
+use crate::fmu::{FmuError, Signal, VehicleModel};
+
+use super::RunFigures;
+
+/// Integrates what the FMU does not output itself, step by step.
+#[derive(Debug, Clone)]
+pub struct Odometer {
+    has_distance: bool,
+    has_accel: bool,
+    has_fuel_mass: bool,
+    /// `fuel_mass` at the start [g].
+    fuel_mass_0_g: f64,
+    /// `fuel_rate` after the previous step [g/s].
+    fuel_rate_prev_gps: f64,
+    /// ∫ v dt [m], used when the FMU has no `distance` output.
+    distance_integral_m: f64,
+    /// Speed before the previous step [m/s], for the acceleration of FMUs without that output.
+    v_prev_mps: f64,
+}
+
+impl Odometer {
+    /// Starts at the model's current outputs.
+    pub fn start(model: &dyn VehicleModel) -> Result<Self, FmuError> {
+        let has_fuel_mass = model.has(Signal::FuelMass);
+        Ok(Self {
+            has_distance: model.has(Signal::Distance),
+            has_accel: model.has(Signal::VehicleAccel),
+            has_fuel_mass,
+            fuel_mass_0_g: if has_fuel_mass {
+                model.output(Signal::FuelMass)?
+            } else {
+                0.0
+            },
+            fuel_rate_prev_gps: model.output(Signal::FuelRate)?,
+            distance_integral_m: 0.0,
+            v_prev_mps: model.output(Signal::VehicleSpeed)?,
+        })
+    }
+
+    /// Speed at the start [m/s].
+    pub fn start_speed_mps(&self) -> f64 {
+        self.v_prev_mps
+    }
+
+    /// Acceleration [m/s²]: the FMU's output, else the backward difference of speed `v_mps`
+    /// over the step `h_s`.
+    pub fn accel_mps2(
+        &self,
+        model: &dyn VehicleModel,
+        v_mps: f64,
+        h_s: f64,
+    ) -> Result<f64, FmuError> {
+        if self.has_accel {
+            model.output(Signal::VehicleAccel)
+        } else {
+            Ok((v_mps - self.v_prev_mps) / h_s)
+        }
+    }
+
+    /// Distance driven [m]: the FMU's output, else the integral of speed.
+    pub fn driven_m(&self, model: &dyn VehicleModel) -> Result<f64, FmuError> {
+        if self.has_distance {
+            model.output(Signal::Distance)
+        } else {
+            Ok(self.distance_integral_m)
+        }
+    }
+
+    /// After a step of `h_s` that started at speed `v_mps`: the fuel and distance integrals.
+    pub fn after_step(
+        &mut self,
+        model: &dyn VehicleModel,
+        v_mps: f64,
+        h_s: f64,
+        fig: &mut RunFigures,
+    ) -> Result<(), FmuError> {
+        let fuel_rate = model.output(Signal::FuelRate)?;
+        fig.fuel_rate_integral_g += trapezoid(self.fuel_rate_prev_gps, fuel_rate, h_s);
+        self.fuel_rate_prev_gps = fuel_rate;
+        let v1 = model.output(Signal::VehicleSpeed)?;
+        self.distance_integral_m += trapezoid(v_mps, v1, h_s);
+        self.v_prev_mps = v_mps;
+        if self.has_fuel_mass {
+            fig.fuel_mass_g = Some(model.output(Signal::FuelMass)? - self.fuel_mass_0_g);
+        }
+        Ok(())
+    }
+}
+
+/// Trapezoidal integral of a quantity going from `y0` to `y1` over `h_s`.
+fn trapezoid(y0: f64, y1: f64, h_s: f64) -> f64 {
+    0.5 * (y1 + y0) * h_s
+}
