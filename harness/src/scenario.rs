@@ -37,7 +37,7 @@ pub struct ScenarioSpec {
     pub out: PathBuf,
 }
 
-/// `summary.json` (DESIGN §7).
+/// `summary.json` (docs/design.md §7).
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
     pub map: String,

@@ -1,4 +1,4 @@
-//! The MCAP channels of a run (DESIGN §7): topics, JSON schemas and message types.
+//! The MCAP channels of a run (docs/design.md §7): topics, JSON schemas and message types.
 //!
 //! Road frame for the 3D scene: x along the route [m] (the route straightened), y to the left
 //! from the right edge of lane 0 [m], z up.

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Co-simulation parameters. Defaults follow DESIGN §3.
+/// Co-simulation parameters. Defaults follow docs/design.md §3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CoSimParams {
