@@ -1,14 +1,19 @@
-//! `fmu-packager`: writes a standard FMI 2.0 `.fmu` (zip) from a built `vdpt` shared library and a
-//! vehicle folder, byte-identical for identical inputs:
+//! `fmu-packager`: writes a standard FMI 2.0 or FMI 3.0 Co-Simulation `.fmu` (zip) from a built
+//! shared library (`vdpt` for 2.0, `vdpt-fmi3` for 3.0) and a vehicle folder, byte-identical for
+//! identical inputs:
 //!   modelDescription.xml            generated from vdpt's variable table and the vehicle folder
-//!   binaries/linux64/<id>.so        the cdylib, named after the vehicle's model identifier
-//!                                   (`vdpt` unless vehicle.toml sets `model_identifier`)
+//!                                   (the 2.0 or the 3.0 form, `--fmi-version`)
+//!   binaries/<platform>/<id>.so     the cdylib, named after the vehicle's model identifier
+//!                                   (`vdpt` unless vehicle.toml sets `model_identifier`);
+//!                                   platform `linux64` (2.0) or `x86_64-linux` (3.0) by default
 //!   resources/…                     the vehicle folder, file by file
 //! Entries are sorted, timestamps fixed at 1980-01-01 00:00:00, permissions fixed (0644 files,
 //! 0755 the library, 0755 directories), deflate compression.
 //!
 //! Usage: fmu-packager --resources fmus/vdpt/vehicles/sedan --binary target/release/libvdpt.so \
 //!                     --out target/fmu/vdpt.fmu
+//!        fmu-packager --fmi-version 3 --resources fmus/vdpt/vehicles/sedan \
+//!                     --binary target/release/libvdpt_fmi3.so --out target/fmu/vdpt_fmi3.fmu
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
@@ -22,21 +27,56 @@ use zip::{CompressionMethod, DateTime, ZipWriter};
 #[derive(Debug, Parser)]
 #[command(
     version,
-    about = "Package the VD&PT model into an FMI 2.0 Co-Simulation FMU"
+    about = "Package the VD&PT model into an FMI 2.0 or 3.0 Co-Simulation FMU"
 )]
 struct Args {
     /// Vehicle folder that becomes the FMU's resources/ (vehicle.toml + tables).
     #[arg(long)]
     resources: PathBuf,
-    /// The built shared library (target/release/libvdpt.so).
+    /// The built shared library (target/release/libvdpt.so for 2.0,
+    /// target/release/libvdpt_fmi3.so for 3.0).
     #[arg(long)]
     binary: PathBuf,
     /// Output .fmu path (its folder is created).
     #[arg(long)]
     out: PathBuf,
-    /// FMI platform folder of the binary.
-    #[arg(long, default_value = "linux64")]
-    platform: String,
+    /// FMI version of the FMU: 2 (modelDescription 2.0, GUID) or 3 (3.0, instantiationToken).
+    #[arg(long, default_value = "2", value_parser = clap::value_parser!(u8).range(2..=3))]
+    fmi_version: u8,
+    /// FMI platform folder of the binary [default: linux64 for FMI 2, x86_64-linux for FMI 3].
+    #[arg(long)]
+    platform: Option<String>,
+}
+
+/// The FMI version of the package.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum FmiVersion {
+    V2,
+    V3,
+}
+
+impl FmiVersion {
+    fn default_platform(self) -> &'static str {
+        match self {
+            FmiVersion::V2 => "linux64",
+            FmiVersion::V3 => vdpt_fmi3::model_description::PLATFORM_TUPLE,
+        }
+    }
+
+    /// modelDescription.xml and its GUID (2.0) or instantiation token (3.0).
+    fn model_description(self, data: &VehicleData) -> Result<(String, String)> {
+        Ok(match self {
+            FmiVersion::V2 => generate(data)?,
+            FmiVersion::V3 => vdpt_fmi3::model_description::generate(data)?,
+        })
+    }
+
+    fn build_hint(self) -> &'static str {
+        match self {
+            FmiVersion::V2 => "cargo build --release -p vdpt",
+            FmiVersion::V3 => "cargo build --release -p vdpt-fmi3",
+        }
+    }
 }
 
 /// One zip entry: a directory (name ends in '/') or a file.
@@ -72,27 +112,43 @@ fn read(path: &Path) -> Result<Vec<u8>> {
 
 fn main() -> Result<()> {
     let args = Args::parse();
-    let guid = package(&args.resources, &args.binary, &args.out, &args.platform)?;
-    println!("{} (GUID {guid})", args.out.display());
+    let version = if args.fmi_version == 3 {
+        FmiVersion::V3
+    } else {
+        FmiVersion::V2
+    };
+    let platform = args
+        .platform
+        .clone()
+        .unwrap_or_else(|| version.default_platform().to_owned());
+    let id = package(&args.resources, &args.binary, &args.out, &platform, version)?;
+    let what = match version {
+        FmiVersion::V2 => "FMI 2.0, GUID",
+        FmiVersion::V3 => "FMI 3.0, instantiationToken",
+    };
+    println!("{} ({what} {id})", args.out.display());
     Ok(())
 }
 
-/// Writes the FMU to `out` and returns its GUID.
-fn package(resources: &Path, binary: &Path, out: &Path, platform: &str) -> Result<String> {
-    let args = Args {
-        resources: resources.to_path_buf(),
-        binary: binary.to_path_buf(),
-        out: out.to_path_buf(),
-        platform: platform.to_owned(),
-    };
-    let data = VehicleData::load(&args.resources)
-        .with_context(|| format!("vehicle folder {} is not valid", args.resources.display()))?;
-    let (xml, guid) = generate(&data).context("cannot generate modelDescription.xml")?;
-    let library = read(&args.binary)?;
+/// Writes the FMU to `out` and returns its GUID (2.0) or instantiation token (3.0).
+fn package(
+    resources: &Path,
+    binary: &Path,
+    out: &Path,
+    platform: &str,
+    version: FmiVersion,
+) -> Result<String> {
+    let data = VehicleData::load(resources)
+        .with_context(|| format!("vehicle folder {} is not valid", resources.display()))?;
+    let (xml, guid) = version
+        .model_description(&data)
+        .context("cannot generate modelDescription.xml")?;
+    let library = read(binary)?;
     if library.get(..4) != Some(b"\x7fELF".as_slice()) {
         bail!(
-            "{} is not an ELF shared library (build it with `cargo build --release -p vdpt`)",
-            args.binary.display()
+            "{} is not an ELF shared library (build it with `{}`)",
+            binary.display(),
+            version.build_hint()
         );
     }
 
@@ -100,16 +156,12 @@ fn package(resources: &Path, binary: &Path, out: &Path, platform: &str) -> Resul
     let mut files: Vec<(String, Vec<u8>, u32)> = vec![
         ("modelDescription.xml".into(), xml.into_bytes(), 0o644),
         (
-            format!(
-                "binaries/{}/{}.so",
-                args.platform,
-                data.spec.model_identifier()
-            ),
+            format!("binaries/{platform}/{}.so", data.spec.model_identifier()),
             library,
             0o755,
         ),
     ];
-    for (rel, path) in resource_files(&args.resources)? {
+    for (rel, path) in resource_files(resources)? {
         files.push((format!("resources/{rel}"), read(&path)?, 0o644));
     }
     files.sort_by(|a, b| a.0.cmp(&b.0));
@@ -124,7 +176,7 @@ fn package(resources: &Path, binary: &Path, out: &Path, platform: &str) -> Resul
         }
     }
 
-    if let Some(parent) = args.out.parent() {
+    if let Some(parent) = out.parent() {
         std::fs::create_dir_all(parent)
             .with_context(|| format!("cannot create {}", parent.display()))?;
     }
@@ -155,11 +207,11 @@ fn package(resources: &Path, binary: &Path, out: &Path, platform: &str) -> Resul
         zip.finish()?;
     }
     // Write atomically so that a reader never sees a half-written FMU.
-    let tmp = args.out.with_extension("fmu.tmp");
+    let tmp = out.with_extension("fmu.tmp");
     std::fs::write(&tmp, buf.get_ref())
         .with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, &args.out)
-        .with_context(|| format!("cannot move {} to {}", tmp.display(), args.out.display()))?;
+    std::fs::rename(&tmp, out)
+        .with_context(|| format!("cannot move {} to {}", tmp.display(), out.display()))?;
     Ok(guid)
 }
 
@@ -178,8 +230,8 @@ mod tests {
         elf.extend((0..4096u32).map(|k| (k % 251) as u8));
         std::fs::write(&binary, elf).unwrap();
         let (a, b) = (dir.path().join("a.fmu"), dir.path().join("b/b.fmu"));
-        let ga = package(&resources, &binary, &a, "linux64").unwrap();
-        let gb = package(&resources, &binary, &b, "linux64").unwrap();
+        let ga = package(&resources, &binary, &a, "linux64", FmiVersion::V2).unwrap();
+        let gb = package(&resources, &binary, &b, "linux64", FmiVersion::V2).unwrap();
         assert_eq!(ga, gb);
         assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
 
@@ -217,10 +269,58 @@ mod tests {
         let fake = dir.path().join("lib.so");
         std::fs::write(&fake, b"not a library").unwrap();
         let out = dir.path().join("x.fmu");
-        let e = package(&vdpt::bundled_vehicle_dir(), &fake, &out, "linux64").unwrap_err();
+        let v2 = FmiVersion::V2;
+        let e = package(&vdpt::bundled_vehicle_dir(), &fake, &out, "linux64", v2).unwrap_err();
         assert!(format!("{e:#}").contains("not an ELF"), "{e:#}");
-        let e = package(dir.path(), &fake, &out, "linux64").unwrap_err();
+        let e = package(dir.path(), &fake, &out, "linux64", v2).unwrap_err();
         assert!(format!("{e:#}").contains("vehicle.toml"), "{e:#}");
         assert!(!out.exists());
+    }
+
+    #[test]
+    fn fmi3_packaging_is_byte_reproducible_and_names_the_3_0_layout() {
+        let dir = tempfile::tempdir().unwrap();
+        let resources = vdpt::bundled_vehicle_dir();
+        let binary = dir.path().join("libvdpt_fmi3.so");
+        let mut elf = b"\x7fELF".to_vec();
+        elf.extend((0..4096u32).map(|k| (k % 241) as u8));
+        std::fs::write(&binary, elf).unwrap();
+        let v3 = FmiVersion::V3;
+        let platform = v3.default_platform();
+        let (a, b) = (dir.path().join("a.fmu"), dir.path().join("b/b.fmu"));
+        let ta = package(&resources, &binary, &a, platform, v3).unwrap();
+        let tb = package(&resources, &binary, &b, platform, v3).unwrap();
+        assert_eq!(ta, tb);
+        assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(&a).unwrap()).unwrap();
+        let names: Vec<String> = (0..zip.len())
+            .map(|i| zip.by_index(i).unwrap().name().to_owned())
+            .collect();
+        for n in [
+            "modelDescription.xml",
+            "binaries/x86_64-linux/vdpt.so",
+            "resources/vehicle.toml",
+        ] {
+            assert!(names.iter().any(|x| x == n), "{n} missing in {names:?}");
+        }
+        assert!(!names.iter().any(|n| n.starts_with("binaries/linux64")));
+        let mut xml = String::new();
+        zip.by_name("modelDescription.xml")
+            .unwrap()
+            .read_to_string(&mut xml)
+            .unwrap();
+        assert!(xml.contains(r#"fmiVersion="3.0""#));
+        assert!(xml.contains(&format!("instantiationToken=\"{ta}\"")));
+        // The 2.0 package of the same folder has a different description, hence identifier.
+        let g2 = package(
+            &resources,
+            &binary,
+            &dir.path().join("c.fmu"),
+            "linux64",
+            FmiVersion::V2,
+        )
+        .unwrap();
+        assert_ne!(g2, ta);
     }
 }
