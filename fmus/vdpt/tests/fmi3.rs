@@ -404,7 +404,15 @@ fn variables_2_0(doc: &roxmltree::Document) -> Vec<VarRow> {
         .collect()
 }
 
+/// The 3.0 variables; a variable's unit is the `unit` of its `declaredType` (a `Float64Type`).
 fn variables_3_0(doc: &roxmltree::Document) -> Vec<VarRow> {
+    let unit_of_type = |t: &str| -> String {
+        let ty = doc
+            .descendants()
+            .find(|n| n.has_tag_name("Float64Type") && n.attribute("name") == Some(t))
+            .unwrap_or_else(|| panic!("declaredType '{t}' is not defined"));
+        ty.attribute("unit").unwrap().to_owned()
+    };
     let mv = doc
         .descendants()
         .find(|n| n.has_tag_name("ModelVariables"))
@@ -412,6 +420,11 @@ fn variables_3_0(doc: &roxmltree::Document) -> Vec<VarRow> {
     mv.children()
         .filter(|n| n.is_element())
         .map(|v| {
+            assert_eq!(
+                v.attribute("unit"),
+                None,
+                "units come with the declared type"
+            );
             [
                 attr(v, "name"),
                 attr(v, "valueReference"),
@@ -419,7 +432,7 @@ fn variables_3_0(doc: &roxmltree::Document) -> Vec<VarRow> {
                 attr(v, "causality"),
                 attr(v, "variability"),
                 attr(v, "initial"),
-                attr(v, "unit"),
+                v.attribute("declaredType").map(unit_of_type),
                 attr(v, "min"),
                 attr(v, "max"),
                 attr(v, "start"),

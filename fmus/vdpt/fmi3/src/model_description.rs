@@ -3,6 +3,11 @@
 //! vehicle folder's defaults. The `instantiationToken` is a SHA-256 digest of the XML body (token
 //! left out) and of every resource file, computed the way the 2.0 GUID is, so that identical
 //! sources give a byte-identical FMU and the binary can check its resources at instantiation.
+//!
+//! Units: the `UnitDefinitions` are the 2.0 ones (plus `s` for `time`); each Float64 variable
+//! names its unit through `declaredType` → a `<Float64Type unit=…>` in `TypeDefinitions` (one per
+//! unit) rather than a `unit` attribute on the variable: both are FMI 3.0, and the declared type is
+//! what the `fmi` crate's 3.0 schema (the harness's native importer) accepts.
 
 use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
@@ -42,6 +47,26 @@ fn escape(s: &str) -> String {
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
+}
+
+/// Unit of the independent variable `time`.
+pub const TIME_UNIT: &str = "s";
+
+/// Name of the `<Float64Type>` that carries `unit` (FMI 3.0 gives a variable its unit through a
+/// declared type here: the variable table's unit, spelt `Float64.<unit>`).
+pub fn declared_type(unit: &str) -> String {
+    format!("Float64.{unit}")
+}
+
+/// The units of the Float64 variables ([`UNITS`] order, then `s` for `time`), one type each.
+fn float64_units() -> Vec<&'static str> {
+    let mut v: Vec<&'static str> = UNITS
+        .iter()
+        .map(|u| u.name)
+        .filter(|n| VARIABLES.iter().any(|v| v.unit == Some(*n)))
+        .collect();
+    v.push(TIME_UNIT);
+    v
 }
 
 /// The FMI 3.0 element name of a variable's type.
@@ -101,7 +126,16 @@ fn body(data: &VehicleData) -> String {
     }
     // The unit of the independent variable `time` (only in 3.0: see TIME_VALUE_REFERENCE).
     x.push_str("    <Unit name=\"s\"><BaseUnit s=\"1\"/></Unit>\n");
-    x.push_str("  </UnitDefinitions>\n  <LogCategories>\n");
+    x.push_str("  </UnitDefinitions>\n  <TypeDefinitions>\n");
+    for u in float64_units() {
+        let _ = writeln!(
+            x,
+            r#"    <Float64Type name="{}" unit="{}"/>"#,
+            escape(&declared_type(u)),
+            escape(u)
+        );
+    }
+    x.push_str("  </TypeDefinitions>\n  <LogCategories>\n");
     for (name, d) in LOG_CATEGORIES {
         let _ = writeln!(
             x,
@@ -114,7 +148,8 @@ fn body(data: &VehicleData) -> String {
     x.push_str("\n  <ModelVariables>\n");
     let _ = writeln!(
         x,
-        r#"    <Float64 name="time" valueReference="{TIME_VALUE_REFERENCE}" description="Simulation time" causality="independent" variability="continuous" unit="s"/>"#
+        r#"    <Float64 name="time" valueReference="{TIME_VALUE_REFERENCE}" description="Simulation time" causality="independent" variability="continuous" declaredType="{}"/>"#,
+        escape(&declared_type(TIME_UNIT))
     );
     for v in VARIABLES {
         let (causality, variability, initial) = causality_attributes(v);
@@ -130,7 +165,7 @@ fn body(data: &VehicleData) -> String {
             let _ = write!(x, r#" initial="{i}""#);
         }
         if let Some(u) = v.unit {
-            let _ = write!(x, r#" unit="{}""#, escape(u));
+            let _ = write!(x, r#" declaredType="{}""#, escape(&declared_type(u)));
         }
         if let Some(m) = v.min {
             let _ = write!(x, r#" min="{m}""#);
