@@ -34,9 +34,11 @@ fn with_instance(
     let Some(inst) = (unsafe { instance(c) }) else {
         return FMI3_ERROR;
     };
-    inst.call(fname);
     let ptr: *mut Instance = inst;
-    let status = guard(|| f(inst));
+    let status = guard(|| {
+        inst.call(fname);
+        f(inst)
+    });
     if status == FMI3_FATAL {
         // SAFETY: `ptr` is the live instance; the closure that borrowed it has ended.
         let inst = unsafe { &mut *ptr };
@@ -155,7 +157,8 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     _visible: Fmi3Boolean,
     logging_on: Fmi3Boolean,
     event_mode_used: Fmi3Boolean,
-    early_return_allowed: Fmi3Boolean,
+    // Allowed either way: the FMU never returns early (mightReturnEarlyFromDoStep = false).
+    _early_return_allowed: Fmi3Boolean,
     _required_intermediate_variables: *const Fmi3ValueReference,
     n_required_intermediate_variables: usize,
     instance_environment: Fmi3InstanceEnvironment,
@@ -172,16 +175,6 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
         let name = unsafe { string(instance_name) }.unwrap_or_default();
         if name.is_empty() {
             return refuse(&logger, &name, F, "instanceName must be a non-empty string");
-        }
-        if early_return_allowed {
-            // Allowed by the standard (the FMU then simply never returns early); noted for the log.
-            logger.send(
-                FMI3_OK,
-                "logEvents",
-                &format!(
-                    "{name}: {F}: earlyReturnAllowed ignored (mightReturnEarlyFromDoStep = false)"
-                ),
-            );
         }
         if n_required_intermediate_variables != 0 {
             return refuse(
