@@ -100,7 +100,7 @@ fn a_planner_that_stops_overtaking_regresses_and_an_unchanged_build_passes() {
         "{}",
         text(&o)
     );
-    assert_eq!(junit_counts(&junit), (2, 0, 0, vec![]));
+    assert_eq!(junit_counts(&junit), (3, 0, 0, vec![]));
 
     let junit = d.path().join("worse.xml");
     let o = multicruise(&[
@@ -122,8 +122,8 @@ fn a_planner_that_stops_overtaking_regresses_and_an_unchanged_build_passes() {
     assert!(line.contains("travel time"), "{line}");
     assert!(line.contains("fuel (fuel_g_ke_corrected)"), "{line}");
     assert!(
-        out.contains("planner params: default →"),
-        "the changed input is named: {out}"
+        out.contains("planner params: default →") && out.contains("FAILS the gate"),
+        "the changed input is named and fails the gate: {out}"
     );
     // The baseline protocol does not change lanes anyway: unaffected.
     assert!(
@@ -133,10 +133,19 @@ fn a_planner_that_stops_overtaking_regresses_and_an_unchanged_build_passes() {
     assert!(out.contains("FAIL"), "{out}");
     assert_eq!(
         junit_counts(&junit),
-        (2, 1, 0, vec!["simple_moderate_multicruise_s1".to_owned()])
+        (
+            3,
+            2,
+            0,
+            vec![
+                "inputs".to_owned(),
+                "simple_moderate_multicruise_s1".to_owned()
+            ]
+        )
     );
 
-    // Raw fuel alone would call the change an improvement: the time rule still catches it.
+    // Raw fuel alone would call the change an improvement: the time rule still catches it
+    // (with the changed parameters accepted, so that only the runs decide).
     let o = multicruise(&[
         "regress",
         "--baseline",
@@ -144,10 +153,18 @@ fn a_planner_that_stops_overtaking_regresses_and_an_unchanged_build_passes() {
         worse.to_str().unwrap(),
         "--fuel-metric",
         "raw",
+        "--allow-input-change",
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(!out.contains("fuel (fuel_g)"), "raw fuel fell: {out}");
+    // Raw fuel fell by 45 %: not an increase, and more than the plausible drop, so flagged
+    // as such (driving behind the lead for 37 % longer burns far less).
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("REGRESSED simple_moderate_multicruise_s1"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(line.contains("implausible drop"), "raw fuel fell: {line}");
+    assert!(!line.contains("tolerance 1 %"), "no fuel increase: {line}");
     assert!(out.contains("travel time"), "{out}");
 
     // Could not compare: exit 2, not 1.
@@ -159,6 +176,34 @@ fn a_planner_that_stops_overtaking_regresses_and_an_unchanged_build_passes() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("nothing.json"), "{}", text(&o));
+
+    // An empty or incomplete results file cannot be compared either: exit 2, naming it.
+    for (name, edit) in [
+        (
+            "empty",
+            (|r: &mut Results| r.runs.clear()) as fn(&mut Results),
+        ),
+        ("incomplete", |r: &mut Results| r.complete = false),
+    ] {
+        let mut r = load(&same);
+        edit(&mut r);
+        let dir = d.path().join(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("results.json"), serde_json::to_string(&r).unwrap()).unwrap();
+        for (b, n) in [
+            (dir.join("results.json"), same.clone()),
+            (baseline.clone(), dir.clone()),
+        ] {
+            let o = multicruise(&[
+                "regress",
+                "--baseline",
+                b.to_str().unwrap(),
+                n.to_str().unwrap(),
+            ]);
+            assert_eq!(o.status.code(), Some(2), "{name}: {}", text(&o));
+            assert!(text(&o).contains("cannot compare"), "{name}: {}", text(&o));
+        }
+    }
 }
 
 fn load(dir: &Path) -> Results {
@@ -195,8 +240,14 @@ fn the_rules_flag_fuel_safety_failure_and_missing_runs_and_nothing_else() {
     let (v, why) = verdict(&up(1.02), mc);
     assert_eq!(v, Verdict::Regressed);
     assert!(why.contains("+2.00 %"), "{why}");
-    // Less fuel is never a regression.
-    assert_eq!(verdict(&up(0.5), mc).0, Verdict::Pass);
+    // Less fuel is no regression — within what a planner change can plausibly save.
+    assert_eq!(verdict(&up(0.9), mc).0, Verdict::Pass);
+    // An implausible drop (a broken fuel output, a unit error) is flagged, down to zero fuel.
+    for k in [0.5, 0.0] {
+        let (v, why) = verdict(&up(k), mc);
+        assert_eq!(v, Verdict::Regressed, "×{k}");
+        assert!(why.contains("implausible drop"), "{why}");
+    }
     // A collision.
     let (v, why) = verdict(
         &with(base.clone(), lf, |r| {
@@ -267,6 +318,38 @@ fn the_rules_flag_fuel_safety_failure_and_missing_runs_and_nothing_else() {
             .verdict,
         Verdict::Fixed
     );
+    // Failed in both, or new and failed: the gate does not pass runs that did not finish.
+    let c = compare(&failed, &failed, &p);
+    let r = c.runs.iter().find(|r| r.id == mc).unwrap();
+    assert_eq!(r.verdict, Verdict::StillFailed);
+    assert!(
+        r.reasons.join(" ").contains("FMU crashed"),
+        "{:?}",
+        r.reasons
+    );
+    assert!(!c.passes());
+    let c = compare(&missing, &failed, &p);
+    assert_eq!(
+        c.runs.iter().find(|r| r.id == mc).unwrap().verdict,
+        Verdict::StillFailed
+    );
+    assert!(!c.passes());
+    // A swapped FMU fails the gate unless allowed; the same FMU at another path does not.
+    let mut swapped = base.clone();
+    swapped.inputs.fmu.file.digest = "0123456789abcdef".into();
+    let c = compare(&base, &swapped, &p);
+    assert_eq!(c.regressed(), 0);
+    assert!(!c.passes(), "{:?}", c.input_changes);
+    let allow = RegressParams {
+        allow_input_change: true,
+        ..p.clone()
+    };
+    assert!(compare(&base, &swapped, &allow).passes());
+    let mut moved = base.clone();
+    moved.inputs.fmu.file.path = PathBuf::from("/elsewhere/vdpt.fmu");
+    let c = compare(&base, &moved, &p);
+    assert!(c.passes(), "{:?}", c.input_changes);
+    assert_eq!(c.input_changes.len(), 1);
     // XML special characters in a failure message stay well-formed.
     let odd = with(base.clone(), mc, |r| {
         r.status = "failed".into();

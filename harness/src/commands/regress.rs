@@ -36,6 +36,14 @@ pub struct RegressArgs {
     /// Largest allowed relative drop of min gap / min TTC below their relevance limits [%].
     #[arg(long, default_value_t = RegressParams::default().safety_margin_pct, value_name = "X")]
     pub safety_margin_pct: f64,
+    /// Largest plausible fuel drop per run [%]: a larger drop is flagged as a regression (a
+    /// broken output, not an improvement).
+    #[arg(long, default_value_t = RegressParams::default().max_fuel_drop_pct, value_name = "X")]
+    pub max_fuel_drop_pct: f64,
+    /// Accept results made with other inputs (FMU, mapping, fuel table, planner parameters,
+    /// traffic presets, maps); without it such a change fails the gate.
+    #[arg(long)]
+    pub allow_input_change: bool,
     /// Write a JUnit XML report here (one testcase per run).
     #[arg(long, value_name = "FILE.xml")]
     pub junit: Option<PathBuf>,
@@ -69,13 +77,15 @@ impl RegressArgs {
             min_gap_floor_m: check_threshold("min-gap-floor-m", self.min_gap_floor_m)?,
             min_ttc_floor_s: check_threshold("min-ttc-floor-s", self.min_ttc_floor_s)?,
             safety_margin_pct: check_threshold("safety-margin-pct", self.safety_margin_pct)?,
+            max_fuel_drop_pct: check_threshold("max-fuel-drop-pct", self.max_fuel_drop_pct)?,
+            allow_input_change: self.allow_input_change,
             ..RegressParams::default()
         })
     }
 }
 
-/// Runs `multicruise regress`: prints the table, writes the JUnit file; exit 1 if a run
-/// regressed (an error, exit 2, when the results cannot be compared).
+/// Runs `multicruise regress`: prints the table, writes the JUnit file; exit 1 if the gate
+/// fails (an error, exit 2, when the results cannot be compared).
 pub fn run(args: RegressArgs) -> Result<ExitCode, CliError> {
     let params = args.params()?;
     let c = compare_files(&args.baseline, &args.dir, &params)?;
@@ -84,7 +94,7 @@ pub fn run(args: RegressArgs) -> Result<ExitCode, CliError> {
     if let Some(path) = &args.junit {
         crate::regress::write_junit(&c, path)?;
     }
-    Ok(if c.regressed() == 0 {
+    Ok(if c.passes() {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE

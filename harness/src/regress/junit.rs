@@ -23,23 +23,31 @@ fn xml_escape(s: &str) -> String {
 
 /// The JUnit XML document: one testsuite, one testcase per run.
 pub fn junit_xml(c: &Comparison) -> String {
-    let failures = c.regressed();
+    let blocking = c.blocking_input_changes();
+    let failures = c.regressed() + usize::from(!blocking.is_empty());
     let skipped = c
         .runs
         .iter()
-        .filter(|r| {
-            matches!(
-                r.verdict,
-                Verdict::New | Verdict::StillFailed | Verdict::GoneFailed
-            )
-        })
+        .filter(|r| matches!(r.verdict, Verdict::New | Verdict::GoneFailed))
         .count();
     let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let _ = writeln!(
         s,
         "<testsuite name=\"multicruise regress\" tests=\"{}\" failures=\"{failures}\" errors=\"0\" skipped=\"{skipped}\">",
-        c.runs.len()
+        c.runs.len() + 1
     );
+    let _ = write!(s, "  <testcase classname=\"regress\" name=\"inputs\"");
+    if blocking.is_empty() {
+        let _ = writeln!(s, "/>");
+    } else {
+        let msg: Vec<&str> = blocking.iter().map(|c| c.text.as_str()).collect();
+        let _ = writeln!(
+            s,
+            ">\n    <failure type=\"input-change\" message=\"{}\">{}</failure>\n  </testcase>",
+            xml_escape(&msg.join("; ")),
+            xml_escape(&msg.join("\n"))
+        );
+    }
     for r in &c.runs {
         let _ = write!(
             s,
@@ -49,7 +57,7 @@ pub fn junit_xml(c: &Comparison) -> String {
             xml_escape(&r.id)
         );
         match r.verdict {
-            Verdict::Regressed => {
+            Verdict::Regressed | Verdict::StillFailed => {
                 let msg = r.reasons.join("; ");
                 let _ = writeln!(
                     s,
@@ -58,7 +66,7 @@ pub fn junit_xml(c: &Comparison) -> String {
                     xml_escape(&r.reasons.join("\n"))
                 );
             }
-            Verdict::New | Verdict::StillFailed | Verdict::GoneFailed => {
+            Verdict::New | Verdict::GoneFailed => {
                 let _ = writeln!(
                     s,
                     ">\n    <skipped message=\"{}\"/>\n  </testcase>",

@@ -17,17 +17,32 @@
 //!   fell by more than `--safety-margin-pct` (20 %) while below its relevance limit (10 m, 4 s) —
 //!   a gap going from 116 m to 38 m behind a lead is not a safety regression, 8 m to 5 m is.
 //!
-//! Not regressions, but reported: new runs (no baseline), runs failed in both, runs fixed
-//! (failed → ok), failed baseline runs that are gone.
+//! - its fuel fell by more than `--max-fuel-drop-pct` (default 25 %): a drop that large from one
+//!   build to the next is implausible for a planner change and is how a broken FMU output, a
+//!   lost fuel signal or a unit error shows (fuel → 0 is −100 %); the reason says so;
+//! - it failed in both (`still failed`), or it is new and failed: a gate passes only runs that
+//!   finished.
 //!
-//! Exit status: 0 when nothing regressed, 1 when something did (after printing the table and
-//! writing the JUnit file), 2 when the results cannot be compared (unreadable or malformed
-//! files, unwritable JUnit file); the command layer (`commands::regress`) maps a [`Comparison`]
-//! and a [`RegressError`] to them. clap's usage errors also exit 2.
+//! The gate also fails, whatever the runs say, when an input that decides the figures changed
+//! between the two results — the FMU (its content digest or GUID), the variable mapping, the
+//! fuel table, the planner parameters, the traffic presets or a map's content — unless
+//! `--allow-input-change` is given (a path that moved with the same content is only reported).
+//!
+//! Not regressions, but reported: new runs that finished, runs fixed (failed → ok), failed
+//! baseline runs that are gone.
+//!
+//! Exit status: 0 when the gate passes, 1 when it fails (after printing the table and
+//! writing the JUnit file), 2 when the results cannot be compared: unreadable or malformed
+//! files, an unwritable JUnit file, or a results file that is empty or incomplete
+//! (`complete: false`, a suite still running or interrupted). The command layer
+//! (`commands::regress`) maps a [`Comparison`] and a [`RegressError`] to them. clap's usage
+//! errors also exit 2.
 //!
 //! The JUnit file (`--junit FILE`) has one `<testsuite name="multicruise regress">` with one
 //! `<testcase classname="regress.<map>.<traffic>" name="<run id>">` per run: a `<failure>`
-//! (message: the reasons) for a regressed run, `<skipped>` for a new run or one failed in both.
+//! (message: the reasons) for a regressed or still-failed run, `<skipped>` for a new run that
+//! finished or a failed baseline run that is gone, and one `<testcase name="inputs">` that fails
+//! when a gating input changed without `--allow-input-change`.
 
 use std::path::{Path, PathBuf};
 
@@ -85,6 +100,12 @@ pub struct RegressParams {
     /// Min TTC [s] below which the relative margin applies, default 4 s (a common forward
     /// collision warning horizon).
     pub min_ttc_relevant_s: f64,
+    /// Largest plausible relative fuel drop per run [%], default 25 %: more is flagged as a
+    /// regression (a broken output, not an improvement).
+    pub max_fuel_drop_pct: f64,
+    /// Whether a changed gating input (FMU, mapping, fuel table, planner parameters, presets,
+    /// maps) is allowed; default false.
+    pub allow_input_change: bool,
 }
 
 impl Default for RegressParams {
@@ -98,6 +119,8 @@ impl Default for RegressParams {
             safety_margin_pct: 20.0,
             min_gap_relevant_m: 10.0,
             min_ttc_relevant_s: 4.0,
+            max_fuel_drop_pct: 25.0,
+            allow_input_change: false,
         }
     }
 }
@@ -116,6 +139,14 @@ pub enum RegressError {
     },
     #[error("--{option} must be a finite number ≥ 0, got {value}")]
     BadOption { option: &'static str, value: f64 },
+    #[error(
+        "{which} {path}: cannot compare: {why} (finish or rerun the suite; a gate compares complete results only)"
+    )]
+    Incomplete {
+        which: &'static str,
+        path: PathBuf,
+        why: String,
+    },
 }
 
 /// Outcome of one run's comparison.
@@ -136,12 +167,17 @@ pub enum Verdict {
 }
 
 impl Verdict {
+    /// Whether this verdict fails the gate.
+    pub fn fails(self) -> bool {
+        matches!(self, Verdict::Regressed | Verdict::StillFailed)
+    }
+
     pub fn as_str(self) -> &'static str {
         match self {
             Verdict::Pass => "pass",
             Verdict::Regressed => "REGRESSED",
             Verdict::Fixed => "fixed",
-            Verdict::StillFailed => "still failed",
+            Verdict::StillFailed => "STILL FAILED",
             Verdict::New => "new",
             Verdict::GoneFailed => "gone (was failed)",
         }
@@ -166,16 +202,37 @@ pub struct Comparison {
     pub params: RegressParams,
     /// Sorted by key.
     pub runs: Vec<RunComparison>,
-    /// Inputs that differ between baseline and new results (`field: old → new`).
-    pub input_changes: Vec<String>,
+    /// Inputs that differ between baseline and new results.
+    pub input_changes: Vec<InputChange>,
+}
+
+/// An input that differs between the baseline and the new results.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputChange {
+    /// `what: old → new`.
+    pub text: String,
+    /// Whether it decides the figures (content of the FMU, mapping, fuel table, planner
+    /// parameters, presets or a map); paths, backend and harness version do not.
+    pub gating: bool,
 }
 
 impl Comparison {
+    /// Runs that fail the gate: regressed, or failed in both.
     pub fn regressed(&self) -> usize {
-        self.runs
-            .iter()
-            .filter(|r| r.verdict == Verdict::Regressed)
-            .count()
+        self.runs.iter().filter(|r| r.verdict.fails()).count()
+    }
+
+    /// Gating input changes that are not allowed.
+    pub fn blocking_input_changes(&self) -> Vec<&InputChange> {
+        if self.params.allow_input_change {
+            return Vec::new();
+        }
+        self.input_changes.iter().filter(|c| c.gating).collect()
+    }
+
+    /// Whether the gate passes: no failing run and no blocking input change.
+    pub fn passes(&self) -> bool {
+        self.regressed() == 0 && self.blocking_input_changes().is_empty()
     }
 }
 
@@ -222,6 +279,14 @@ fn compare_metrics(p: &RegressParams, o: &RunMetrics, n: &RunMetrics) -> Vec<Str
             "fuel ({}) {fo:.2} → {fn_:.2} g ({df:+.2} %, tolerance {} %)",
             p.fuel_metric.name(),
             p.fuel_tolerance_pct
+        ));
+    }
+    if df < -p.max_fuel_drop_pct {
+        reasons.push(format!(
+            "fuel ({}) {fo:.2} → {fn_:.2} g ({df:+.2} %): an implausible drop (more than {} %); \
+             check the FMU's fuel outputs and the mapping before trusting it",
+            p.fuel_metric.name(),
+            p.max_fuel_drop_pct
         ));
     }
     match (o.travel_time_s, n.travel_time_s) {
@@ -275,6 +340,13 @@ fn compare_run(
     new: Option<&RunRecord>,
 ) -> (Verdict, Vec<String>) {
     match (old, new) {
+        (None, Some(n)) if !n.is_ok() => (
+            Verdict::StillFailed,
+            vec![format!(
+                "new run failed: {}",
+                n.error.as_deref().unwrap_or("unknown error")
+            )],
+        ),
         (None, _) => (Verdict::New, Vec::new()),
         (Some(o), None) if o.is_ok() => (
             Verdict::Regressed,
@@ -290,7 +362,13 @@ fn compare_run(
                 )],
             ),
             (false, true) => (Verdict::Fixed, Vec::new()),
-            (false, false) => (Verdict::StillFailed, Vec::new()),
+            (false, false) => (
+                Verdict::StillFailed,
+                vec![format!(
+                    "failed in the baseline and still failed: {}",
+                    n.error.as_deref().unwrap_or("unknown error")
+                )],
+            ),
             (true, true) => {
                 let reasons = match (&o.metrics, &n.metrics) {
                     (Some(om), Some(nm)) => compare_metrics(p, om, nm),
@@ -307,35 +385,70 @@ fn compare_run(
     }
 }
 
-fn input_changes(old: &Results, new: &Results) -> Vec<String> {
+fn input_changes(old: &Results, new: &Results) -> Vec<InputChange> {
     let show = |v: &dyn erased::Show| v.show();
+    let digest = |v: &dyn erased::Show| v.digest();
     let (a, b) = (&old.inputs, &new.inputs);
     let mut out = Vec::new();
-    let mut diff = |name: &str, x: String, y: String| {
+    let mut diff = |name: &str, x: String, y: String, gating: bool| {
         if x != y {
-            out.push(format!("{name}: {x} → {y}"));
+            out.push(InputChange {
+                text: format!("{name}: {x} → {y}"),
+                gating,
+            });
         }
     };
     diff(
         "harness_version",
         old.harness_version.clone(),
         new.harness_version.clone(),
+        false,
     );
-    diff("fmu guid", a.fmu.guid.clone(), b.fmu.guid.clone());
-    diff("fmu file", show(&a.fmu.file), show(&b.fmu.file));
-    diff("fmu backend", a.fmu.backend.clone(), b.fmu.backend.clone());
-    diff("fmu mapping", show(&a.fmu.mapping), show(&b.fmu.mapping));
-    diff("fuel table", show(&a.fuel_table), show(&b.fuel_table));
+    diff("fmu guid", a.fmu.guid.clone(), b.fmu.guid.clone(), true);
     diff(
-        "planner params",
-        show(&a.planner_params),
-        show(&b.planner_params),
+        "fmu content",
+        digest(&a.fmu.file),
+        digest(&b.fmu.file),
+        true,
     );
+    diff("fmu path", show(&a.fmu.file), show(&b.fmu.file), false);
+    diff(
+        "fmu backend",
+        a.fmu.backend.clone(),
+        b.fmu.backend.clone(),
+        false,
+    );
+    for (name, x, y) in [
+        ("fmu mapping", &a.fmu.mapping, &b.fmu.mapping),
+        ("fuel table", &a.fuel_table, &b.fuel_table),
+        ("planner params", &a.planner_params, &b.planner_params),
+    ] {
+        let gating = digest(x) != digest(y);
+        diff(name, show(x), show(y), gating);
+    }
+    let gating = a.traffic_presets.digest != b.traffic_presets.digest;
     diff(
         "traffic presets",
         show(&a.traffic_presets),
         show(&b.traffic_presets),
+        gating,
     );
+    let maps =
+        |i: &crate::suite::inputs::SuiteInputs| -> std::collections::BTreeMap<String, String> {
+            i.maps
+                .iter()
+                .map(|m| {
+                    let stem = m.path.file_stem().map(|s| s.to_string_lossy().into_owned());
+                    (stem.unwrap_or_default(), m.digest.clone())
+                })
+                .collect()
+        };
+    let (ma, mb) = (maps(a), maps(b));
+    for (stem, da) in &ma {
+        if let Some(db) = mb.get(stem).filter(|db| *db != da) {
+            diff(&format!("map {stem}"), da.clone(), db.clone(), true);
+        }
+    }
     out
 }
 
@@ -345,16 +458,40 @@ mod erased {
 
     pub trait Show {
         fn show(&self) -> String;
+        /// The content digest alone ("default" for the bundled input).
+        fn digest(&self) -> String;
     }
     impl Show for FileDigest {
         fn show(&self) -> String {
             format!("{} ({})", self.path.display(), self.digest)
+        }
+        fn digest(&self) -> String {
+            self.digest.clone()
         }
     }
     impl Show for Option<FileDigest> {
         fn show(&self) -> String {
             self.as_ref().map_or("default".into(), Show::show)
         }
+        fn digest(&self) -> String {
+            self.as_ref().map_or("default".into(), Show::digest)
+        }
+    }
+}
+
+/// Why `r` cannot be compared: no runs, or not complete.
+pub fn incompleteness(r: &Results) -> Option<String> {
+    if r.runs.is_empty() {
+        Some("it holds no runs".into())
+    } else if !r.complete || r.runs.len() < r.runs_planned {
+        Some(format!(
+            "incomplete: {} of {} planned runs finished (complete: {})",
+            r.runs.len(),
+            r.runs_planned,
+            r.complete
+        ))
+    } else {
+        None
     }
 }
 
@@ -413,8 +550,21 @@ pub fn compare_files(
     new: &Path,
     params: &RegressParams,
 ) -> Result<Comparison, RegressError> {
+    let new_path = results_path(new);
     let old = Results::read(baseline).map_err(RegressError::Baseline)?;
-    let new = Results::read(&results_path(new)).map_err(RegressError::Current)?;
+    let new = Results::read(&new_path).map_err(RegressError::Current)?;
+    for (which, path, r) in [
+        ("baseline", baseline, &old),
+        ("results", new_path.as_path(), &new),
+    ] {
+        if let Some(why) = incompleteness(r) {
+            return Err(RegressError::Incomplete {
+                which,
+                path: path.to_owned(),
+                why,
+            });
+        }
+    }
     Ok(compare(&old, &new, params))
 }
 

@@ -34,8 +34,15 @@ pub fn render_table(c: &Comparison) -> String {
     let metric = |r: &Option<RunRecord>, f: fn(&RunMetrics) -> Option<f64>| {
         r.as_ref().and_then(|r| r.metrics.as_ref()).and_then(f)
     };
-    for line in &c.input_changes {
-        let _ = writeln!(s, "inputs changed: {line}");
+    for change in &c.input_changes {
+        let tag = match (change.gating, p.allow_input_change) {
+            (true, false) => {
+                " (FAILS the gate: the figures are not comparable; --allow-input-change to accept)"
+            }
+            (true, true) => " (allowed by --allow-input-change)",
+            (false, _) => "",
+        };
+        let _ = writeln!(s, "inputs changed: {}{tag}", change.text);
     }
     let _ = writeln!(
         s,
@@ -85,7 +92,12 @@ pub fn render_table(c: &Comparison) -> String {
         );
     }
     for r in c.runs.iter().filter(|r| !r.reasons.is_empty()) {
-        let _ = writeln!(s, "REGRESSED {}: {}", r.id, r.reasons.join("; "));
+        let tag = if r.verdict == Verdict::StillFailed {
+            "STILL FAILED"
+        } else {
+            "REGRESSED"
+        };
+        let _ = writeln!(s, "{tag} {}: {}", r.id, r.reasons.join("; "));
     }
     let count = |v: Verdict| c.runs.iter().filter(|r| r.verdict == v).count();
     let _ = writeln!(
@@ -98,7 +110,7 @@ pub fn render_table(c: &Comparison) -> String {
         count(Verdict::Fixed),
         count(Verdict::StillFailed),
         count(Verdict::GoneFailed),
-        if c.regressed() == 0 { "PASS" } else { "FAIL" }
+        if c.passes() { "PASS" } else { "FAIL" }
     );
     s
 }
