@@ -273,3 +273,30 @@ fn slow_e2e_fmu_check_passes_on_the_bundled_fmu() {
     assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
     assert!(!stdout(&o).contains("FAIL"), "{}", stdout(&o));
 }
+
+#[test]
+fn usage_errors_use_the_one_error_format_and_exit_2() {
+    for (args, needle) in [
+        (
+            &["suite", "--seeds", "-3", "--out", "x"][..],
+            "negative value '-3'",
+        ),
+        (
+            &["regress", "--baseline", "a", "b", "--tolerance-pct", "-1"][..],
+            "negative value '-1'",
+        ),
+        (&["run", "--map"][..], "a value is required for '--map"),
+        (&["cycle", "--bogus"][..], "unexpected argument '--bogus'"),
+    ] {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(
+            err.starts_with("multicruise: error: ") && err.contains(needle),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("tip: to pass"), "{args:?}: {err}");
+    }
+    let o = run(&["--version"]);
+    assert_eq!(o.status.code(), Some(0));
+}

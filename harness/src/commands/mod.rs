@@ -145,9 +145,49 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
     }
 }
 
+/// A usage error in the program's one error format: `multicruise: error: …` with clap's
+/// explanation and usage after it; exit status 2. Help and version requests print as usual.
+fn usage_error(e: clap::Error) -> ExitCode {
+    if !e.use_stderr() {
+        let _ = e.print();
+        return ExitCode::SUCCESS;
+    }
+    let text = e.render().to_string();
+    let text = text.trim_end();
+    let body = text.strip_prefix("error: ").unwrap_or(text);
+    let body = negative_value_hint(body);
+    eprintln!("multicruise: error: {body}");
+    ExitCode::from(2)
+}
+
+/// clap reads `--seeds -3` as a flag `-3` and suggests `-- -3`: say what the user meant.
+fn negative_value_hint(body: &str) -> String {
+    let first = body.lines().next().unwrap_or_default();
+    let negative = first
+        .strip_prefix("unexpected argument '-")
+        .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit() || c == '.'));
+    if !negative {
+        return body.to_owned();
+    }
+    let value = first.split('\'').nth(1).unwrap_or_default();
+    let rest: Vec<&str> = body
+        .lines()
+        .skip(1)
+        .filter(|l| !l.trim_start().starts_with("tip:"))
+        .collect();
+    format!(
+        "negative value '{value}': every count, time, distance and tolerance option takes a \
+         value ≥ 0 (see --help){}",
+        rest.join("\n").trim_end().replace("\n\n\n", "\n\n")
+    )
+}
+
 /// The whole program: parse, run, print an error once.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return usage_error(e),
+    };
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
