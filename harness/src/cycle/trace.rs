@@ -4,6 +4,10 @@ use std::path::{Path, PathBuf};
 
 use super::error::CycleError;
 
+/// The fastest speed a trace may ask for [m/s] (100 m/s = 360 km/h; the fastest EPA cycle,
+/// US06, peaks at 35.9 m/s).
+pub const MAX_TRACE_SPEED_MPS: f64 = 100.0;
+
 /// A speed trace: strictly increasing times (s) and speeds (m/s, ≥ 0).
 #[derive(Debug, Clone)]
 pub struct SpeedTrace {
@@ -60,6 +64,15 @@ impl SpeedTrace {
             let v = num(1, "speed_mps")?;
             if v < 0.0 {
                 return Err(err(line, format!("speed_mps {v} is negative")));
+            }
+            if v > MAX_TRACE_SPEED_MPS {
+                return Err(err(
+                    line,
+                    format!(
+                        "speed_mps {v} is above {MAX_TRACE_SPEED_MPS} m/s ({} km/h), faster than any road vehicle's drive cycle; is the column in km/h?",
+                        MAX_TRACE_SPEED_MPS * 3.6
+                    ),
+                ));
             }
             if let Some(&prev) = time_s.last()
                 && t <= prev
@@ -169,6 +182,12 @@ mod tests {
         let e = SpeedTrace::parse("time_s,speed_mps\n0,0\n0,1\n", Path::new("t.csv")).unwrap_err();
         assert!(
             e.to_string().contains("line 3") && e.to_string().contains("does not increase"),
+            "{e}"
+        );
+        let e = SpeedTrace::parse("time_s,speed_mps\n0,0\n1,1e9\n", Path::new("t.csv"))
+            .unwrap_err();
+        assert!(
+            e.to_string().contains("line 3") && e.to_string().contains("above 100 m/s"),
             "{e}"
         );
         let e = SpeedTrace::parse("t,v\n0,0\n", Path::new("t.csv")).unwrap_err();
