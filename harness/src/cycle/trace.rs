@@ -184,8 +184,8 @@ mod tests {
             e.to_string().contains("line 3") && e.to_string().contains("does not increase"),
             "{e}"
         );
-        let e = SpeedTrace::parse("time_s,speed_mps\n0,0\n1,1e9\n", Path::new("t.csv"))
-            .unwrap_err();
+        let e =
+            SpeedTrace::parse("time_s,speed_mps\n0,0\n1,1e9\n", Path::new("t.csv")).unwrap_err();
         assert!(
             e.to_string().contains("line 3") && e.to_string().contains("above 100 m/s"),
             "{e}"

@@ -19,6 +19,9 @@ use multicruise_world::{Ego, VehicleKind, World};
 
 use super::actuator::Actuator;
 use super::events::Events;
+use super::invariants::{
+    Violation, check_finite, check_on_route, check_signals, check_start, check_step,
+};
 use super::lateral::{ego_lateral, yaw_rad};
 use super::messages::*;
 use super::observe::{EgoKinematics, observe};
@@ -51,6 +54,10 @@ pub enum RunError {
     },
     #[error("bad co-simulation parameters: {0}")]
     Params(String),
+    /// A run invariant broke (off the route, a missed exit, a red light, an implausible FMU
+    /// output, a wrong start): see [`super::invariants`].
+    #[error(transparent)]
+    Invariant(#[from] Violation),
 }
 
 /// Counters and figures of a run, complete whether or not it finished.
@@ -165,6 +172,8 @@ impl CoSimulation<'_> {
         };
         let mut odometer = Odometer::start(self.model)?;
         fig.start_speed_mps = odometer.start_speed_mps();
+        check_start(self.world.map(), fig.start_speed_mps, &p.plausibility)?;
+        let mut s_prev_m = self.world.map().ego_start.s_m;
         let (mut accel_cmd, mut logs) = (0.0, LogSchedule::default());
         let mut traffic = TrafficSnapshot::default();
         let start = format!(
@@ -208,6 +217,9 @@ impl CoSimulation<'_> {
             let lat = self.planner.lane_change().lateral(t);
             let (lateral_m, lateral_rate) =
                 ego_lateral(&lat, usize::from(lanes.lane), self.world.map().lane_width_m);
+            check_on_route(self.world.map(), t, ego.s_m, lateral_m)?;
+            check_signals(self.world.map(), t, s_prev_m, ego.s_m, ego.v_mps)?;
+            s_prev_m = ego.s_m;
             // 4. Safety monitor: traffic extrapolated from the last tick at constant speed.
             let since_tick_s = (k % steps_per_tick) as f64 * h;
             self.check_safety(&mut safety, t, &ego, lateral_m, &traffic, since_tick_s, fig)?;
@@ -229,8 +241,10 @@ impl CoSimulation<'_> {
             };
             rec.write(ch.ego_state, t, &state)?;
             self.model.do_step(t, h)?;
-            odometer.after_step(self.model, ego.v_mps, h, fig)?;
-            self.log_fmu(rec, ch, (k + 1) as f64 * h)?;
+            let t1 = (k + 1) as f64 * h;
+            let outputs = odometer.after_step(self.model, ego.v_mps, t1, h, fig)?;
+            check_step(&outputs, &p.plausibility, &|s| self.variable_of(s))?;
+            self.log_fmu(rec, ch, t1)?;
         }
         fig.collisions = safety.collisions.clone();
         self.model.terminate()?;
@@ -429,11 +443,22 @@ impl CoSimulation<'_> {
         Ok(())
     }
 
+    /// The FMU variable bound to harness signal `s`, as `variable (signal)`.
+    fn variable_of(&self, s: Signal) -> String {
+        match self.model.mapping().get(s) {
+            Some(r) => format!("{} ({})", r.variable, s.name()),
+            None => s.name().to_owned(),
+        }
+    }
+
+    /// `/ego/fmu`: every mapped output, each checked to be finite.
     fn log_fmu(&self, rec: &mut Recorder, ch: &RunChannels, t: f64) -> Result<(), RunError> {
         let mut signals = BTreeMap::new();
         for s in &self.model.mapping().signals {
             if s.signal.direction() == crate::fmu::signal::Direction::Output {
-                signals.insert(s.signal.name(), self.model.output(s.signal)?);
+                let value = self.model.output(s.signal)?;
+                check_finite(t, &self.variable_of(s.signal), value)?;
+                signals.insert(s.signal.name(), value);
             }
         }
         rec.write(ch.ego_fmu, t, &FmuOutputsMsg { time_s: t, signals })?;

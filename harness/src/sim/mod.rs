@@ -3,6 +3,7 @@
 
 pub mod actuator;
 pub mod events;
+pub mod invariants;
 pub mod lateral;
 pub mod master;
 pub mod messages;

@@ -5,6 +5,7 @@
 use crate::fmu::{FmuError, Signal, VehicleModel};
 
 use super::RunFigures;
+use super::invariants::StepOutputs;
 
 /// Integrates what the FMU does not output itself, step by step.
 #[derive(Debug, Clone)]
@@ -20,14 +21,21 @@ pub struct Odometer {
     distance_integral_m: f64,
     /// Speed before the previous step [m/s], for the acceleration of FMUs without that output.
     v_prev_mps: f64,
+    /// The `distance` and `fuel_mass` outputs after the previous step [m], [g], when mapped.
+    distance_prev_m: Option<f64>,
+    fuel_mass_prev_g: Option<f64>,
 }
 
 impl Odometer {
     /// Starts at the model's current outputs.
     pub fn start(model: &dyn VehicleModel) -> Result<Self, FmuError> {
         let has_fuel_mass = model.has(Signal::FuelMass);
+        let has_distance = model.has(Signal::Distance);
+        let output_if = |has: bool, s: Signal| has.then(|| model.output(s)).transpose();
         Ok(Self {
-            has_distance: model.has(Signal::Distance),
+            distance_prev_m: output_if(has_distance, Signal::Distance)?,
+            fuel_mass_prev_g: output_if(has_fuel_mass, Signal::FuelMass)?,
+            has_distance,
             has_accel: model.has(Signal::VehicleAccel),
             has_fuel_mass,
             fuel_mass_0_g: if has_fuel_mass {
@@ -70,24 +78,42 @@ impl Odometer {
         }
     }
 
-    /// After a step of `h_s` that started at speed `v_mps`: the fuel and distance integrals.
+    /// After a step of `h_s` that started at speed `v_mps` and ended at `time_s`: the fuel and
+    /// distance integrals. Returns the step's outputs for the plausibility checks.
     pub fn after_step(
         &mut self,
         model: &dyn VehicleModel,
         v_mps: f64,
+        time_s: f64,
         h_s: f64,
         fig: &mut RunFigures,
-    ) -> Result<(), FmuError> {
+    ) -> Result<StepOutputs, FmuError> {
         let fuel_rate = model.output(Signal::FuelRate)?;
         fig.fuel_rate_integral_g += trapezoid(self.fuel_rate_prev_gps, fuel_rate, h_s);
         self.fuel_rate_prev_gps = fuel_rate;
         let v1 = model.output(Signal::VehicleSpeed)?;
         self.distance_integral_m += trapezoid(v_mps, v1, h_s);
         self.v_prev_mps = v_mps;
+        let mut fuel_mass_g = None;
         if self.has_fuel_mass {
-            fig.fuel_mass_g = Some(model.output(Signal::FuelMass)? - self.fuel_mass_0_g);
+            let m1 = model.output(Signal::FuelMass)?;
+            fig.fuel_mass_g = Some(m1 - self.fuel_mass_0_g);
+            fuel_mass_g = self.fuel_mass_prev_g.replace(m1).map(|m0| (m0, m1));
         }
-        Ok(())
+        let mut distance_m = None;
+        if self.has_distance {
+            let d1 = model.output(Signal::Distance)?;
+            distance_m = self.distance_prev_m.replace(d1).map(|d0| (d0, d1));
+        }
+        Ok(StepOutputs {
+            time_s,
+            h_s,
+            v0_mps: v_mps,
+            v1_mps: v1,
+            fuel_rate_gps: fuel_rate,
+            fuel_mass_g,
+            distance_m,
+        })
     }
 }
 

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::invariants::PlausibilityParams;
+
 /// Co-simulation parameters. Defaults follow docs/design.md §3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -41,6 +43,9 @@ pub struct CoSimParams {
     /// Fuel per joule of kinetic energy for the kinetic-energy correction [g/J]: the marginal
     /// cost of acceleration, 1 / (LHV 43.4 kJ/g · marginal efficiency 0.30). Default 7.68e-5.
     pub ke_fuel_g_per_j: f64,
+    /// Limits of the physical-plausibility checks of the FMU's outputs (see
+    /// [`super::invariants`]).
+    pub plausibility: PlausibilityParams,
 }
 
 impl Default for CoSimParams {
@@ -61,6 +66,7 @@ impl Default for CoSimParams {
             scene_range_m: 300.0,
             ke_mass_kg: 1644.0,
             ke_fuel_g_per_j: 1.0 / (43_400.0 * 0.30),
+            plausibility: PlausibilityParams::default(),
         }
     }
 }
@@ -90,7 +96,7 @@ mod tests {
         assert_eq!(p.steps_per_tick().unwrap(), 10);
         let bad = CoSimParams {
             plan_step_s: 0.105,
-            ..p
+            ..p.clone()
         };
         assert!(bad.steps_per_tick().is_err());
     }
