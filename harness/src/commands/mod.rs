@@ -6,6 +6,7 @@
 //! |---|---|---|
 //! | `run` | [`run`] | [`crate::scenario`] over [`crate::sim`] |
 //! | `suite` | [`suite`] | [`crate::suite`] |
+//! | `plan`, `run-one`, `merge` | [`distributed`] | [`crate::suite::plan_file`], [`crate::suite::run_one`], [`crate::suite::merge`] |
 //! | `report` | [`report`] | [`crate::report`] |
 //! | `regress` | [`regress`] | [`crate::regress`] |
 //! | `calibrate` | [`calibrate`] | [`crate::calibrate`] |
@@ -18,6 +19,7 @@
 pub mod args;
 pub mod calibrate;
 pub mod cycle;
+pub mod distributed;
 pub mod fmu;
 pub mod progress;
 pub mod regress;
@@ -57,6 +59,17 @@ pub enum Command {
     /// Run the paper's experiments: the simple scenario and Maps A–F × moderate/heavy × both
     /// protocols × seeds, in parallel, each run isolated in its own process.
     Suite(suite::SuiteArgs),
+    /// Plan a suite without running anything: DIR/plan.json lists every run (id, inputs,
+    /// fingerprint) and the content digests of the files it needs; DIR/inputs/ has a copy of
+    /// each. Run it anywhere with `run-one`, `suite --shard` or `python -m multicruise_ray`.
+    Plan(distributed::PlanArgs),
+    /// Execute one run of a plan into ROOT/runs/ID/ (ROOT: --out-root, default the plan folder),
+    /// as `suite` would; `--check` checks that this machine has everything the plan needs.
+    RunOne(distributed::RunOneArgs),
+    /// Combine run folders of one plan (from any number of workers) into results.json,
+    /// results.csv and aggregates.csv; refuses runs whose fingerprint does not match the plan and
+    /// reports missing and failed runs (exit 1).
+    Merge(distributed::MergeArgs),
     /// Write DIR/report.html: a self-contained validation report of a suite's results.
     Report(report::ReportArgs),
     /// Compare a suite's results against a baseline results.json: exit 1 if any run's fuel got
@@ -137,6 +150,9 @@ pub fn run(cli: Cli) -> Result<ExitCode, CliError> {
     match cli.command {
         Command::Run(args) => run::run(args),
         Command::Suite(args) => suite::run(args),
+        Command::Plan(args) => distributed::plan(args),
+        Command::RunOne(args) => distributed::run_one(args),
+        Command::Merge(args) => distributed::merge(args),
         Command::Report(args) => report::run(args),
         Command::Regress(args) => regress::run(args),
         Command::Calibrate(args) => calibrate::run(args),

@@ -9,12 +9,12 @@ use super::CliError;
 use super::args::{FmuArgs, ProtocolArg};
 use super::progress::SuiteBar;
 use crate::suite::results::Results;
-use crate::suite::{SuiteError, SuiteSpec};
+use crate::suite::{Shard, SuiteError, SuiteSpec};
 
-/// Command-line arguments of `multicruise suite` (the runs, the files and results.json are
-/// described in [`crate::suite`]).
+/// What a suite runs: the options `multicruise suite` and `multicruise plan` share (the runs,
+/// the files and results.json are described in [`crate::suite`]).
 #[derive(Debug, Args)]
-pub struct SuiteArgs {
+pub struct SuitePlanArgs {
     /// Map folders and/or map files. A folder contributes every *.toml in it except the traffic
     /// presets (traffic.toml), sorted by name.
     #[arg(long, value_name = "PATH", num_args = 1.., default_value = "maps")]
@@ -22,9 +22,6 @@ pub struct SuiteArgs {
     /// Seeds 1..=N per map × traffic × protocol.
     #[arg(long, default_value_t = 3, value_name = "N")]
     pub seeds: u64,
-    /// Runs in parallel (child processes). Default: the available cores.
-    #[arg(long, value_name = "N")]
-    pub jobs: Option<usize>,
     /// Traffic levels (preset names), comma-separated. Maps without background traffic run with
     /// the first one only.
     #[arg(
@@ -63,18 +60,33 @@ pub struct SuiteArgs {
     /// Planner parameter overrides (TOML) for every run.
     #[arg(long, value_name = "P.toml")]
     pub planner_params: Option<PathBuf>,
-    /// Output folder: runs/<id>/, results.json, results.csv, aggregates.csv.
+}
+
+/// Command-line arguments of `multicruise suite`.
+#[derive(Debug, Args)]
+pub struct SuiteArgs {
+    #[command(flatten)]
+    pub plan: SuitePlanArgs,
+    /// Runs in parallel (child processes). Default: the available cores.
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Run only share K of N of the plan (1 ≤ K ≤ N; round-robin over the sorted runs), for
+    /// batch schedulers: e.g. `--shard $SLURM_ARRAY_TASK_ID/8`. Combine the shards' folders
+    /// with `multicruise merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+    /// Output folder: plan.json, runs/<id>/, results.json, results.csv, aggregates.csv.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
 }
 
-impl SuiteArgs {
+impl SuitePlanArgs {
     /// The library's specification of these arguments.
-    pub fn spec(&self) -> SuiteSpec {
+    pub fn spec(&self, jobs: Option<usize>, shard: Option<Shard>, out: &Path) -> SuiteSpec {
         SuiteSpec {
             maps: self.maps.clone(),
             seeds: self.seeds,
-            jobs: self.jobs,
+            jobs,
             traffic: self.traffic.clone(),
             protocols: self.protocols.iter().map(|p| (*p).into()).collect(),
             only: self.only.clone(),
@@ -85,8 +97,16 @@ impl SuiteArgs {
             backend: self.fmu.backend.into(),
             fuel_table: self.fuel_table.clone(),
             planner_params: self.planner_params.clone(),
-            out: self.out.clone(),
+            shard,
+            out: out.to_owned(),
         }
+    }
+}
+
+impl SuiteArgs {
+    /// The library's specification of these arguments.
+    pub fn spec(&self) -> SuiteSpec {
+        self.plan.spec(self.jobs, self.shard, &self.out)
     }
 }
 
@@ -112,7 +132,7 @@ fn fmt_opt(v: Option<f64>, prec: usize) -> String {
     v.map_or("—".into(), |x| format!("{x:.prec$}"))
 }
 
-fn print_summary(r: &Results, out: &Path) {
+pub fn print_summary(r: &Results, out: &Path) {
     let t = &r.timing;
     println!(
         "suite: {} runs ({} executed, {} skipped, {} failed) in {:.1} s wall on {} jobs; Σ run wall {:.1} s, \

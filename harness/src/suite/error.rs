@@ -52,4 +52,52 @@ pub enum SuiteError {
         total: usize,
         results: PathBuf,
     },
+    #[error("{path} changed while the plan was being written; plan again")]
+    InputChanged { path: PathBuf },
+    #[error(
+        "no plan at {path} ({source}); make one with `multicruise plan … --out DIR` or run `multicruise suite`"
+    )]
+    NoPlan {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("run `{id}` is not in {plan} (run ids look like `{example}`)")]
+    UnknownRun {
+        id: String,
+        plan: PathBuf,
+        example: String,
+    },
+    #[error(
+        "this machine lacks the {role} file {path} with content digest {digest} that the plan needs; \
+         tried {tried}. Copy the plan folder made by `multicruise plan` (it carries its inputs) or \
+         mount the files at the same paths"
+    )]
+    InputMissing {
+        role: String,
+        path: PathBuf,
+        digest: String,
+        tried: String,
+    },
+    #[error(
+        "{other} holds another plan (fingerprint {other_fingerprint}) than {first} ({first_fingerprint}); \
+         only folders of the same plan can be merged"
+    )]
+    PlanMismatch {
+        first: PathBuf,
+        first_fingerprint: String,
+        other: PathBuf,
+        other_fingerprint: String,
+    },
+    #[error("the plan's runs use the fmpy backend, but this machine has no usable venv: {message}")]
+    Venv { message: String },
+    #[error(
+        "{missing} of {total} planned runs are missing and {failed} failed (see {results}; missing: {ids})"
+    )]
+    Incomplete {
+        missing: usize,
+        failed: usize,
+        total: usize,
+        ids: String,
+        results: PathBuf,
+    },
 }

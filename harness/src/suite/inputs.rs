@@ -72,6 +72,10 @@ pub struct SuiteInputs {
     pub protocols: Vec<String>,
     /// `--only` patterns, if any.
     pub only: Vec<String>,
+    /// `--shard K/N` of a suite that ran a share of the plan; absent for the whole plan (a
+    /// local suite without `--shard`, or `multicruise merge`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<String>,
 }
 
 /// Everything one run depends on (stored as runs/<id>/suite_inputs.json).

@@ -68,23 +68,31 @@ pub mod aggregate;
 pub mod child;
 pub mod error;
 pub mod inputs;
+pub mod merge;
 pub mod plan;
+pub mod plan_file;
+pub mod prepare;
+pub mod record;
 pub mod results;
+pub mod run_one;
+pub mod shard;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 pub use error::SuiteError;
 
-use crate::errors::error_chain;
 use crate::fmu::Backend;
-use child::ChildCommand;
 pub use child::Finished;
-use inputs::{FileDigest, FmuInputs, RunInputs, SuiteInputs};
+use inputs::SuiteInputs;
+pub use merge::{MergeReport, merge};
 use multicruise_planner::Protocol;
+pub use plan_file::SuitePlan;
 use results::{Results, RunKey, RunTiming, Timing};
+pub use run_one::run_one;
+pub use shard::Shard;
 
 /// What `multicruise suite` runs (see the module documentation for each field's meaning).
 #[derive(Debug, Clone)]
@@ -111,23 +119,10 @@ pub struct SuiteSpec {
     pub backend: Backend,
     pub fuel_table: Option<PathBuf>,
     pub planner_params: Option<PathBuf>,
-    /// Output folder: runs/<id>/, results.json, results.csv, aggregates.csv.
+    /// Run only this share of the plan ([`shard`]); `None` = all of it.
+    pub shard: Option<Shard>,
+    /// Output folder: plan.json, runs/<id>/, results.json, results.csv, aggregates.csv.
     pub out: PathBuf,
-}
-
-fn default_presets(maps: &[PathBuf]) -> PathBuf {
-    let first = maps
-        .first()
-        .map(PathBuf::as_path)
-        .unwrap_or_else(|| Path::new("maps"));
-    if first.is_dir() {
-        first.join("traffic.toml")
-    } else {
-        first
-            .parent()
-            .unwrap_or_else(|| Path::new("."))
-            .join("traffic.toml")
-    }
 }
 
 /// The suite's state: every finished run so far, and what is needed to write the results.
@@ -197,98 +192,55 @@ pub trait SuiteProgress {
     fn finished(&mut self, f: &Finished);
 }
 
-/// Runs the suite `args` describes, telling `progress` as it goes. Returns the results as
-/// written to `args.out`; failed runs are in them (the command exits non-zero when
-/// `failed_runs > 0`, see [`SuiteError::RunsFailed`]).
+/// `multicruise plan`: plans the suite `spec` describes without running anything, and writes
+/// `spec.out/plan.json` with a copy of every input file under `spec.out/inputs/`
+/// ([`plan_file`]). `spec.jobs` and `spec.shard` are ignored.
+pub fn write_plan(spec: &SuiteSpec) -> Result<SuitePlan, SuiteError> {
+    let prepared = prepare::prepare(spec)?;
+    let mut plan = SuitePlan::new(&prepared, spec.run_timeout_s);
+    plan.store_inputs(&spec.out)?;
+    std::fs::create_dir_all(spec.out.join("runs")).map_err(|source| SuiteError::Write {
+        path: spec.out.join("runs"),
+        source,
+    })?;
+    plan.write(&spec.out)?;
+    Ok(plan)
+}
+
+/// Writes `out/plan.json` unless it already holds this plan (perhaps with stored inputs).
+fn keep_or_write_plan(plan: &SuitePlan, out: &Path) -> Result<(), SuiteError> {
+    match SuitePlan::read(out) {
+        Ok(old) if old.fingerprint == plan.fingerprint => Ok(()),
+        _ => plan.write(out),
+    }
+}
+
+/// Runs the suite `args` describes (its `--shard` share only, if given), telling `progress`
+/// as it goes. Returns the results as written to `args.out`; failed runs are in them (the
+/// command exits non-zero when `failed_runs > 0`, see [`SuiteError::RunsFailed`]).
 pub fn run(args: &SuiteSpec, progress: &mut dyn SuiteProgress) -> Result<Results, SuiteError> {
     let started = Instant::now();
-    if args.seeds == 0 {
-        return Err(SuiteError::NoSeeds);
-    }
     let jobs = match args.jobs {
         Some(0) => return Err(SuiteError::NoJobs),
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, usize::from),
     };
-    let exe = std::env::current_exe().map_err(SuiteError::CurrentExe)?;
-    let presets_path = args
-        .traffic_presets
-        .clone()
-        .unwrap_or_else(|| default_presets(&args.maps));
-    let traffic_presets = FileDigest::of(&presets_path)?;
-    let maps = plan::find_maps(&args.maps, Some(&presets_path))?;
-
-    let fmu_path = match args.fmu.clone() {
-        Some(p) => p,
-        None => crate::fmu::locate::bundled_fmu().map_err(|e| SuiteError::Fmu {
-            path: PathBuf::from("(bundled)"),
-            message: error_chain(&e),
-        })?,
-    };
-    let archive = crate::fmu::FmuArchive::open(&fmu_path).map_err(|e| SuiteError::Fmu {
-        path: fmu_path.clone(),
-        message: error_chain(&e),
-    })?;
-    let fmu = FmuInputs {
-        file: FileDigest::of(&fmu_path)?,
-        guid: archive.description.guid.clone(),
-        model_name: archive.description.model_name.clone(),
-        mapping: args.fmu_map.as_deref().map(FileDigest::of).transpose()?,
-        backend: args.backend.as_str().into(),
-    };
-    let fuel_table = args.fuel_table.as_deref().map(FileDigest::of).transpose()?;
-    let planner_params = args
-        .planner_params
-        .as_deref()
-        .map(FileDigest::of)
-        .transpose()?;
-    let mut protocols: Vec<String> = args
-        .protocols
-        .iter()
-        .map(|p| p.as_str().to_owned())
-        .collect();
-    protocols.dedup();
-    let mut traffic = args.traffic.clone();
-    traffic.dedup();
-
-    let planned = plan::plan(&maps, &traffic, &protocols, args.seeds, &args.only);
-    if planned.is_empty() {
-        return Err(SuiteError::NothingToRun {
-            only: args.only.clone(),
-        });
-    }
+    let prepared = prepare::prepare(args)?;
     std::fs::create_dir_all(args.out.join("runs")).map_err(|source| SuiteError::Write {
         path: args.out.join("runs"),
         source,
     })?;
-    let inputs = SuiteInputs {
-        harness_version: env!("CARGO_PKG_VERSION").into(),
-        maps: maps
-            .iter()
-            .map(|m| FileDigest::of(&m.path))
-            .collect::<Result<_, _>>()?,
-        traffic_presets: traffic_presets.clone(),
-        fmu: fmu.clone(),
-        fuel_table: fuel_table.clone(),
-        planner_params: planner_params.clone(),
-        seeds: args.seeds,
-        traffic_levels: traffic.clone(),
-        protocols: protocols.clone(),
-        only: args.only.clone(),
-    };
-    let run_inputs = |run: &plan::PlannedRun| -> Result<RunInputs, SuiteError> {
-        Ok(RunInputs {
-            harness_version: env!("CARGO_PKG_VERSION").into(),
-            map: FileDigest::of(&run.map.path)?,
-            traffic_presets: traffic_presets.clone(),
-            traffic: run.key.traffic.clone(),
-            protocol: run.key.protocol.clone(),
-            seed: run.key.seed,
-            fmu: fmu.clone(),
-            fuel_table: fuel_table.clone(),
-            planner_params: planner_params.clone(),
-        })
-    };
+    keep_or_write_plan(&SuitePlan::new(&prepared, args.run_timeout_s), &args.out)?;
+    let mut inputs = prepared.inputs;
+    inputs.shard = args.shard.map(|s| s.to_string());
+    let planned: Vec<_> = prepared
+        .runs
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| args.shard.is_none_or(|s| s.takes(*i)))
+        .map(|(_, r)| r)
+        .collect();
+    let cmd = prepared.cmd;
 
     let mut state = State {
         out: args.out.clone(),
@@ -300,30 +252,28 @@ pub fn run(args: &SuiteSpec, progress: &mut dyn SuiteProgress) -> Result<Results
     };
     progress.planned(planned.len());
     let mut todo = Vec::new();
-    for run in &planned {
-        let ri = run_inputs(run)?;
-        match child::reuse(&args.out, run, &ri) {
+    for (run, ri) in &planned {
+        match child::reuse(&args.out, run, ri) {
             Some(f) => {
+                if !args
+                    .out
+                    .join(&f.record.dir)
+                    .join(record::RECORD_FILE)
+                    .is_file()
+                {
+                    record::write(&args.out, &f)?;
+                }
                 progress.finished(&f);
                 state.finished.insert(run.key.clone(), f);
             }
-            None => todo.push((run.clone(), ri)),
+            None => {
+                record::remove(&args.out, &run.key.id());
+                todo.push((run.clone(), ri.clone()));
+            }
         }
     }
     state.write()?;
 
-    let cmd = ChildCommand {
-        exe,
-        traffic_presets: presets_path,
-        fmu: fmu_path,
-        fmu_map: args.fmu_map.clone(),
-        backend: args.backend.as_str().into(),
-        fuel_table: args.fuel_table.clone(),
-        planner_params: args.planner_params.clone(),
-        timeout: (args.run_timeout_s > 0.0)
-            .then(|| Duration::try_from_secs_f64(args.run_timeout_s).ok())
-            .flatten(),
-    };
     let next = AtomicUsize::new(0);
     let (tx, rx) = std::sync::mpsc::channel::<Finished>();
     let mut write_error = None;
@@ -344,9 +294,10 @@ pub fn run(args: &SuiteSpec, progress: &mut dyn SuiteProgress) -> Result<Results
         drop(tx);
         for f in rx {
             progress.finished(&f);
+            let recorded = record::write(&args.out, &f);
             state.finished.insert(f.record.key.clone(), f);
-            if let Err(e) = state.write() {
-                // Keep running: the next write may succeed; report the first failure at the end.
+            // Keep running: the next write may succeed; report the first failure at the end.
+            if let Err(e) = recorded.and_then(|()| state.write().map(|_| ())) {
                 write_error.get_or_insert(e);
             }
         }

@@ -1,0 +1,143 @@
+//! From a [`SuiteSpec`] to what a suite needs before anything runs: the files' digests, the
+//! planned runs with their inputs, and how to call the child processes. Shared by
+//! `multicruise suite` and `multicruise plan`, so that both plan the same runs.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use super::SuiteSpec;
+use super::child::ChildCommand;
+use super::error::SuiteError;
+use super::inputs::{FileDigest, FmuInputs, RunInputs, SuiteInputs};
+use super::plan::{self, PlannedRun};
+use crate::errors::error_chain;
+
+/// A suite ready to run: every planned run with its inputs (sorted by key).
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    pub inputs: SuiteInputs,
+    pub runs: Vec<(PlannedRun, RunInputs)>,
+    /// How to call `multicruise run` (the executable is this one).
+    pub cmd: ChildCommand,
+}
+
+fn default_presets(maps: &[PathBuf]) -> PathBuf {
+    let first = maps
+        .first()
+        .map(PathBuf::as_path)
+        .unwrap_or_else(|| Path::new("maps"));
+    if first.is_dir() {
+        first.join("traffic.toml")
+    } else {
+        first
+            .parent()
+            .unwrap_or_else(|| Path::new("."))
+            .join("traffic.toml")
+    }
+}
+
+/// The run time limit of `spec` (`None` = no limit).
+pub fn timeout(run_timeout_s: f64) -> Option<Duration> {
+    (run_timeout_s > 0.0)
+        .then(|| Duration::try_from_secs_f64(run_timeout_s).ok())
+        .flatten()
+}
+
+/// Reads and digests every file `spec` names and plans its runs. Fails on a missing or bad
+/// file, no seeds, or no run left by the filters.
+pub fn prepare(spec: &SuiteSpec) -> Result<Prepared, SuiteError> {
+    if spec.seeds == 0 {
+        return Err(SuiteError::NoSeeds);
+    }
+    let exe = std::env::current_exe().map_err(SuiteError::CurrentExe)?;
+    let presets_path = spec
+        .traffic_presets
+        .clone()
+        .unwrap_or_else(|| default_presets(&spec.maps));
+    let traffic_presets = FileDigest::of(&presets_path)?;
+    let maps = plan::find_maps(&spec.maps, Some(&presets_path))?;
+
+    let fmu_path = match spec.fmu.clone() {
+        Some(p) => p,
+        None => crate::fmu::locate::bundled_fmu().map_err(|e| SuiteError::Fmu {
+            path: PathBuf::from("(bundled)"),
+            message: error_chain(&e),
+        })?,
+    };
+    let archive = crate::fmu::FmuArchive::open(&fmu_path).map_err(|e| SuiteError::Fmu {
+        path: fmu_path.clone(),
+        message: error_chain(&e),
+    })?;
+    let fmu = FmuInputs {
+        file: FileDigest::of(&fmu_path)?,
+        guid: archive.description.guid.clone(),
+        model_name: archive.description.model_name.clone(),
+        mapping: spec.fmu_map.as_deref().map(FileDigest::of).transpose()?,
+        backend: spec.backend.as_str().into(),
+    };
+    let fuel_table = spec.fuel_table.as_deref().map(FileDigest::of).transpose()?;
+    let planner_params = spec
+        .planner_params
+        .as_deref()
+        .map(FileDigest::of)
+        .transpose()?;
+    let mut protocols: Vec<String> = spec
+        .protocols
+        .iter()
+        .map(|p| p.as_str().to_owned())
+        .collect();
+    protocols.dedup();
+    let mut traffic = spec.traffic.clone();
+    traffic.dedup();
+
+    let planned = plan::plan(&maps, &traffic, &protocols, spec.seeds, &spec.only);
+    if planned.is_empty() {
+        return Err(SuiteError::NothingToRun {
+            only: spec.only.clone(),
+        });
+    }
+    let inputs = SuiteInputs {
+        harness_version: env!("CARGO_PKG_VERSION").into(),
+        maps: maps
+            .iter()
+            .map(|m| FileDigest::of(&m.path))
+            .collect::<Result<_, _>>()?,
+        traffic_presets: traffic_presets.clone(),
+        fmu: fmu.clone(),
+        fuel_table: fuel_table.clone(),
+        planner_params: planner_params.clone(),
+        seeds: spec.seeds,
+        traffic_levels: traffic.clone(),
+        protocols: protocols.clone(),
+        only: spec.only.clone(),
+        shard: None,
+    };
+    let runs = planned
+        .into_iter()
+        .map(|run| {
+            let ri = RunInputs {
+                harness_version: env!("CARGO_PKG_VERSION").into(),
+                map: FileDigest::of(&run.map.path)?,
+                traffic_presets: traffic_presets.clone(),
+                traffic: run.key.traffic.clone(),
+                protocol: run.key.protocol.clone(),
+                seed: run.key.seed,
+                fmu: fmu.clone(),
+                fuel_table: fuel_table.clone(),
+                planner_params: planner_params.clone(),
+            };
+            Ok((run, ri))
+        })
+        .collect::<Result<Vec<_>, SuiteError>>()?;
+    let cmd = ChildCommand {
+        exe,
+        traffic_presets: presets_path,
+        fmu: fmu_path,
+        fmu_map: spec.fmu_map.clone(),
+        backend: spec.backend.as_str().into(),
+        fuel_table: spec.fuel_table.clone(),
+        planner_params: spec.planner_params.clone(),
+        timeout: timeout(spec.run_timeout_s),
+    };
+    Ok(Prepared { inputs, runs, cmd })
+}
