@@ -4,6 +4,7 @@ import json
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 
 from . import tasks
@@ -148,8 +149,8 @@ def run_plan(
     finally:
         if stage:
             shutil.rmtree(stage, ignore_errors=True)
-    stream = progress_stream
-    if errors and stream is not None:
+    stream = progress_stream or sys.stderr
+    if errors:
         for run_id, msg in errors:
             stream.write(f"ray-suite: NOT RUN {run_id}: {msg}\n")
     if not merge:
@@ -158,6 +159,5 @@ def run_plan(
         p = subprocess.run([binary, "merge", plan_dir], stdin=subprocess.DEVNULL)
     except OSError as e:
         raise DriverError(f"cannot start {binary} merge: {e}") from None
-    if stream is not None:
-        stream.write(f"ray-suite: {len(plan['runs'])} runs on {nodes} nodes; results: {plan_dir}/results.json\n")
+    stream.write(f"ray-suite: {len(plan['runs'])} runs on {nodes} nodes; results: {plan_dir}/results.json\n")
     return p.returncode, errors

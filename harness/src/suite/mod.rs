@@ -11,7 +11,7 @@
 //! runs whose id matches a pattern (`*`, `?`).
 //!
 //! Each run is `<this executable> run … --out DIR/runs/<map>_<traffic>_<protocol>_s<seed>`
-//! (summary.json, run.mcap, run.log with the child's output, suite_inputs.json), `--jobs` at a
+//! (summary.json, run.mcap, run.log with the child's output, suite_inputs.json, record.json), `--jobs` at a
 //! time (default: the available cores). A crashing FMU, a panic or an error fails that run
 //! only: it is recorded (status `failed`, the error, the exit status, the last stderr lines)
 //! and the suite carries on. After every finished run the suite rewrites, atomically,
@@ -19,6 +19,25 @@
 //! it finished. A rerun of the same command skips every run whose summary.json says ok and
 //! whose stored inputs (runs/<id>/suite_inputs.json, see [`inputs`]) equal the current ones.
 //! The command exits non-zero if any run failed, after writing everything.
+//!
+//! # Beyond one machine
+//!
+//! Every suite writes DIR/plan.json ([`plan_file`]: each run's id, inputs and fingerprint, and
+//! the digests of the files it needs) and, beside each run's summary, runs/<id>/record.json
+//! ([`record`]: the run's entry of results.json and its wall times). Four commands build on
+//! them (docs/distributed.md has Slurm, Kubernetes and Ray examples):
+//! - `multicruise plan … --out DIR` plans without running and copies every input file into
+//!   DIR/inputs/ ([`write_plan`]);
+//! - `multicruise run-one DIR ID [--out-root ROOT]` executes one run of the plan into
+//!   ROOT/runs/ID/ on any machine ([`run_one`]);
+//! - `multicruise suite … --shard K/N` runs share K of N of the plan ([`shard`]);
+//! - `multicruise merge DIR…` combines run folders of one plan ([`merge`]), refusing runs of
+//!   other fingerprints and reporting missing and failed ones.
+//!
+//! The merged results.json equals, byte for byte up to `timing`, that of a local suite of the
+//! same plan (same command line, same working folder): the records hold no wall-clock figure and
+//! no path of the worker, except in a failed run's `error` and `stderr_tail`, which quote the
+//! worker's paths (its copy of the FMU, its run folder).
 //!
 //! # results.json (format `multicruise-suite-results`, version 1)
 //!
@@ -29,7 +48,8 @@
 //!               fmu: {file: {path, digest}, guid, model_name, mapping: {path, digest}|null,
 //!                     backend: "native"|"fmpy"},
 //!               fuel_table: {path, digest}|null, planner_params: {path, digest}|null,
-//!               seeds, traffic_levels: [..], protocols: [..], only: [..] },
+//!               seeds, traffic_levels: [..], protocols: [..], only: [..],
+//!               shard: "K/N" (only in a `--shard` suite's file) },
 //!   "runs_planned": N, "complete": true|false,
 //!   "runs": [ sorted by (map, traffic, protocol, seed)
 //!     { map, traffic, protocol, seed, id: "<map>_<traffic>_<protocol>_s<seed>",
