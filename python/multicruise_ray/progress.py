@@ -21,7 +21,7 @@ class Progress:
         elapsed = time.monotonic() - self.started
         return (
             f"ray-suite [{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} runs, "
-            f"{self.running} running, {self.failed} failed, {self.errors} not run ({elapsed:.0f} s)"
+            f"{self.running} queued or running, {self.failed} failed, {self.errors} not run ({elapsed:.0f} s)"
         )
 
     def update(self, running):
