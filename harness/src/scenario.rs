@@ -5,8 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use multicruise_planner::{FuelTable, PlannerParams, Protocol, build_planner};
-use multicruise_world::{Map, TrafficPresets, World};
-use serde::Serialize;
+use multicruise_world::{Map, SegmentKind, TrafficPresets, World};
+use serde::{Deserialize, Serialize};
 
 use crate::fmu::pedal_driver::PedalDriverParams;
 use crate::fmu::{self, Backend, FmuIdentity, Mapping, ModelStart, Signal, VehicleModel};
@@ -37,44 +37,115 @@ pub struct ScenarioSpec {
     pub out: PathBuf,
 }
 
-/// `summary.json` (DESIGN §7).
-#[derive(Debug, Clone, Serialize)]
+/// `summary.json` (DESIGN §7), written by [`write_summary`] and read back by `multicruise
+/// report` (unknown fields are ignored; fields marked `default` may be missing in summaries of
+/// older versions).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunSummary {
     pub map: String,
+    #[serde(default)]
     pub map_file: PathBuf,
     pub traffic: String,
-    pub protocol: &'static str,
+    pub protocol: Protocol,
     pub seed: u64,
+    #[serde(default)]
     pub fmu: Option<FmuIdentity>,
+    #[serde(default)]
     pub fuel_table: String,
     pub status: String,
+    #[serde(default)]
     pub error: Option<String>,
     pub fuel_g: f64,
+    #[serde(default)]
     pub fuel_l: f64,
+    #[serde(default)]
     pub fuel_rate_integral_g: f64,
     pub fuel_g_ke_corrected: f64,
     pub distance_m: f64,
+    #[serde(default)]
     pub route_length_m: f64,
+    /// Facts of the map's route (`None` if the map did not load, and in older summaries).
+    #[serde(default)]
+    pub route: Option<RouteFacts>,
+    #[serde(default)]
     pub travel_time_s: Option<f64>,
+    #[serde(default)]
     pub l_per_100km: f64,
+    #[serde(default)]
     pub mpg: f64,
+    #[serde(default)]
     pub start_speed_mps: f64,
+    #[serde(default)]
     pub end_speed_mps: f64,
+    #[serde(default)]
     pub lane_changes: u32,
+    #[serde(default)]
     pub mandatory_lane_changes: u32,
+    #[serde(default)]
     pub aborted_lane_changes: u32,
+    #[serde(default)]
     pub min_time_between_lane_changes_s: Option<f64>,
+    #[serde(default)]
     pub collisions: usize,
+    #[serde(default)]
     pub collision_events: Vec<crate::sim::safety::Collision>,
+    #[serde(default)]
     pub min_gap_m: Option<f64>,
+    #[serde(default)]
     pub min_ttc_s: Option<f64>,
+    #[serde(default)]
     pub fallback_ticks: u64,
+    #[serde(default)]
     pub planner_ticks: u64,
+    #[serde(default)]
     pub sim_time_s: f64,
+    #[serde(default)]
     pub wall_time_s: f64,
+    #[serde(default)]
     pub real_time_factor: f64,
+    /// The run's MCAP file, relative to the run folder (empty in summaries that lack it).
+    #[serde(default)]
     pub mcap: PathBuf,
+    #[serde(default)]
     pub mcap_message_counts: std::collections::BTreeMap<String, u64>,
+}
+
+impl RunSummary {
+    /// Whether the run finished (status "ok").
+    pub fn ok(&self) -> bool {
+        self.status == "ok"
+    }
+}
+
+/// Facts of a map's route, recorded in each summary so that the report needs no map file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RouteFacts {
+    /// Length of the route [m].
+    pub length_m: f64,
+    /// Length of its highway segments [m].
+    pub highway_m: f64,
+    /// Highest speed limit of its highway segments [m/s] (`None` without highway).
+    pub highway_speed_limit_mps: Option<f64>,
+    /// Number of signalised intersections [–].
+    pub signals: usize,
+}
+
+impl RouteFacts {
+    /// The facts of `map`'s route.
+    pub fn of(map: &Map) -> Self {
+        let highway_speed_limit_mps = map
+            .segments
+            .iter()
+            .filter(|s| s.kind == SegmentKind::Highway)
+            .map(|s| s.speed_limit_mps)
+            .reduce(f64::max);
+        Self {
+            length_m: map.length_m(),
+            highway_m: map.length_of_kind_m(SegmentKind::Highway),
+            highway_speed_limit_mps,
+            signals: map.signals.len(),
+        }
+    }
 }
 
 /// Errors that stop a scenario before it can run, naming the file.
@@ -216,7 +287,7 @@ pub fn run_scenario(
             .unwrap_or_default(),
         map_file: spec.map.clone(),
         traffic: spec.traffic.clone(),
-        protocol: spec.protocol.as_str(),
+        protocol: spec.protocol,
         seed: spec.seed,
         fmu: None,
         fuel_table: String::new(),
@@ -228,6 +299,7 @@ pub fn run_scenario(
         fuel_g_ke_corrected: 0.0,
         distance_m: 0.0,
         route_length_m: 0.0,
+        route: None,
         travel_time_s: None,
         l_per_100km: 0.0,
         mpg: 0.0,
@@ -284,6 +356,7 @@ fn execute(
     let map = Map::load(&spec.map)?;
     summary.map = map.name.clone();
     summary.route_length_m = map.length_m();
+    summary.route = Some(RouteFacts::of(&map));
     let presets = TrafficPresets::load(&spec.traffic_presets)?;
     let preset = presets
         .get(&spec.traffic)

@@ -11,7 +11,17 @@ use super::signal::{Direction, Signal};
 use super::slave::{FmuSlave, SlaveError};
 
 /// Which runtime loads the FMU.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, clap::ValueEnum, Default)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+    Default,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
     /// In-process through the `fmi` crate (default).
@@ -31,7 +41,7 @@ impl Backend {
 }
 
 /// Identification of a loaded FMU, as recorded in results.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FmuIdentity {
     pub path: PathBuf,
     pub guid: String,

@@ -3,95 +3,16 @@
 //!
 //! Only the run folders are required (the suite's results.json, when present, adds its
 //! aggregates, its totals and the runs that crashed before writing a summary). Each run folder
-//! holds a `summary.json` as written by
-//! [`crate::scenario::write_summary`]. A summary that cannot be read or parsed is kept as a
-//! [`RunEntry`] with the reason, so the report lists it instead of silently dropping it.
+//! holds a `summary.json` as written by [`crate::scenario::write_summary`], read back into the
+//! same type, [`RunSummary`] (its fields missing from older summaries take their defaults). A
+//! summary that cannot be read or parsed is kept as a [`RunEntry`] with the reason, so the
+//! report lists it instead of silently dropping it.
 
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
-
 use super::ReportError;
+use crate::scenario::RunSummary;
 use crate::suite::results::Results;
-
-/// The FMU identity of a run, as `summary.json` spells it.
-#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Deserialize)]
-pub struct FmuRecord {
-    pub path: PathBuf,
-    pub guid: String,
-    pub model_name: String,
-    /// `native` or `fmpy`.
-    pub backend: String,
-}
-
-/// The figures of one run read back from its `summary.json` (the fields the report uses; see
-/// [`crate::scenario::RunSummary`] for their meaning). Unknown fields are ignored so that newer
-/// summaries still load.
-#[derive(Debug, Clone, Deserialize)]
-pub struct RunRecord {
-    pub map: String,
-    #[serde(default)]
-    pub map_file: Option<PathBuf>,
-    pub traffic: String,
-    pub protocol: String,
-    pub seed: u64,
-    #[serde(default)]
-    pub fmu: Option<FmuRecord>,
-    #[serde(default)]
-    pub fuel_table: String,
-    pub status: String,
-    #[serde(default)]
-    pub error: Option<String>,
-    /// Fuel burnt [g].
-    pub fuel_g: f64,
-    /// Fuel burnt, corrected for the change of kinetic energy over the run [g].
-    pub fuel_g_ke_corrected: f64,
-    /// Distance driven [m].
-    pub distance_m: f64,
-    /// Length of the map's route [m].
-    #[serde(default)]
-    pub route_length_m: f64,
-    /// Time to reach the end of the route [s] (`None` if it was not reached).
-    #[serde(default)]
-    pub travel_time_s: Option<f64>,
-    #[serde(default)]
-    pub lane_changes: u32,
-    #[serde(default)]
-    pub mandatory_lane_changes: u32,
-    #[serde(default)]
-    pub aborted_lane_changes: u32,
-    #[serde(default)]
-    pub collisions: usize,
-    /// Smallest gap to a vehicle ahead [m].
-    #[serde(default)]
-    pub min_gap_m: Option<f64>,
-    /// Smallest time to collision [s].
-    #[serde(default)]
-    pub min_ttc_s: Option<f64>,
-    #[serde(default)]
-    pub fallback_ticks: u64,
-    #[serde(default)]
-    pub planner_ticks: u64,
-    /// Simulated time [s].
-    #[serde(default)]
-    pub sim_time_s: f64,
-    /// Wall-clock time of the run [s] (shown in the timing table only).
-    #[serde(default)]
-    pub wall_time_s: f64,
-    /// Simulated seconds per wall-clock second.
-    #[serde(default)]
-    pub real_time_factor: f64,
-    /// The run's MCAP file, relative to its folder.
-    #[serde(default)]
-    pub mcap: Option<PathBuf>,
-}
-
-impl RunRecord {
-    /// Whether the run finished (status "ok").
-    pub fn ok(&self) -> bool {
-        self.status == "ok"
-    }
-}
 
 /// One run folder.
 #[derive(Debug, Clone)]
@@ -99,7 +20,7 @@ pub struct RunEntry {
     /// The folder `DIR/runs/<name>/`.
     pub folder: PathBuf,
     /// The parsed summary, or why it could not be read.
-    pub record: Result<RunRecord, String>,
+    pub record: Result<RunSummary, String>,
 }
 
 impl RunEntry {
@@ -117,7 +38,8 @@ impl RunEntry {
             .record
             .as_ref()
             .ok()
-            .and_then(|r| r.mcap.clone())
+            .map(|r| r.mcap.clone())
+            .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or_else(|| PathBuf::from("run.mcap"));
         if rel.is_absolute() {
             rel
@@ -171,7 +93,7 @@ impl SuiteData {
     }
 
     /// The runs whose summary parsed.
-    pub fn records(&self) -> impl Iterator<Item = (&RunEntry, &RunRecord)> {
+    pub fn records(&self) -> impl Iterator<Item = (&RunEntry, &RunSummary)> {
         self.runs
             .iter()
             .filter_map(|e| e.record.as_ref().ok().map(|r| (e, r)))
@@ -206,7 +128,7 @@ pub fn load(dir: &Path) -> Result<SuiteData, ReportError> {
             let record = std::fs::read_to_string(&file)
                 .map_err(|e| format!("cannot read {}: {e}", file.display()))
                 .and_then(|text| {
-                    serde_json::from_str::<RunRecord>(&text)
+                    serde_json::from_str::<RunSummary>(&text)
                         .map_err(|e| format!("{}: not a run summary: {e}", file.display()))
                 });
             RunEntry { folder, record }

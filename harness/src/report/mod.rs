@@ -15,11 +15,15 @@
 //! · 100 %, negative = MultiCruise saves fuel; the paper's savings (positive) are shown negated.
 
 pub mod data;
+pub mod figure;
 pub mod html;
+pub mod markup;
 pub mod paper;
 pub mod plots;
+pub mod sections;
 pub mod series;
 pub mod stats;
+pub mod table;
 
 use std::path::{Path, PathBuf};
 

@@ -7,14 +7,17 @@
 
 use std::collections::BTreeMap;
 
-use super::data::{RunRecord, SuiteData};
-use crate::stats::spread::mean;
+use multicruise_planner::Protocol;
+
+use super::data::SuiteData;
+use crate::scenario::RunSummary;
+use crate::stats::spread::{mean, min_present};
 use crate::stats::{Spread, relative_pct};
 use crate::suite::results::Results;
 
 /// The protocol names as `summary.json` spells them.
-pub const MULTICRUISE: &str = multicruise_planner::Protocol::MultiCruise.as_str();
-pub const LANE_FOLLOWING: &str = multicruise_planner::Protocol::LaneFollowing.as_str();
+pub const MULTICRUISE: &str = Protocol::MultiCruise.as_str();
+pub const LANE_FOLLOWING: &str = Protocol::LaneFollowing.as_str();
 
 /// A map × traffic level.
 pub type Case = (String, String);
@@ -44,7 +47,7 @@ pub struct RelativeFuel {
 /// Relative fuel for every map × traffic level that has runs, in name order.
 pub fn relative_fuel(data: &SuiteData) -> Vec<RelativeFuel> {
     // (map, traffic) → seed → protocol → record
-    let mut cases: BTreeMap<Case, BTreeMap<u64, BTreeMap<&str, &RunRecord>>> = BTreeMap::new();
+    let mut cases: BTreeMap<Case, BTreeMap<u64, BTreeMap<&str, &RunSummary>>> = BTreeMap::new();
     for (_, r) in data.records() {
         cases
             .entry((r.map.clone(), r.traffic.clone()))
@@ -145,7 +148,7 @@ pub fn apply_suite_aggregates(rel: &mut [RelativeFuel], results: &Results) {
 pub struct SafetyRow {
     pub map: String,
     pub traffic: String,
-    pub protocol: String,
+    pub protocol: Protocol,
     pub runs: usize,
     pub failed: usize,
     /// Collisions summed over the runs.
@@ -162,23 +165,15 @@ pub struct SafetyRow {
     pub lane_changes: u32,
 }
 
-fn min_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
-    match (a, b) {
-        (Some(x), Some(y)) => Some(x.min(y)),
-        (x, None) => x,
-        (None, y) => y,
-    }
-}
-
 /// Safety figures per map × traffic × protocol, in name order.
 pub fn safety(data: &SuiteData) -> Vec<SafetyRow> {
-    let mut rows: BTreeMap<(String, String, String), SafetyRow> = BTreeMap::new();
+    let mut rows: BTreeMap<(String, String, &str), SafetyRow> = BTreeMap::new();
     for (_, r) in data.records() {
-        let key = (r.map.clone(), r.traffic.clone(), r.protocol.clone());
+        let key = (r.map.clone(), r.traffic.clone(), r.protocol.as_str());
         let row = rows.entry(key).or_insert_with(|| SafetyRow {
             map: r.map.clone(),
             traffic: r.traffic.clone(),
-            protocol: r.protocol.clone(),
+            protocol: r.protocol,
             runs: 0,
             failed: 0,
             collisions: 0,
@@ -192,8 +187,10 @@ pub fn safety(data: &SuiteData) -> Vec<SafetyRow> {
         row.runs += 1;
         row.failed += usize::from(!r.ok());
         row.collisions += r.collisions;
-        row.min_gap_m = min_opt(row.min_gap_m, r.min_gap_m.filter(|g| g.is_finite()));
-        row.min_ttc_s = min_opt(row.min_ttc_s, r.min_ttc_s.filter(|t| t.is_finite()));
+        row.min_gap_m =
+            min_present([row.min_gap_m, r.min_gap_m.filter(|g| g.is_finite())].into_iter());
+        row.min_ttc_s =
+            min_present([row.min_ttc_s, r.min_ttc_s.filter(|t| t.is_finite())].into_iter());
         row.fallback_ticks += r.fallback_ticks;
         row.planner_ticks += r.planner_ticks;
         row.aborted_lane_changes += r.aborted_lane_changes;

@@ -46,7 +46,7 @@ pub fn time_to_collision_s(gap_m: f64, v_ego_mps: f64, v_other_mps: f64) -> Opti
 }
 
 /// A collision as recorded in the summary and the event log.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Collision {
     pub time_s: f64,
     pub other_vehicle: u64,

@@ -10,6 +10,11 @@ pub const TWO_MPH_MPS: f64 = 2.0 * M_PER_MILE / 3600.0;
 pub const FUEL_DENSITY_G_PER_L: f64 = 745.0;
 /// Seconds per hour.
 pub const S_PER_H: f64 = 3600.0;
+/// Metres per kilometre.
+pub const M_PER_KM: f64 = 1000.0;
+
+/// Speed conversions, defined once in the world crate (where map files give km/h).
+pub use multicruise_world::units::{kmh_to_mps, mps_to_kmh};
 
 /// Fuel volume [L] of `fuel_g` grams at `density_g_per_l`.
 pub fn fuel_volume_l(fuel_g: f64, density_g_per_l: f64) -> f64 {
