@@ -2,6 +2,7 @@
 //! of relative fuel per map and traffic level.
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -203,19 +204,7 @@ fn draw_bars(
     p: &PlotParams,
 ) -> Result<(), String> {
     let n_cat = c.categories.len().max(1);
-    let n_ser = c.series.len().max(1);
-    let mut ys: Vec<f64> = vec![0.0];
-    for (_, bars) in &c.series {
-        for b in bars.iter().flatten() {
-            let s = b.spread.unwrap_or(0.0);
-            ys.extend([b.value - s, b.value + s]);
-        }
-    }
-    if let Some((_, m)) = &c.markers {
-        ys.extend(m.iter().flatten().flatten().copied());
-    }
-    let (y_lo, y_hi) = range(ys.into_iter(), 0.08, 2.0);
-    let y_hi = y_hi + p.legend_headroom_frac * (y_hi - y_lo);
+    let (y_lo, y_hi) = bar_y_range(c, p);
     let y_prec = tick_decimals(y_hi - y_lo);
     let mut chart = ChartBuilder::on(root)
         .caption(&c.title, ("sans-serif", p.title_px))
@@ -252,9 +241,59 @@ fn draw_bars(
             BLACK,
         )))
         .map_err(err)?;
-    let group_w = 0.8;
-    let bar_w = group_w / n_ser as f64;
-    let x0 = |i: usize, j: usize| i as f64 + 0.1 + j as f64 * bar_w;
+    let bar_w = GROUP_WIDTH / c.series.len().max(1) as f64;
+    draw_bar_series(&mut chart, c, bar_w)?;
+    if let Some((label, values)) = &c.markers {
+        draw_markers(&mut chart, label, values, bar_w)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", p.label_px))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
+/// The y range of the bar chart: zero, every bar ± its spread and every marker, padded, with
+/// headroom for the legend.
+fn bar_y_range(c: &BarChart, p: &PlotParams) -> (f64, f64) {
+    let mut ys: Vec<f64> = vec![0.0];
+    for (_, bars) in &c.series {
+        for b in bars.iter().flatten() {
+            let s = b.spread.unwrap_or(0.0);
+            ys.extend([b.value - s, b.value + s]);
+        }
+    }
+    if let Some((_, m)) = &c.markers {
+        ys.extend(m.iter().flatten().flatten().copied());
+    }
+    let (y_lo, y_hi) = range(ys.into_iter(), 0.08, 2.0);
+    let y_hi = y_hi + p.legend_headroom_frac * (y_hi - y_lo);
+    (y_lo, y_hi)
+}
+
+type BarCoords = Cartesian2d<RangedCoordf64, RangedCoordf64>;
+
+/// Share of a category's width taken by its group of bars.
+const GROUP_WIDTH: f64 = 0.8;
+/// Gap before a category's group of bars, as a share of the category's width.
+const GROUP_OFFSET: f64 = 0.1;
+
+/// Left edge of bar `j` of category `i`, bars `bar_w` wide.
+fn bar_x0(i: usize, j: usize, bar_w: f64) -> f64 {
+    i as f64 + GROUP_OFFSET + j as f64 * bar_w
+}
+
+/// The bars of every series with their ± spread whiskers, and the series' legend entries.
+fn draw_bar_series(
+    chart: &mut ChartContext<SVGBackend, BarCoords>,
+    c: &BarChart,
+    bar_w: f64,
+) -> Result<(), String> {
+    let x0 = |i: usize, j: usize| bar_x0(i, j, bar_w);
     for (j, (name, bars)) in c.series.iter().enumerate() {
         let color = TRAFFIC_COLORS[j % TRAFFIC_COLORS.len()];
         let rects = bars.iter().enumerate().filter_map(|(i, b)| {
@@ -281,33 +320,34 @@ fn draw_bars(
         });
         chart.draw_series(whiskers).map_err(err)?;
     }
-    if let Some((label, values)) = &c.markers {
-        let pts: Vec<(f64, f64)> = values
-            .iter()
-            .enumerate()
-            .flat_map(|(i, per_series)| {
-                per_series
-                    .iter()
-                    .enumerate()
-                    .filter_map(move |(j, v)| v.map(|v| (x0(i, j) + 0.5 * bar_w, v)))
-            })
-            .collect();
-        chart
-            .draw_series(
-                pts.iter()
-                    .map(|&q| TriangleMarker::new(q, 7, BLACK.filled())),
-            )
-            .map_err(err)?
-            .label(label.clone())
-            .legend(|(x, y)| TriangleMarker::new((x + 7, y), 6, BLACK.filled()));
-    }
+    Ok(())
+}
+
+/// The reference markers (the paper's figures) at the middle of their bars.
+fn draw_markers(
+    chart: &mut ChartContext<SVGBackend, BarCoords>,
+    label: &str,
+    values: &[Vec<Option<f64>>],
+    bar_w: f64,
+) -> Result<(), String> {
+    let x0 = |i: usize, j: usize| bar_x0(i, j, bar_w);
+    let pts: Vec<(f64, f64)> = values
+        .iter()
+        .enumerate()
+        .flat_map(|(i, per_series)| {
+            per_series
+                .iter()
+                .enumerate()
+                .filter_map(move |(j, v)| v.map(|v| (x0(i, j) + 0.5 * bar_w, v)))
+        })
+        .collect();
     chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", p.label_px))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .draw()
-        .map_err(err)?;
+        .draw_series(
+            pts.iter()
+                .map(|&q| TriangleMarker::new(q, 7, BLACK.filled())),
+        )
+        .map_err(err)?
+        .label(label)
+        .legend(|(x, y)| TriangleMarker::new((x + 7, y), 6, BLACK.filled()));
     Ok(())
 }

@@ -44,10 +44,12 @@ pub struct RelativeFuel {
     pub from_suite: bool,
 }
 
+/// The runs of one map × traffic level: seed → protocol name → summary.
+type CaseRuns<'a> = BTreeMap<u64, BTreeMap<&'a str, &'a RunSummary>>;
+
 /// Relative fuel for every map × traffic level that has runs, in name order.
 pub fn relative_fuel(data: &SuiteData) -> Vec<RelativeFuel> {
-    // (map, traffic) → seed → protocol → record
-    let mut cases: BTreeMap<Case, BTreeMap<u64, BTreeMap<&str, &RunSummary>>> = BTreeMap::new();
+    let mut cases: BTreeMap<Case, CaseRuns> = BTreeMap::new();
     for (_, r) in data.records() {
         cases
             .entry((r.map.clone(), r.traffic.clone()))
@@ -58,53 +60,56 @@ pub fn relative_fuel(data: &SuiteData) -> Vec<RelativeFuel> {
     }
     cases
         .into_iter()
-        .map(|((map, traffic), seeds)| {
-            let (mut raw, mut ke, mut paired, mut unpaired) = (vec![], vec![], vec![], vec![]);
-            let (mut fuel_mc, mut fuel_lf, mut dist) = (vec![], vec![], vec![]);
-            for (seed, by_protocol) in &seeds {
-                dist.extend(
-                    by_protocol
-                        .values()
-                        .filter(|r| r.ok())
-                        .map(|r| r.distance_m),
-                );
-                let pair = (
-                    by_protocol.get(MULTICRUISE),
-                    by_protocol.get(LANE_FOLLOWING),
-                );
-                let (Some(mc), Some(lf)) = pair else {
-                    unpaired.push(*seed);
-                    continue;
-                };
-                let rel = (
-                    relative_pct(mc.fuel_g, lf.fuel_g),
-                    relative_pct(mc.fuel_g_ke_corrected, lf.fuel_g_ke_corrected),
-                );
-                match (mc.ok() && lf.ok(), rel) {
-                    (true, (Some(r), Some(k))) => {
-                        raw.push(r);
-                        ke.push(k);
-                        paired.push(*seed);
-                        fuel_mc.push(mc.fuel_g);
-                        fuel_lf.push(lf.fuel_g);
-                    }
-                    _ => unpaired.push(*seed),
-                }
-            }
-            let mean_fuel_g = mean(fuel_mc.iter().copied()).zip(mean(fuel_lf.iter().copied()));
-            RelativeFuel {
-                map,
-                traffic,
-                raw_pct: Spread::of(raw),
-                ke_corrected_pct: Spread::of(ke),
-                paired_seeds: paired,
-                unpaired_seeds: unpaired,
-                mean_fuel_g,
-                mean_distance_m: mean(dist.iter().copied()),
-                from_suite: false,
-            }
-        })
+        .map(|((map, traffic), seeds)| case_relative_fuel(map, traffic, &seeds))
         .collect()
+}
+
+/// Relative fuel of one case over the seeds with an ok run of both protocols.
+fn case_relative_fuel(map: String, traffic: String, seeds: &CaseRuns) -> RelativeFuel {
+    let (mut raw, mut ke, mut paired, mut unpaired) = (vec![], vec![], vec![], vec![]);
+    let (mut fuel_mc, mut fuel_lf, mut dist) = (vec![], vec![], vec![]);
+    for (seed, by_protocol) in seeds {
+        dist.extend(
+            by_protocol
+                .values()
+                .filter(|r| r.ok())
+                .map(|r| r.distance_m),
+        );
+        let pair = (
+            by_protocol.get(MULTICRUISE),
+            by_protocol.get(LANE_FOLLOWING),
+        );
+        let (Some(mc), Some(lf)) = pair else {
+            unpaired.push(*seed);
+            continue;
+        };
+        let rel = (
+            relative_pct(mc.fuel_g, lf.fuel_g),
+            relative_pct(mc.fuel_g_ke_corrected, lf.fuel_g_ke_corrected),
+        );
+        match (mc.ok() && lf.ok(), rel) {
+            (true, (Some(r), Some(k))) => {
+                raw.push(r);
+                ke.push(k);
+                paired.push(*seed);
+                fuel_mc.push(mc.fuel_g);
+                fuel_lf.push(lf.fuel_g);
+            }
+            _ => unpaired.push(*seed),
+        }
+    }
+    let mean_fuel_g = mean(fuel_mc.iter().copied()).zip(mean(fuel_lf.iter().copied()));
+    RelativeFuel {
+        map,
+        traffic,
+        raw_pct: Spread::of(raw),
+        ke_corrected_pct: Spread::of(ke),
+        paired_seeds: paired,
+        unpaired_seeds: unpaired,
+        mean_fuel_g,
+        mean_distance_m: mean(dist.iter().copied()),
+        from_suite: false,
+    }
 }
 
 /// Replaces the relative figures by the suite's aggregates where results.json has the case

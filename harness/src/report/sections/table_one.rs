@@ -72,3 +72,75 @@ fn row(label: &str, recs: &[&RunSummary], p: Option<&PaperMap>) -> Vec<Cell> {
         route.map_or_else(|| Cell::count("—"), |f| Cell::count(f.signals)),
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A summary as an older version wrote it: only the fields every version has.
+    fn summary(extra: &str) -> RunSummary {
+        let json = format!(
+            r#"{{"map": "map_b", "traffic": "heavy", "protocol": "lane-following", "seed": 1,
+                "status": "ok", "fuel_g": 900.0, "fuel_g_ke_corrected": 890.0,
+                "distance_m": 17330.0, "route_length_m": 17330.0 {extra}}}"#
+        );
+        serde_json::from_str(&json).expect("summary parses")
+    }
+
+    fn texts(cells: &[Cell]) -> Vec<String> {
+        let mut t = Table::default();
+        t.row(cells.to_vec());
+        let h = t.html();
+        h.split("</td>")
+            .filter_map(|c| c.rsplit('>').next())
+            .map(str::to_owned)
+            .filter(|c| !c.is_empty())
+            .collect()
+    }
+
+    #[test]
+    fn the_map_columns_come_from_the_summarys_route_facts() {
+        let r = summary(
+            r#", "route": {"length_m": 17330.0, "highway_m": 9860.0,
+                "highway_speed_limit_mps": 29.166666666666664, "signals": 10}"#,
+        );
+        let cells = texts(&row("B (map_b)", &[&r], None));
+        assert_eq!(
+            cells,
+            [
+                "B (map_b)",
+                "—",
+                "17.33",
+                "17.33",
+                "—",
+                "9.86",
+                "—",
+                "105",
+                "—",
+                "10"
+            ]
+        );
+    }
+
+    #[test]
+    fn an_older_summary_without_route_facts_leaves_the_map_columns_empty() {
+        let r = summary("");
+        assert!(r.route.is_none());
+        let cells = texts(&row("B (map_b)", &[&r], None));
+        assert_eq!(
+            cells,
+            [
+                "B (map_b)",
+                "—",
+                "17.33",
+                "17.33",
+                "—",
+                "—",
+                "—",
+                "—",
+                "—",
+                "—"
+            ]
+        );
+    }
+}
