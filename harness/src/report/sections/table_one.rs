@@ -3,9 +3,11 @@
 //! ([`crate::scenario::RouteFacts`]), beside the paper's figures and the distance driven.
 
 use std::collections::BTreeSet;
+use std::fmt::Write as _;
 
 use super::map_label;
 use crate::report::data::SuiteData;
+use crate::report::markup::{esc, list};
 use crate::report::paper::{PaperMap, PaperResults};
 use crate::report::stats::RelativeFuel;
 use crate::report::table::{Cell, Col, Table};
@@ -30,16 +32,28 @@ pub fn section(h: &mut String, data: &SuiteData, paper: &PaperResults, rel: &[Re
     ])
     .id("table-one");
     let maps: BTreeSet<&str> = rel.iter().map(|c| c.map.as_str()).collect();
+    let mut without_route = Vec::new();
     for m in maps {
         let recs: Vec<&RunSummary> = data
             .records()
             .map(|(_, r)| r)
             .filter(|r| r.map == m)
             .collect();
+        if recs.iter().all(|r| r.route.is_none()) {
+            without_route.push(m);
+        }
         let p = paper.letter(m).and_then(|l| paper.maps.get(&l).cloned());
         t.row(row(&map_label(paper, m), &recs, p.as_ref()));
     }
     h.push_str(&t.html());
+    if !without_route.is_empty() {
+        let _ = writeln!(
+            h,
+            "<p class=\"warn\">No route facts (summary.json “route”) in the summaries of {}: \
+             written by an older version, or the map did not load; map columns left empty.</p>",
+            esc(&list(without_route))
+        );
+    }
 }
 
 /// One map's row from its runs' summaries and the paper's Table I entry.
