@@ -108,7 +108,7 @@ mod tests {
         h.split("</td>")
             .filter_map(|c| c.rsplit('>').next())
             .map(str::to_owned)
-            .filter(|c| !c.is_empty())
+            .filter(|c| !c.trim().is_empty())
             .collect()
     }
 
