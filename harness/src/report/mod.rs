@@ -2,8 +2,9 @@
 //! suite's results (inline CSS and SVG; no external resources, renders offline).
 //!
 //! Input: the run folders `DIR/runs/*/summary.json` (required; as written by
-//! `multicruise run`/`suite`), their `run.mcap` files (for the simple scenario's plots) and,
-//! if present, `DIR/results.json` (suite totals). Everything else — relative fuel per map ×
+//! `multicruise run`/`suite`, read into [`crate::scenario::RunSummary`]; Table I's map facts
+//! come from their `route`, so no map file is read), their `run.mcap` files (for the simple
+//! scenario's plots) and, if present, `DIR/results.json` (suite totals). Everything else — relative fuel per map ×
 //! traffic paired by seed, its mean and spread — is computed here from the summaries, so the
 //! report works from run folders alone. The paper's figures come from data/paper_results.json
 //! (built in; `--paper` to use another copy).
