@@ -1,0 +1,643 @@
+//! Decision-identity guard for performance work on the planner: MultiCruise and the
+//! lane-following baseline are driven over many deterministic, varied observations — closed
+//! loops (so the lane-change state machine starts, completes and aborts changes) on curved,
+//! graded roads with signals and navigation deadlines, and single observations with leads and
+//! rears in every lane — and every `Decision` is folded into a digest: every f64 by its bits,
+//! every integer, bool and string (lane choice, reason, events, Γ breakdowns, candidate
+//! summaries, candidate counts) through its serde form.
+//!
+//! The golden digests were recorded from the planner before the optimisations of issue 12;
+//! an optimisation that changes any bit of any decision fails here. A deliberate change of the
+//! method must be documented in README.md and re-recorded here (print the new digests with
+//! `DECISION_DIGEST_PRINT=1 cargo test --release -p multicruise-planner --test decision_identity
+//! -- --nocapture`).
+
+use multicruise_planner::observation::{
+    EgoState, LaneObservation, NavigationGoal, Observation, PreviewPoint, SignalObservation,
+    SignalState, VehicleObservation,
+};
+use multicruise_planner::testing::{ClosedLoop, ScriptedVehicle, kmh, synthetic_fuel_table};
+use multicruise_planner::{
+    Decision, LaneChangeEvent, LaneFollowing, MultiCruise, Planner, PlannerParams,
+};
+use serde_json::Value;
+
+/// FNV-1a, 64 bit: stable across platforms and Rust versions.
+#[derive(Debug, Clone, Copy)]
+struct Digest(u64);
+
+impl Digest {
+    fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+
+    fn bytes(&mut self, b: &[u8]) {
+        for &x in b {
+            self.0 ^= u64::from(x);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    fn tag(&mut self, t: u8) {
+        self.bytes(&[t]);
+    }
+
+    /// Folds a serde value in: numbers by their bits, keys and strings by their bytes.
+    fn value(&mut self, v: &Value) {
+        match v {
+            Value::Null => self.tag(0),
+            Value::Bool(b) => self.bytes(&[1, u8::from(*b)]),
+            Value::Number(n) => {
+                if let Some(u) = n.as_u64() {
+                    self.tag(2);
+                    self.bytes(&u.to_le_bytes());
+                } else if let Some(i) = n.as_i64() {
+                    self.tag(3);
+                    self.bytes(&i.to_le_bytes());
+                } else {
+                    self.tag(4);
+                    self.bytes(&n.as_f64().unwrap().to_bits().to_le_bytes());
+                }
+            }
+            Value::String(s) => {
+                self.tag(5);
+                self.bytes(&(s.len() as u64).to_le_bytes());
+                self.bytes(s.as_bytes());
+            }
+            Value::Array(a) => {
+                self.tag(6);
+                self.bytes(&(a.len() as u64).to_le_bytes());
+                a.iter().for_each(|x| self.value(x));
+            }
+            Value::Object(o) => {
+                self.tag(7);
+                self.bytes(&(o.len() as u64).to_le_bytes());
+                for (k, x) in o {
+                    self.bytes(k.as_bytes());
+                    self.value(x);
+                }
+            }
+        }
+    }
+
+    fn decision(&mut self, d: &Decision) {
+        // f64 fields straight from the struct too (serde maps a NaN to null).
+        self.bytes(&d.time_s.to_bits().to_le_bytes());
+        self.bytes(&d.accel_cmd_mps2.to_bits().to_le_bytes());
+        self.value(&serde_json::to_value(d).expect("a decision serialises"));
+    }
+}
+
+/// Deterministic pseudo-random numbers (xorshift64*).
+struct Rng(u64);
+
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+
+    /// Uniform in `[lo, hi)`.
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+
+    fn chance(&mut self, p: f64) -> bool {
+        self.range(0.0, 1.0) < p
+    }
+}
+
+fn multicruise() -> MultiCruise {
+    MultiCruise::new(PlannerParams::default(), synthetic_fuel_table()).unwrap()
+}
+
+fn lane_following() -> LaneFollowing {
+    LaneFollowing::new(PlannerParams::default(), synthetic_fuel_table()).unwrap()
+}
+
+/// Summary of a run, to show the scenarios exercise what they should.
+#[derive(Debug, Default)]
+struct Tally {
+    ticks: usize,
+    started: usize,
+    completed: usize,
+    aborted: usize,
+    fallback: usize,
+    reasons: std::collections::BTreeMap<String, usize>,
+}
+
+impl Tally {
+    fn add(&mut self, d: &Decision) {
+        self.ticks += 1;
+        self.fallback += usize::from(d.fallback);
+        for e in &d.events {
+            match e {
+                LaneChangeEvent::Started { .. } => self.started += 1,
+                LaneChangeEvent::Completed { .. } => self.completed += 1,
+                LaneChangeEvent::Aborted { .. } => self.aborted += 1,
+                LaneChangeEvent::AbortCompleted { .. } => {}
+            }
+        }
+        let reason = serde_json::to_value(&d.explanation.reason).unwrap();
+        *self
+            .reasons
+            .entry(reason["reason"].as_str().unwrap_or("?").to_owned())
+            .or_default() += 1;
+    }
+}
+
+/// A road preview with curvature, grade and speed-limit changes as functions of `s`.
+fn varied_preview(from_s_m: f64, length_m: f64, spacing_m: f64, seed: f64) -> Vec<PreviewPoint> {
+    let n = (length_m / spacing_m).ceil() as usize;
+    (0..=n)
+        .map(|i| {
+            let s = from_s_m + spacing_m * i as f64;
+            let x = s + 137.0 * seed;
+            let limit = if (x / 700.0).rem_euclid(3.0) < 1.0 {
+                kmh(80.0)
+            } else if (x / 700.0).rem_euclid(3.0) < 2.0 {
+                kmh(112.0)
+            } else {
+                kmh(100.0)
+            };
+            PreviewPoint {
+                s_m: s,
+                speed_limit_mps: limit,
+                curvature_per_m: if (x / 450.0).rem_euclid(2.0) < 1.0 {
+                    (x / 90.0).sin() / 220.0
+                } else {
+                    0.0
+                },
+                grade_rad: 0.04 * (x / 310.0).sin() + 0.01 * (x / 57.0).cos(),
+            }
+        })
+        .collect()
+}
+
+/// A closed loop on a varied road: ego point mass at 10 ms steps, scripted vehicles, planner at
+/// 10 Hz, signals cycling, an optional navigation deadline.
+struct VariedLoop<P: Planner> {
+    planner: P,
+    ego: EgoState,
+    lanes: usize,
+    vehicles: Vec<ScriptedVehicle>,
+    /// Stop lines with (period, red share) of their cycle [s].
+    signals: Vec<(f64, f64, f64)>,
+    exit: Option<(f64, usize)>,
+    seed: f64,
+    time_s: f64,
+    command_mps2: f64,
+}
+
+impl<P: Planner> VariedLoop<P> {
+    fn lane_obs(&self, lane: usize) -> LaneObservation {
+        let front = self.ego.s_m;
+        let centre = front - 0.5 * self.ego.length_m;
+        let rear_s = front - self.ego.length_m;
+        let (mut lead, mut rear): (Option<VehicleObservation>, Option<VehicleObservation>) =
+            (None, None);
+        for v in self.vehicles.iter().filter(|v| v.lane == lane) {
+            let vo = |gap_m| VehicleObservation {
+                gap_m,
+                v_mps: v.v_mps,
+                a_mps2: if self.time_s >= v.accel_from_s {
+                    v.accel_mps2
+                } else {
+                    0.0
+                },
+                length_m: v.length_m,
+            };
+            if v.s_m - 0.5 * v.length_m >= centre {
+                let gap = v.s_m - v.length_m - front;
+                if gap < 250.0 && lead.is_none_or(|l| gap < l.gap_m) {
+                    lead = Some(vo(gap));
+                }
+            } else {
+                let gap = rear_s - v.s_m;
+                if gap < 150.0 && rear.is_none_or(|r| gap < r.gap_m) {
+                    rear = Some(vo(gap));
+                }
+            }
+        }
+        LaneObservation {
+            enterable: true,
+            lead,
+            rear,
+        }
+    }
+
+    fn observation(&self) -> Observation {
+        let lane = self.ego.lane;
+        Observation {
+            time_s: self.time_s,
+            ego: self.ego,
+            lane_count: self.lanes,
+            current_lane: self.lane_obs(lane),
+            left_lane: (lane + 1 < self.lanes).then(|| self.lane_obs(lane + 1)),
+            right_lane: (lane > 0).then(|| self.lane_obs(lane - 1)),
+            road_preview: varied_preview(self.ego.s_m - 12.0, 520.0, 10.0, self.seed),
+            signals: self
+                .signals
+                .iter()
+                .filter(|s| s.0 > self.ego.s_m - 50.0)
+                .map(|&(s, period, red)| {
+                    let phase = self.time_s.rem_euclid(period);
+                    let (state, to_change) = if phase < red {
+                        (SignalState::Red, red - phase)
+                    } else if phase < red + 3.0 {
+                        (SignalState::Yellow, red + 3.0 - phase)
+                    } else {
+                        (SignalState::Green, period - phase)
+                    };
+                    SignalObservation {
+                        stop_line_s_m: s,
+                        state,
+                        time_to_change_s: to_change,
+                    }
+                })
+                .collect(),
+            navigation: self.exit.map(|(s, lane)| NavigationGoal {
+                distance_m: s - self.ego.s_m,
+                lane,
+            }),
+        }
+    }
+
+    fn run(&mut self, ticks: usize, digest: &mut Digest, tally: &mut Tally) {
+        for _ in 0..ticks {
+            let d = self.planner.plan(&self.observation());
+            digest.decision(&d);
+            tally.add(&d);
+            for e in &d.events {
+                if let LaneChangeEvent::Completed { target, .. } = *e {
+                    self.ego.lane = target;
+                }
+            }
+            self.command_mps2 = d.accel_cmd_mps2;
+            for _ in 0..10 {
+                let dt = 0.01;
+                let a = self.command_mps2;
+                let v = self.ego.v_mps;
+                if v + a * dt < 0.0 {
+                    self.ego.s_m += if a < 0.0 { v * v / (-2.0 * a) } else { 0.0 };
+                    self.ego.v_mps = 0.0;
+                    self.ego.a_mps2 = -v / dt;
+                } else {
+                    self.ego.s_m += v * dt + 0.5 * a * dt * dt;
+                    self.ego.v_mps = v + a * dt;
+                    self.ego.a_mps2 = a;
+                }
+                for veh in &mut self.vehicles {
+                    let a = if self.time_s >= veh.accel_from_s {
+                        veh.accel_mps2
+                    } else {
+                        0.0
+                    };
+                    let v = veh.v_mps;
+                    if v + a * dt < 0.0 {
+                        veh.s_m += if a < 0.0 { v * v / (-2.0 * a) } else { 0.0 };
+                        veh.v_mps = 0.0;
+                    } else {
+                        veh.s_m += v * dt + 0.5 * a * dt * dt;
+                        veh.v_mps = (v + a * dt).min(veh.max_speed_mps);
+                    }
+                }
+                self.time_s += dt;
+            }
+        }
+    }
+}
+
+/// A varied closed loop: `lanes` lanes, random traffic, signals, maybe an exit.
+fn varied_loop<P: Planner>(planner: P, seed: u64) -> VariedLoop<P> {
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ seed.wrapping_mul(0x1000_0000_01b3));
+    let lanes = 1 + rng.below(4);
+    let lane = rng.below(lanes);
+    let v0 = rng.range(5.0, 31.0);
+    let mut vehicles = Vec::new();
+    for l in 0..lanes {
+        for _ in 0..rng.below(4) {
+            let mut v =
+                ScriptedVehicle::constant(l, rng.range(-120.0, 260.0), rng.range(8.0, 33.0));
+            if rng.chance(0.4) {
+                v.accel_mps2 = rng.range(-3.5, 1.5);
+                v.accel_from_s = rng.range(0.0, 30.0);
+                v.max_speed_mps = rng.range(20.0, 34.0);
+            }
+            // Not overlapping the ego at the start.
+            if (v.s_m - 0.0).abs() > 12.0 || l != lane {
+                vehicles.push(v);
+            }
+        }
+    }
+    let signals = (0..rng.below(3))
+        .map(|k| {
+            (
+                rng.range(150.0, 500.0) + 600.0 * k as f64,
+                rng.range(20.0, 60.0),
+                rng.range(5.0, 25.0),
+            )
+        })
+        .collect();
+    let exit = rng
+        .chance(0.4)
+        .then(|| (rng.range(600.0, 1800.0), rng.below(lanes)));
+    VariedLoop {
+        planner,
+        ego: EgoState {
+            s_m: 0.0,
+            v_mps: v0,
+            a_mps2: 0.0,
+            lane,
+            length_m: 4.9,
+        },
+        lanes,
+        vehicles,
+        signals,
+        exit,
+        seed: seed as f64,
+        time_s: 0.0,
+        command_mps2: 0.0,
+    }
+}
+
+/// A random single observation: leads and rears in every lane, signals, navigation, grades,
+/// curvature, limits, ego state; occasionally invalid.
+fn random_observation(rng: &mut Rng, time_s: f64) -> Observation {
+    let lanes = 1 + rng.below(4);
+    let lane = rng.below(lanes);
+    let s = rng.range(0.0, 5000.0);
+    let veh = |rng: &mut Rng, ahead: bool| {
+        rng.chance(0.7).then(|| VehicleObservation {
+            gap_m: if ahead {
+                rng.range(-3.0, 180.0)
+            } else {
+                rng.range(-3.0, 120.0)
+            },
+            v_mps: rng.range(0.0, 35.0),
+            a_mps2: rng.range(-4.0, 2.0),
+            length_m: rng.range(4.0, 12.0),
+        })
+    };
+    let mut lane_obs = |rng: &mut Rng| LaneObservation {
+        enterable: rng.chance(0.85),
+        lead: veh(rng, true),
+        rear: veh(rng, false),
+    };
+    let current_lane = lane_obs(rng);
+    let left_lane = (lane + 1 < lanes).then(|| lane_obs(rng));
+    let right_lane = (lane > 0).then(|| lane_obs(rng));
+    let spacing = [1.0, 5.0, 10.0, 25.0][rng.below(4)];
+    let mut road_preview = varied_preview(
+        s - rng.range(0.0, 20.0),
+        500.0,
+        spacing,
+        rng.range(0.0, 50.0),
+    );
+    if rng.chance(0.3) {
+        // A flat straight stretch (the uniform-road shortcut of the cost).
+        for p in road_preview.iter_mut() {
+            p.curvature_per_m = 0.0;
+            p.grade_rad = 0.0;
+            p.speed_limit_mps = kmh(112.0);
+        }
+    }
+    if rng.chance(0.1) {
+        road_preview.truncate(1 + rng.below(3));
+    }
+    let signals = (0..rng.below(3))
+        .map(|_| SignalObservation {
+            stop_line_s_m: s + rng.range(-20.0, 300.0),
+            state: [SignalState::Red, SignalState::Yellow, SignalState::Green][rng.below(3)],
+            time_to_change_s: rng.range(0.0, 30.0),
+        })
+        .collect();
+    let navigation = rng.chance(0.35).then(|| NavigationGoal {
+        distance_m: rng.range(-50.0, 1500.0),
+        lane: rng.below(lanes + 1),
+    });
+    let mut o = Observation {
+        time_s,
+        ego: EgoState {
+            s_m: s,
+            v_mps: if rng.chance(0.05) {
+                0.0
+            } else {
+                rng.range(0.0, 36.0)
+            },
+            a_mps2: rng.range(-3.5, 2.5),
+            lane,
+            length_m: 4.9,
+        },
+        lane_count: lanes,
+        current_lane,
+        left_lane,
+        right_lane,
+        road_preview,
+        signals,
+        navigation,
+    };
+    if rng.chance(0.02) {
+        o.ego.v_mps = -1.0;
+    }
+    o
+}
+
+fn check(name: &str, digest: Digest, tally: &Tally) {
+    eprintln!("{name}: {:#018x} {tally:?}", digest.0);
+    if std::env::var_os("DECISION_DIGEST_PRINT").is_some() {
+        println!("(\"{name}\", {:#018x}),", digest.0);
+        return;
+    }
+    let golden = golden(name);
+    assert_eq!(
+        digest.0, golden,
+        "{name}: decisions differ from the recorded ones ({:#018x} vs {golden:#018x})",
+        digest.0
+    );
+}
+
+fn golden(name: &str) -> u64 {
+    GOLDEN
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|&(_, g)| g)
+        .unwrap_or_else(|| panic!("no golden digest for {name}"))
+}
+
+/// Recorded from the original planner (commit 0fb4a89).
+const GOLDEN: &[(&str, u64)] = &[
+    ("heavy", 0x7bbd0715541ed61b),
+    ("simple/multicruise", 0x4c655ba91a3d0dc7),
+    ("simple/lane_following", 0xc8bea0a75efc634f),
+    ("platoon_braking_red", 0xe89d579a38e8d391),
+    ("random/fresh", 0x4bedf138ffc349d9),
+    ("random/sequence", 0xc28744990db075c4),
+    ("varied/multicruise", 0xfcc75a4d93e445e8),
+    ("varied/lane_following", 0x73017e4b08e61c40),
+];
+
+#[test]
+fn paper_scenario_closed_loops_are_unchanged() {
+    for (name, mc) in [
+        ("simple/multicruise", true),
+        ("simple/lane_following", false),
+    ] {
+        let limit = kmh(112.0);
+        let (mut digest, mut tally) = (Digest::new(), Tally::default());
+        let mut on = |d: &Decision| {
+            digest.decision(d);
+            tally.add(d);
+        };
+        if mc {
+            let mut sim = ClosedLoop::new(multicruise(), 3, 0, limit, limit);
+            sim.vehicles
+                .push(ScriptedVehicle::constant(0, 200.0, kmh(70.0)));
+            sim.run_until(80.0, |_, d| on(d));
+        } else {
+            let mut sim = ClosedLoop::new(lane_following(), 3, 0, limit, limit);
+            sim.vehicles
+                .push(ScriptedVehicle::constant(0, 200.0, kmh(70.0)));
+            sim.run_until(80.0, |_, d| on(d));
+        }
+        check(name, digest, &tally);
+    }
+    // A passing platoon, a braking lead, a red signal.
+    let (mut digest, mut tally) = (Digest::new(), Tally::default());
+    let limit = kmh(112.0);
+    let mut sim = ClosedLoop::new(multicruise(), 2, 0, limit, limit);
+    sim.vehicles
+        .push(ScriptedVehicle::constant(0, 150.0, kmh(70.0)));
+    for k in 0..3 {
+        sim.vehicles.push(ScriptedVehicle::constant(
+            1,
+            -20.0 - 40.0 * k as f64,
+            limit + 3.0,
+        ));
+    }
+    sim.run_until(60.0, |_, d| {
+        digest.decision(d);
+        tally.add(d);
+    });
+    let mut sim = ClosedLoop::new(lane_following(), 1, 0, 30.0, limit);
+    let mut lead = ScriptedVehicle::constant(0, 2.0 + 1.5 * 30.0 + 5.5, 30.0);
+    lead.accel_mps2 = -3.0;
+    lead.accel_from_s = 3.0;
+    sim.vehicles.push(lead);
+    sim.run_until(40.0, |_, d| {
+        digest.decision(d);
+        tally.add(d);
+    });
+    let mut sim = ClosedLoop::new(multicruise(), 2, 1, kmh(60.0), kmh(60.0));
+    sim.signals.push(SignalObservation {
+        stop_line_s_m: 300.0,
+        state: SignalState::Red,
+        time_to_change_s: 60.0,
+    });
+    sim.exit = Some((900.0, 0));
+    sim.run_until(50.0, |_, d| {
+        digest.decision(d);
+        tally.add(d);
+    });
+    check("platoon_braking_red", digest, &tally);
+}
+
+#[test]
+fn varied_closed_loops_are_unchanged() {
+    for (name, mc) in [
+        ("varied/multicruise", true),
+        ("varied/lane_following", false),
+    ] {
+        let (mut digest, mut tally) = (Digest::new(), Tally::default());
+        for seed in 0..24u64 {
+            if mc {
+                varied_loop(multicruise(), seed).run(250, &mut digest, &mut tally);
+            } else {
+                varied_loop(lane_following(), seed).run(250, &mut digest, &mut tally);
+            }
+        }
+        assert!(tally.completed > 0 || !mc, "{tally:?}");
+        check(name, digest, &tally);
+    }
+}
+
+#[test]
+fn random_observations_are_unchanged() {
+    // Fresh planners per observation, and one planner of each kind fed the sequence in time
+    // order (its state machine reacts to whatever it sees).
+    let (mut fresh, mut seq) = (Digest::new(), Digest::new());
+    let (mut fresh_tally, mut seq_tally) = (Tally::default(), Tally::default());
+    let mut rng = Rng(0x0123_4567_89ab_cdef);
+    let (mut mc, mut lf) = (multicruise(), lane_following());
+    for k in 0..1500 {
+        let obs = random_observation(&mut rng, 10.0 + 0.1 * k as f64);
+        for d in [multicruise().plan(&obs), lane_following().plan(&obs)] {
+            fresh.decision(&d);
+            fresh_tally.add(&d);
+        }
+        for d in [mc.plan(&obs), lf.plan(&obs)] {
+            seq.decision(&d);
+            seq_tally.add(&d);
+        }
+    }
+    check("random/fresh", fresh, &fresh_tally);
+    check("random/sequence", seq, &seq_tally);
+}
+
+/// The benchmark's heavy 3-lane observation (benches/tick.rs), over a grid of ego states.
+#[test]
+fn heavy_bench_observations_are_unchanged() {
+    let veh = |gap_m, v_mps, a_mps2| {
+        Some(VehicleObservation {
+            gap_m,
+            v_mps,
+            a_mps2,
+            length_m: 4.5,
+        })
+    };
+    let (mut digest, mut tally) = (Digest::new(), Tally::default());
+    for (i, v0) in [0.0, 3.0, 12.0, 20.0, 26.0, 28.0, 31.0, 33.0]
+        .into_iter()
+        .enumerate()
+    {
+        for a0 in [-2.5, -0.7, 0.0, 0.4, 1.8] {
+            let mut o = multicruise_planner::testing::empty_road(3, 1, v0, kmh(112.0));
+            o.ego.a_mps2 = a0;
+            o.current_lane.lead = veh(48.0, 26.0, -0.3);
+            o.current_lane.rear = veh(35.0, 28.5, 0.1);
+            let left = o.left_lane.as_mut().unwrap();
+            left.lead = veh(70.0, 30.0, 0.2);
+            left.rear = veh(52.0, 29.0, 0.0);
+            let right = o.right_lane.as_mut().unwrap();
+            right.lead = veh(45.0, 24.0, 0.0);
+            right.rear = veh(40.0, 25.0, -0.2);
+            o.road_preview = (0..=50)
+                .map(|k| {
+                    let x = k as f64 * 10.0;
+                    PreviewPoint {
+                        s_m: o.ego.s_m - 10.0 + x,
+                        speed_limit_mps: kmh(112.0),
+                        curvature_per_m: 1.0 / 1500.0 * (x / 120.0).sin(),
+                        grade_rad: 0.02 * (x / 200.0).cos(),
+                    }
+                })
+                .collect();
+            let mut mc = multicruise();
+            let mut lf = lane_following();
+            for t in 0..3 {
+                o.time_s = 100.0 + 0.1 * t as f64 + i as f64;
+                for d in [mc.plan(&o), lf.plan(&o)] {
+                    digest.decision(&d);
+                    tally.add(&d);
+                }
+            }
+        }
+    }
+    check("heavy", digest, &tally);
+}
