@@ -385,7 +385,7 @@ fn random_observation(rng: &mut Rng, time_s: f64) -> Observation {
             length_m: rng.range(4.0, 12.0),
         })
     };
-    let mut lane_obs = |rng: &mut Rng| LaneObservation {
+    let lane_obs = |rng: &mut Rng| LaneObservation {
         enterable: rng.chance(0.85),
         lead: veh(rng, true),
         rear: veh(rng, false),
