@@ -70,7 +70,7 @@ pub struct CostAccumulator {
 impl CostAccumulator {
     /// Adds one sample of length `Δt` [s]: speed `v` [m/s], acceleration `a` [m/s²], jerk `j`
     /// [m/s³], `sin θ` of the grade and the speed cap there [m/s].
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub fn add(
         &mut self,
@@ -85,6 +85,15 @@ impl CostAccumulator {
         self.fuel_g += table.rate_gps(v_mps, equivalent_accel_mps2(a_mps2, sin_grade)) * dt_s;
         self.shortfall_m += (cap_mps - v_mps).max(0.0) * dt_s;
         self.jerk_sq += jerk_mps3 * jerk_mps3 * dt_s;
+    }
+
+    /// [`CostAccumulator::add`] for a sample held at constant speed (`a = 0`, `j = 0`) whose
+    /// fuel rate `F(v, g·sin θ)` [g/s] was looked up by the caller: the same sums bit for bit
+    /// (the jerk term would add exactly zero to a sum that is never −0).
+    #[inline(always)]
+    pub fn add_held(&mut self, fuel_rate_gps: f64, dt_s: f64, v_mps: f64, cap_mps: f64) {
+        self.fuel_g += fuel_rate_gps * dt_s;
+        self.shortfall_m += (cap_mps - v_mps).max(0.0) * dt_s;
     }
 
     /// Adds `count` identical samples (a trajectory held at constant speed on a uniform

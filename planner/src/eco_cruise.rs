@@ -13,7 +13,7 @@ use crate::feasibility::{
     STANDSTILL_SPEED_TOLERANCE_MPS, TOLERANCE, relaxed_cap_mps, required_gap_m, stop_line_lead,
     within_dynamic_limits,
 };
-use crate::fuel_table::FuelTable;
+use crate::fuel_table::{FuelTable, equivalent_accel_mps2};
 use crate::observation::{LaneObservation, Observation};
 use crate::params::PlannerParams;
 use crate::trajectory::SpeedTrajectory;
@@ -66,22 +66,74 @@ pub struct LanePlan {
 /// O(1) (the other terms are sums of non-negative samples) — and their exact Γ is computed
 /// lazily and memoised, so that a lane's search stops as soon as the bound exceeds the best Γ
 /// found: the result is the same as costing every candidate, at a fraction of the work.
-#[derive(Debug, Clone)]
+///
+/// The summation of a candidate's Γ is itself resumable: a lane stops it as soon as the partial
+/// sums plus the terminal cost reach that lane's best Γ (the candidate cannot win there), and
+/// keeps where it got to, so that a lane with a higher best Γ resumes it from that sample. The
+/// samples are added in the same order either way, so a Γ that is completed has the same bits
+/// as one summed in a single pass.
+///
+/// The set also holds the per-lane gap table's buffers, so that it can be reused from tick to
+/// tick without allocating ([`CruiseContext::velocity_keeping_into`]).
+#[derive(Debug, Clone, Default)]
 pub struct VelocityKeepingSet {
-    /// Dynamically feasible candidates with their lower bound [g], ascending.
+    /// Dynamically feasible candidates, in generation order.
     entries: Vec<VkEntry>,
+    /// Indices into `entries` by ascending lower bound (ties in generation order).
+    order: Vec<u32>,
+    /// Terminal speeds of this tick [m/s] (buffer).
+    speeds: Vec<f64>,
+    /// Gap constraints of the lane being planned (buffer).
+    gaps: GapTable,
     /// Candidates generated [-].
     generated: u32,
     /// Candidates whose exact Γ has been computed [-].
     costed: u32,
+    /// Samples summed into velocity-keeping costs [-].
+    samples: u32,
 }
 
 #[derive(Debug, Clone, Copy)]
 struct VkEntry {
     trajectory: SpeedTrajectory,
+    /// Lower bound of Γ used for the order [g].
     lower_bound_g: f64,
-    /// `None`: not yet costed; `Some(None)`: infeasible against the road.
-    cost: Option<Option<CostBreakdown>>,
+    /// Terminal cost minus a rounding margin [g], for the stop test of the summation.
+    terminal_lb_g: f64,
+    /// Highest speed over the horizon [m/s] (start, end or where `a = 0`), plus a margin.
+    max_speed_mps: f64,
+    cost: VkCost,
+}
+
+/// How far a velocity-keeping candidate's Γ has been summed.
+#[derive(Debug, Clone, Copy)]
+enum VkCost {
+    /// Summed up to (excluding) a sample; possibly not started.
+    Partial(PartialCost),
+    /// Infeasible against the road.
+    Infeasible,
+    /// Complete.
+    Done(CostBreakdown),
+}
+
+/// A candidate's Γ summed over samples `1 … next_k − 1`.
+#[derive(Debug, Clone, Copy)]
+struct PartialCost {
+    next_k: usize,
+    acc: CostAccumulator,
+    /// Speed [m/s] and cap [m/s] at the last sample summed.
+    v_end_mps: f64,
+    cap_end_mps: f64,
+    /// A lower bound of the complete Γ [g].
+    lower_bound_g: f64,
+}
+
+/// Result of summing (part of) a candidate's Γ.
+enum Summation {
+    Done(CostBreakdown),
+    Infeasible,
+    /// Stopped: Γ cannot come out below the bound.
+    Stopped,
 }
 
 impl VelocityKeepingSet {
@@ -90,9 +142,15 @@ impl VelocityKeepingSet {
         self.generated
     }
 
-    /// Candidates whose Γ had to be computed so far [-].
+    /// Candidates whose Γ had to be computed completely so far [-].
     pub fn costed(&self) -> u32 {
         self.costed
+    }
+
+    /// Samples summed into velocity-keeping costs so far [-] (a horizon is
+    /// `PlannerParams::sample_count` samples; a uniform stretch counts once).
+    pub fn samples_summed(&self) -> u32 {
+        self.samples
     }
 }
 
@@ -119,6 +177,17 @@ pub struct CruiseContext<'a> {
 impl<'a> CruiseContext<'a> {
     /// Prepares one tick (the observation must have passed [`Observation::validate`]).
     pub fn new(params: &'a PlannerParams, table: &'a FuelTable, obs: &'a Observation) -> Self {
+        Self::with_road(params, table, obs, RoadTable::default())
+    }
+
+    /// [`CruiseContext::new`] reusing the buffers of a road table from an earlier tick
+    /// (get them back with [`CruiseContext::into_road`]).
+    pub fn with_road(
+        params: &'a PlannerParams,
+        table: &'a FuelTable,
+        obs: &'a Observation,
+        mut road: RoadTable,
+    ) -> Self {
         let l = &params.limits;
         let mut cursor = PreviewCursor::new(&obs.road_preview, l.lateral_accel_max_mps2);
         let here = cursor.at(obs.ego.s_m);
@@ -128,7 +197,7 @@ impl<'a> CruiseContext<'a> {
             .map(|pt| cursor.at(pt.s_m).cap_mps)
             .fold(here.cap_mps, f64::max);
         let reach_m = (obs.ego.v_mps.max(max_cap) + 1.0) * params.horizon.horizon_s + 5.0;
-        let road = RoadTable::new(
+        road.rebuild(
             &obs.road_preview,
             l.lateral_accel_max_mps2,
             obs.ego.s_m,
@@ -152,6 +221,11 @@ impl<'a> CruiseContext<'a> {
             stop_line,
             road,
         }
+    }
+
+    /// The road table, for reuse in the next tick.
+    pub fn into_road(self) -> RoadTable {
+        self.road
     }
 
     /// The cost weights of this tick.
@@ -191,7 +265,7 @@ impl<'a> CruiseContext<'a> {
 
     /// Terminal speeds of the velocity-keeping family: a `speed_step` grid from 0 up to the
     /// highest cap within reach, plus the exact cap at the ego and the lowest cap within reach.
-    fn terminal_speeds(&self) -> Vec<f64> {
+    fn terminal_speeds_into(&self, speeds: &mut Vec<f64>) {
         let p = self.params;
         let h = p.horizon.horizon_s;
         let reach_end = self.obs.ego.s_m + (self.v0_mps + p.limits.accel_max_mps2 * h).max(1.0) * h;
@@ -207,22 +281,31 @@ impl<'a> CruiseContext<'a> {
         }
         let step = p.candidates.speed_step_mps;
         let n = (hi / step + 1e-9).floor() as usize;
-        let mut speeds: Vec<f64> = (0..=n).map(|i| i as f64 * step).collect();
+        speeds.clear();
+        speeds.extend((0..=n).map(|i| i as f64 * step));
         for extra in [self.cap_here_mps, lo, hi] {
             if speeds.iter().all(|&v| (v - extra).abs() > 1e-6) {
                 speeds.push(extra);
             }
         }
         speeds.sort_by(f64::total_cmp);
-        speeds
     }
 
     /// Generates the velocity-keeping family and checks its dynamic limits (costs come lazily).
     pub fn velocity_keeping(&self) -> VelocityKeepingSet {
+        let mut set = VelocityKeepingSet::default();
+        self.velocity_keeping_into(&mut set);
+        set
+    }
+
+    /// [`CruiseContext::velocity_keeping`] into the buffers of a set from an earlier tick.
+    pub fn velocity_keeping_into(&self, set: &mut VelocityKeepingSet) {
         let p = self.params;
-        let speeds = self.terminal_speeds();
+        let mut speeds = std::mem::take(&mut set.speeds);
+        self.terminal_speeds_into(&mut speeds);
         let h = p.sample_count() as f64 * p.horizon.sample_dt_s;
-        let mut entries = Vec::with_capacity(speeds.len() * p.candidates.durations_s.len());
+        let entries = &mut set.entries;
+        entries.clear();
         let mut generated = 0u32;
         for &t in &p.candidates.durations_s {
             for &v1 in &speeds {
@@ -240,59 +323,81 @@ impl<'a> CruiseContext<'a> {
                 }
                 let (s_end, v_end) = tr.position_speed(h);
                 let (cap_end, _) = self.road.at(self.obs.ego.s_m + s_end);
-                let lower_bound_g = self.lower_bound_g(&tr, v_end, cap_end);
+                let terminal_g = terminal_cost_g(&self.weights, self.table, v_end, cap_end);
+                let max_speed_mps = tr.max_speed_until_end_mps();
+                let lower_bound_g = self.lower_bound_g(&tr, terminal_g, max_speed_mps);
                 entries.push(VkEntry {
                     trajectory: tr,
                     lower_bound_g,
-                    cost: None,
+                    terminal_lb_g: terminal_g - 1e-9,
+                    max_speed_mps: max_speed_mps + 1e-6 * (1.0 + max_speed_mps.abs()),
+                    cost: VkCost::Partial(PartialCost {
+                        next_k: 1,
+                        acc: CostAccumulator::default(),
+                        v_end_mps: self.v0_mps,
+                        cap_end_mps: self.cap_here_mps,
+                        lower_bound_g,
+                    }),
                 });
             }
         }
-        entries.sort_by(|a, b| a.lower_bound_g.total_cmp(&b.lower_bound_g));
-        VelocityKeepingSet {
-            entries,
-            generated,
-            costed: 0,
-        }
+        // Ascending lower bound, ties in generation order (what a stable sort gives).
+        set.order.clear();
+        set.order.extend(0..entries.len() as u32);
+        set.order.sort_unstable_by(|&a, &b| {
+            entries[a as usize]
+                .lower_bound_g
+                .total_cmp(&entries[b as usize].lower_bound_g)
+                .then(a.cmp(&b))
+        });
+        set.speeds = speeds;
+        set.generated = generated;
+        set.costed = 0;
+        set.samples = 0;
     }
 
     /// A lower bound of a velocity-keeping candidate's Γ [g]: its terminal cost (exact), plus
     /// the progress shortfall against the lowest cap within reach using the highest speed of
     /// the polynomial part and the held speed, plus the lowest fuel rate of the table over
     /// the horizon. Every other contribution to Γ is a sum of non-negative samples.
-    fn lower_bound_g(&self, tr: &SpeedTrajectory, v_end_mps: f64, cap_end_mps: f64) -> f64 {
+    fn lower_bound_g(&self, tr: &SpeedTrajectory, terminal_g: f64, max_speed_mps: f64) -> f64 {
         let p = self.params;
         let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
         let w = &self.weights;
         let n_poly = ((tr.duration_s() / dt + 1e-9).floor() as usize).min(n);
         let cap_min = self.road.min_cap_mps();
         let shortfall_m = dt
-            * (n_poly as f64 * (cap_min - tr.max_speed_until_end_mps()).max(0.0)
+            * (n_poly as f64 * (cap_min - max_speed_mps).max(0.0)
                 + (n - n_poly) as f64 * (cap_min - tr.terminal_speed_mps()).max(0.0));
         let fuel_g = n as f64 * dt * self.table.min_rate_gps();
-        terminal_cost_g(w, self.table, v_end_mps, cap_end_mps)
-            + w.progress_g_per_m * shortfall_m
-            + w.fuel_per_g * fuel_g
-            - 1e-9
+        terminal_g + w.progress_g_per_m * shortfall_m + w.fuel_per_g * fuel_g - 1e-9
     }
 
     /// Eco-Cruise on a lane with the given predicted leads: the cheapest feasible candidate.
     pub fn plan(&self, vk: &mut VelocityKeepingSet, leads: &[LeadPrediction]) -> LanePlan {
         let p = self.params;
         let h = p.horizon.horizon_s;
-        let constraints: Vec<GapConstraint> = leads
-            .iter()
-            .map(|&l| GapConstraint::new(l, self.v0_mps, h, &p.following))
-            .collect();
-        let gaps = GapTable::new(
-            &constraints,
+        let VelocityKeepingSet {
+            entries,
+            order,
+            gaps,
+            generated: vk_generated,
+            costed,
+            samples,
+            ..
+        } = vk;
+        gaps.rebuild(
+            leads
+                .iter()
+                .map(|&l| GapConstraint::new(l, self.v0_mps, h, &p.following)),
             p.sample_count(),
             p.horizon.sample_dt_s,
             &p.following,
         );
+        let gaps = &*gaps;
         let mut best: Option<(SpeedTrajectory, CostBreakdown, CandidateKind)> = None;
         let mut checked = 0u32;
-        let mut generated = vk.generated;
+        let mut generated = *vk_generated;
         // Following first: in a lane with a lead they give the bound that prunes the rest.
         for lead in leads {
             for &t in &p.candidates.durations_s {
@@ -303,7 +408,7 @@ impl<'a> CruiseContext<'a> {
                     let s1 = lead_s - required_gap_m(lead, lead_v, &p.following) + offset_m;
                     let tr = SpeedTrajectory::following(self.v0_mps, self.a0_mps2, s1, lead_v, t);
                     let bound = best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g);
-                    if let Some(cost) = self.evaluate(&tr, Some(&gaps), bound) {
+                    if let Some(cost) = self.evaluate_following(&tr, gaps, bound) {
                         if best.as_ref().is_none_or(|b| cost.total_g < b.1.total_g) {
                             let kind = CandidateKind::Following {
                                 offset_m,
@@ -316,7 +421,8 @@ impl<'a> CruiseContext<'a> {
             }
         }
         // Velocity keeping in ascending lower bound, until the bound passes the best Γ.
-        for e in vk.entries.iter_mut() {
+        for &idx in order.iter() {
+            let e = &mut entries[idx as usize];
             if best
                 .as_ref()
                 .is_some_and(|b| e.lower_bound_g >= b.1.total_g)
@@ -324,29 +430,42 @@ impl<'a> CruiseContext<'a> {
                 break;
             }
             checked += 1;
-            // A memoised Γ that is infeasible or no better than the best is skipped whatever the
-            // gaps: the same outcome as checking the gaps first, without the check.
-            if let Some(c) = e.cost
-                && c.is_none_or(|c| best.as_ref().is_some_and(|b| c.total_g >= b.1.total_g))
-            {
+            let best_g = best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g);
+            // A memoised Γ (or lower bound) that is infeasible or no better than the best is
+            // skipped whatever the gaps: the same outcome as checking the gaps first.
+            match &e.cost {
+                VkCost::Infeasible => continue,
+                VkCost::Done(c) if best.is_some() && c.total_g >= best_g => continue,
+                VkCost::Partial(pc) if pc.lower_bound_g >= best_g => continue,
+                _ => {}
+            }
+            if !self.gaps_ok(&e.trajectory, e.max_speed_mps, gaps) {
                 continue;
             }
-            if !self.gaps_ok(&e.trajectory, &gaps) {
-                continue;
-            }
-            let cost = match e.cost {
-                Some(c) => c,
-                None => {
-                    let c = self.evaluate(&e.trajectory, None, f64::INFINITY);
-                    e.cost = Some(c);
-                    vk.costed += 1;
-                    c
+            let cost = match &mut e.cost {
+                VkCost::Done(c) => *c,
+                VkCost::Infeasible => continue,
+                VkCost::Partial(pc) => {
+                    let before = pc.next_k;
+                    let outcome =
+                        self.sum_velocity_keeping(&e.trajectory, pc, e.terminal_lb_g, best_g);
+                    *samples += (pc.next_k.max(before) - before) as u32;
+                    match outcome {
+                        Summation::Done(c) => {
+                            e.cost = VkCost::Done(c);
+                            *costed += 1;
+                            c
+                        }
+                        Summation::Infeasible => {
+                            e.cost = VkCost::Infeasible;
+                            continue;
+                        }
+                        Summation::Stopped => continue,
+                    }
                 }
             };
-            if let Some(cost) = cost {
-                if best.as_ref().is_none_or(|b| cost.total_g < b.1.total_g) {
-                    best = Some((e.trajectory, cost, CandidateKind::VelocityKeeping));
-                }
+            if best.as_ref().is_none_or(|b| cost.total_g < b.1.total_g) {
+                best = Some((e.trajectory, cost, CandidateKind::VelocityKeeping));
             }
         }
         let cmd_t = p.horizon.command_lookahead_s;
@@ -389,14 +508,16 @@ impl<'a> CruiseContext<'a> {
         (free + interaction).clamp(-p.fallback.max_decel_mps2, a_max)
     }
 
-    /// Full check and cost of one candidate; `None` if infeasible.
+    /// Full check and cost of one following candidate against the road and `gaps`; `None` if
+    /// infeasible.
     ///
     /// With a finite `bound_g` [g] the evaluation also stops (`None`) as soon as Γ can no longer
     /// come out below it: the partial sums only grow, and the terminal cost is known upfront.
-    fn evaluate(
+    #[inline(never)]
+    fn evaluate_following(
         &self,
         tr: &SpeedTrajectory,
-        gaps: Option<&GapTable>,
+        gaps: &GapTable,
         bound_g: f64,
     ) -> Option<CostBreakdown> {
         let p = self.params;
@@ -410,65 +531,175 @@ impl<'a> CruiseContext<'a> {
         } else {
             f64::NEG_INFINITY
         };
+        let t_end = tr.duration_s();
+        let v_t = tr.terminal_speed_mps();
+        // Held at v_T after T: a = 0, j = 0, the same speed cell of the fuel table.
+        let hold_ok =
+            v_t >= -STANDSTILL_SPEED_TOLERANCE_MPS && within_dynamic_limits(0.0, 0.0, &p.limits);
+        let hold_cell = self.table.speed_cell(v_t);
         let (mut v_end, mut cap_end) = (self.v0_mps, self.cap_here_mps);
         for k in 1..=n {
             let t = k as f64 * dt;
-            if t > tr.duration_s() && gaps.is_none() {
-                // Held at v_T from here: on a uniform stretch of road every remaining sample
-                // is the same, so add them at once (exactly what the loop would add).
-                let v_t = tr.terminal_speed_mps();
-                let (s_a, _) = tr.position_speed(t);
-                let (s_b, _) = tr.position_speed(n as f64 * dt);
-                if let Some((cap, sin_grade)) = self.road.uniform_over(ego_s + s_a, ego_s + s_b) {
-                    if v_t > cap + TOLERANCE {
-                        return None;
-                    }
-                    acc.add_repeated(n - k + 1, self.table, dt, v_t, 0.0, 0.0, sin_grade, cap);
-                    (v_end, cap_end) = (v_t, cap);
-                    break;
+            let (s_m, v_mps, cap) = if t > t_end {
+                if !hold_ok {
+                    return None;
                 }
-            }
-            let kin = tr.at(t);
-            if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
-                || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
-            {
-                return None;
-            }
-            let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
-            if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
-                return None;
-            }
-            if gaps.is_some_and(|g| !g.satisfied(k, kin.s_m, kin.v_mps)) {
-                return None;
-            }
-            acc.add(
-                self.table,
-                dt,
-                kin.v_mps,
-                kin.a_mps2,
-                kin.jerk_mps3,
-                sin_grade,
-                cap,
-            );
+                let (s_m, _) = tr.position_speed(t);
+                let (cap, sin_grade) = self.road.at(ego_s + s_m);
+                if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE
+                    || !gaps.satisfied(k, s_m, v_t)
+                {
+                    return None;
+                }
+                let rate = self
+                    .table
+                    .rate_in_cell_gps(hold_cell, equivalent_accel_mps2(0.0, sin_grade));
+                acc.add_held(rate, dt, v_t, cap);
+                (s_m, v_t, cap)
+            } else {
+                let kin = tr.at(t);
+                if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
+                    || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+                {
+                    return None;
+                }
+                let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
+                if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE
+                    || !gaps.satisfied(k, kin.s_m, kin.v_mps)
+                {
+                    return None;
+                }
+                acc.add(
+                    self.table,
+                    dt,
+                    kin.v_mps,
+                    kin.a_mps2,
+                    kin.jerk_mps3,
+                    sin_grade,
+                    cap,
+                );
+                (kin.s_m, kin.v_mps, cap)
+            };
+            let _ = s_m;
             if k % 8 == 0 && acc.partial_total_g(&self.weights) + terminal_lb_g >= bound_g {
                 return None;
             }
-            (v_end, cap_end) = (kin.v_mps, cap);
+            (v_end, cap_end) = (v_mps, cap);
         }
         Some(acc.finish(&self.weights, self.table, v_end, cap_end))
     }
 
+    /// Sums a velocity-keeping candidate's Γ from where `pc` got to, checking the road
+    /// constraints, until it is complete, infeasible, or (at a multiple of 8 samples) the
+    /// partial sums plus `terminal_lb_g` reach `bound_g` [g]; `pc` then keeps the sums and the
+    /// lower bound reached. The samples and their order are those of a single pass.
+    #[inline(never)]
+    fn sum_velocity_keeping(
+        &self,
+        tr: &SpeedTrajectory,
+        pc: &mut PartialCost,
+        terminal_lb_g: f64,
+        bound_g: f64,
+    ) -> Summation {
+        let p = self.params;
+        let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
+        let ego_s = self.obs.ego.s_m;
+        let t_end = tr.duration_s();
+        let v_t = tr.terminal_speed_mps();
+        // Held at v_T after T: a = 0, j = 0, the same speed cell of the fuel table, and the
+        // end of the stretch the uniform-road shortcut looks at is the same for every sample.
+        let hold_ok =
+            v_t >= -STANDSTILL_SPEED_TOLERANCE_MPS && within_dynamic_limits(0.0, 0.0, &p.limits);
+        let hold_cell = self.table.speed_cell(v_t);
+        let uniform_end = self
+            .road
+            .uniform_end(ego_s + tr.position_speed(n as f64 * dt).0);
+        let mut acc = pc.acc;
+        let (mut v_end, mut cap_end) = (pc.v_end_mps, pc.cap_end_mps);
+        let mut k = pc.next_k;
+        while k <= n {
+            let t = k as f64 * dt;
+            if t > t_end {
+                // Held at v_T from here: on a uniform stretch of road every remaining sample
+                // is the same, so add them at once (exactly what the loop would add).
+                let (s_m, _) = tr.position_speed(t);
+                if let Some((cap, sin_grade)) = self.road.uniform_from(ego_s + s_m, uniform_end) {
+                    if v_t > cap + TOLERANCE {
+                        return Summation::Infeasible;
+                    }
+                    acc.add_repeated(n - k + 1, self.table, dt, v_t, 0.0, 0.0, sin_grade, cap);
+                    (v_end, cap_end) = (v_t, cap);
+                    k = n + 1;
+                    break;
+                }
+                if !hold_ok {
+                    return Summation::Infeasible;
+                }
+                let (cap, sin_grade) = self.road.at(ego_s + s_m);
+                if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                    return Summation::Infeasible;
+                }
+                let rate = self
+                    .table
+                    .rate_in_cell_gps(hold_cell, equivalent_accel_mps2(0.0, sin_grade));
+                acc.add_held(rate, dt, v_t, cap);
+                (v_end, cap_end) = (v_t, cap);
+            } else {
+                let kin = tr.at(t);
+                if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
+                    || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+                {
+                    return Summation::Infeasible;
+                }
+                let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
+                if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                    return Summation::Infeasible;
+                }
+                acc.add(
+                    self.table,
+                    dt,
+                    kin.v_mps,
+                    kin.a_mps2,
+                    kin.jerk_mps3,
+                    sin_grade,
+                    cap,
+                );
+                (v_end, cap_end) = (kin.v_mps, cap);
+            }
+            if k % 8 == 0 && bound_g.is_finite() {
+                let lb = acc.partial_total_g(&self.weights) + terminal_lb_g;
+                if lb >= bound_g {
+                    *pc = PartialCost {
+                        next_k: k + 1,
+                        acc,
+                        v_end_mps: v_end,
+                        cap_end_mps: cap_end,
+                        lower_bound_g: lb.max(pc.lower_bound_g),
+                    };
+                    return Summation::Stopped;
+                }
+            }
+            k += 1;
+        }
+        pc.next_k = k;
+        Summation::Done(acc.finish(&self.weights, self.table, v_end, cap_end))
+    }
+
     /// Gap constraints only (for road-feasible velocity-keeping candidates).
-    fn gaps_ok(&self, tr: &SpeedTrajectory, gaps: &GapTable) -> bool {
-        if gaps.is_empty() {
+    #[inline(never)]
+    fn gaps_ok(&self, tr: &SpeedTrajectory, max_speed_mps: f64, gaps: &GapTable) -> bool {
+        if gaps.is_empty() || gaps.surely_satisfied(max_speed_mps) {
             return true;
         }
         let p = self.params;
-        let dt = p.horizon.sample_dt_s;
-        (1..=p.sample_count()).all(|k| {
+        let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
+        let ok = |k: usize| {
             let (s, v) = tr.position_speed(k as f64 * dt);
             gaps.satisfied(k, s, v)
-        })
+        };
+        // Every sample is checked; every 8th from the end first, where a violation of a
+        // candidate faster than its lead shows first.
+        (1..=n).rev().step_by(8).all(ok) && (1..=n).all(ok)
     }
 }
 

@@ -133,7 +133,10 @@ impl<'a> PreviewCursor<'a> {
 
 /// The road preview resampled for one tick at a fixed spacing, so that the hot loop reads it
 /// with one multiply and one linear interpolation (no search, no square root, no division).
-#[derive(Debug, Clone)]
+///
+/// Its buffers are reused from tick to tick ([`RoadTable::rebuild`]): no allocation once they
+/// have grown to the longest reach.
+#[derive(Debug, Clone, Default)]
 pub struct RoadTable {
     start_s_m: f64,
     inv_spacing: f64,
@@ -154,29 +157,49 @@ impl RoadTable {
         length_m: f64,
         spacing_m: f64,
     ) -> Self {
+        let mut t = Self::default();
+        t.rebuild(
+            points,
+            lateral_accel_max_mps2,
+            start_s_m,
+            length_m,
+            spacing_m,
+        );
+        t
+    }
+
+    /// [`RoadTable::new`] into this table's buffers.
+    pub fn rebuild(
+        &mut self,
+        points: &[PreviewPoint],
+        lateral_accel_max_mps2: f64,
+        start_s_m: f64,
+        length_m: f64,
+        spacing_m: f64,
+    ) {
         let n = (length_m / spacing_m).ceil().max(1.0) as usize + 1;
         let mut cursor = PreviewCursor::new(points, lateral_accel_max_mps2);
-        let samples: Vec<(f64, f64)> = (0..n)
-            .map(|i| {
-                let r = cursor.at(start_s_m + i as f64 * spacing_m);
-                (r.cap_mps, r.sin_grade)
-            })
-            .collect();
-        let mut run_end = vec![0; n];
+        self.samples.clear();
+        self.samples.extend((0..n).map(|i| {
+            let r = cursor.at(start_s_m + i as f64 * spacing_m);
+            (r.cap_mps, r.sin_grade)
+        }));
+        self.run_end.clear();
+        self.run_end.resize(n, 0);
         for i in (0..n).rev() {
-            run_end[i] = if i + 1 < n && samples[i + 1] == samples[i] {
-                run_end[i + 1]
+            self.run_end[i] = if i + 1 < n && self.samples[i + 1] == self.samples[i] {
+                self.run_end[i + 1]
             } else {
                 i
             };
         }
-        Self {
-            start_s_m,
-            inv_spacing: 1.0 / spacing_m,
-            min_cap_mps: samples.iter().map(|s| s.0).fold(f64::INFINITY, f64::min),
-            samples,
-            run_end,
-        }
+        self.start_s_m = start_s_m;
+        self.inv_spacing = 1.0 / spacing_m;
+        self.min_cap_mps = self
+            .samples
+            .iter()
+            .map(|s| s.0)
+            .fold(f64::INFINITY, f64::min);
     }
 
     /// The lowest cap over the resampled stretch [m/s].
@@ -184,32 +207,59 @@ impl RoadTable {
         self.min_cap_mps
     }
 
+    /// Index of the sample at or before `s` [m] (`⌊·⌋`), clamped into the table.
+    #[inline(always)]
+    fn floor_index(&self, s_m: f64) -> usize {
+        (((s_m - self.start_s_m) * self.inv_spacing).max(0.0) as usize).min(self.samples.len() - 1)
+    }
+
+    /// Index of the sample at or after `s` [m] (`⌈·⌉`), clamped into the table.
+    #[inline(always)]
+    fn ceil_index(&self, s_m: f64) -> usize {
+        ((((s_m - self.start_s_m) * self.inv_spacing).max(0.0).ceil()) as usize)
+            .min(self.samples.len() - 1)
+    }
+
     /// `(cap, sin θ)` if the road is the same everywhere in `[s_a, s_b]` [m] (`s_a ≤ s_b`).
     #[inline]
     pub fn uniform_over(&self, s_a_m: f64, s_b_m: f64) -> Option<(f64, f64)> {
-        let n = self.samples.len();
-        let ia = (((s_a_m - self.start_s_m) * self.inv_spacing).max(0.0) as usize).min(n - 1);
-        let ib = (((s_b_m - self.start_s_m) * self.inv_spacing)
-            .max(0.0)
-            .ceil() as usize)
-            .min(n - 1);
-        (self.run_end[ia] >= ib).then_some(self.samples[ia])
+        self.uniform_from(s_a_m, self.uniform_end(s_b_m))
+    }
+
+    /// The end index for [`RoadTable::uniform_from`] of a stretch ending at `s_b` [m].
+    #[inline]
+    pub fn uniform_end(&self, s_b_m: f64) -> UniformEnd {
+        UniformEnd(self.ceil_index(s_b_m))
+    }
+
+    /// [`RoadTable::uniform_over`] with the end index computed once: `(cap, sin θ)` if the road
+    /// is the same everywhere from `s_a` [m] to the end.
+    #[inline(always)]
+    pub fn uniform_from(&self, s_a_m: f64, end: UniformEnd) -> Option<(f64, f64)> {
+        let ia = self.floor_index(s_a_m);
+        (self.run_end[ia] >= end.0).then_some(self.samples[ia])
     }
 
     /// `(cap [m/s], sin θ)` at route position `s` [m], interpolated; clamped at the ends.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, s_m: f64) -> (f64, f64) {
         let n = self.samples.len();
-        let u = ((s_m - self.start_s_m) * self.inv_spacing).max(0.0);
-        let i = (u as usize).min(n.saturating_sub(2));
         if n < 2 {
             return self.samples[0];
         }
+        let u = ((s_m - self.start_s_m) * self.inv_spacing).max(0.0);
+        // `min` before the conversion: the same index as `min(⌊u⌋, n − 2)`, with a cheap
+        // in-range conversion (u ≥ 0, NaN mapped to 0 by `max`).
+        let i = u.min((n - 2) as f64) as u32 as usize;
         let f = (u - i as f64).min(1.0);
         let (a, b) = (self.samples[i], self.samples[i + 1]);
         (a.0 + (b.0 - a.0) * f, a.1 + (b.1 - a.1) * f)
     }
 }
+
+/// End index of a stretch of a [`RoadTable`] (see [`RoadTable::uniform_from`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct UniformEnd(usize);
 
 /// What a predicted lead is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -337,14 +387,23 @@ impl GapConstraint {
 }
 
 /// All gap constraints of a lane tabulated at the horizon's samples `t_k = k·Δt`, `k = 1…N`.
-#[derive(Debug, Clone)]
+/// Its buffers are reused from lane to lane and tick to tick ([`GapTable::rebuild`]).
+#[derive(Debug, Clone, Default)]
 pub struct GapTable {
     samples: usize,
     /// `allowed_front_m` per lead and sample, lead-major.
     allowed: Vec<f64>,
     /// Spacing coefficients per lead.
     coefficients: Vec<(f64, f64)>,
+    /// Per lead, the lower convex hull of the points `(t_k, allowed_k)`, concatenated.
+    hull: Vec<(f64, f64)>,
+    /// End of each lead's hull in `hull`.
+    hull_end: Vec<usize>,
 }
+
+/// Margin of the sufficient gap test [m]: far above the rounding of the positions (≈1e-13 m)
+/// and far below anything that matters.
+const GAP_SUFFICIENT_MARGIN_M: f64 = 1e-6;
 
 impl GapTable {
     /// Tabulates `constraints` at `N = samples` steps of `dt_s`.
@@ -354,18 +413,93 @@ impl GapTable {
         dt_s: f64,
         following: &FollowingParams,
     ) -> Self {
-        let allowed = constraints
-            .iter()
-            .flat_map(|c| (1..=samples).map(move |k| c.allowed_front_m(k as f64 * dt_s, following)))
-            .collect();
-        Self {
-            samples,
-            allowed,
-            coefficients: constraints
-                .iter()
-                .map(|c| spacing_coefficients(&c.lead, following))
-                .collect(),
+        let mut t = Self::default();
+        t.rebuild(constraints.iter().copied(), samples, dt_s, following);
+        t
+    }
+
+    /// [`GapTable::new`] into this table's buffers.
+    pub fn rebuild(
+        &mut self,
+        constraints: impl Iterator<Item = GapConstraint>,
+        samples: usize,
+        dt_s: f64,
+        following: &FollowingParams,
+    ) {
+        self.samples = samples;
+        self.allowed.clear();
+        self.coefficients.clear();
+        self.hull.clear();
+        self.hull_end.clear();
+        for c in constraints {
+            let first = self.allowed.len();
+            self.allowed
+                .extend((1..=samples).map(|k| c.allowed_front_m(k as f64 * dt_s, following)));
+            self.coefficients
+                .push(spacing_coefficients(&c.lead, following));
+            // Lower hull (monotone chain; the times are ascending).
+            let start = self.hull.len();
+            for k in 1..=samples {
+                let p = (k as f64 * dt_s, self.allowed[first + k - 1]);
+                while self.hull.len() >= start + 2 {
+                    let (a, b) = (
+                        self.hull[self.hull.len() - 2],
+                        self.hull[self.hull.len() - 1],
+                    );
+                    // Drop b if it lies on or above the segment a–p.
+                    if (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0) <= 0.0 {
+                        self.hull.pop();
+                    } else {
+                        break;
+                    }
+                }
+                self.hull.push(p);
+            }
+            self.hull_end.push(self.hull.len());
         }
+    }
+
+    /// `min_k (allowed_k − v·t_k)` of lead `i` [m], from its lower hull (within rounding).
+    fn min_allowed_minus_travel_m(&self, i: usize, v_mps: f64) -> f64 {
+        let start = if i == 0 { 0 } else { self.hull_end[i - 1] };
+        let h = &self.hull[start..self.hull_end[i]];
+        // The values along the hull are convex in the vertex index: find the first vertex whose
+        // next edge rises at least as fast as `v` (slopes ascend along a lower hull).
+        let (mut lo, mut hi) = (0usize, h.len() - 1);
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            let (a, b) = (h[mid], h[mid + 1]);
+            if b.1 - a.1 >= v_mps * (b.0 - a.0) {
+                hi = mid;
+            } else {
+                lo = mid + 1;
+            }
+        }
+        // Neighbours too, against rounding in the slope comparisons.
+        let lo_i = lo.saturating_sub(1);
+        let hi_i = (lo + 1).min(h.len() - 1);
+        h[lo_i..=hi_i]
+            .iter()
+            .map(|&(t, a)| a - v_mps * t)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// A sufficient O(leads · log N) test that a trajectory starting at the ego (`s(0) = 0`)
+    /// with speed never above `v_max_mps` [m/s] keeps every gap at every sample: then
+    /// `s_k ≤ v_max·t_k`, and the spacing grows with speed. `false` means "not shown", not
+    /// "violated".
+    pub fn surely_satisfied(&self, v_max_mps: f64) -> bool {
+        if !(v_max_mps.is_finite() && v_max_mps >= 0.0) {
+            return false;
+        }
+        let v = v_max_mps;
+        self.coefficients
+            .iter()
+            .enumerate()
+            .all(|(i, &(lin, quad))| {
+                self.min_allowed_minus_travel_m(i, v)
+                    >= lin * v + quad * v * v - GAP_TOLERANCE_M + GAP_SUFFICIENT_MARGIN_M
+            })
     }
 
     /// No constraints.
@@ -374,14 +508,20 @@ impl GapTable {
     }
 
     /// Whether the ego at `s` [m travelled] and `v` [m/s] keeps every gap at sample `k` (1…N).
-    #[inline]
+    #[inline(always)]
     pub fn satisfied(&self, k: usize, ego_s_m: f64, ego_v_mps: f64) -> bool {
         let v = ego_v_mps.max(0.0);
-        self.allowed[k - 1..]
-            .iter()
-            .step_by(self.samples)
-            .zip(&self.coefficients)
-            .all(|(&a, &(lin, quad))| ego_s_m + lin * v + quad * v * v - GAP_TOLERANCE_M <= a)
+        let mut idx = k - 1;
+        for &(lin, quad) in &self.coefficients {
+            let a = self.allowed[idx];
+            // Written as a negation so that a NaN fails, as it does in `all(… <= a)`.
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            if !(ego_s_m + lin * v + quad * v * v - GAP_TOLERANCE_M <= a) {
+                return false;
+            }
+            idx += self.samples;
+        }
+        true
     }
 }
 

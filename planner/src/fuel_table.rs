@@ -168,7 +168,8 @@ impl Axis {
             let u = ((x - self.first) * self.inv_step)
                 .max(0.0)
                 .min(self.last_index);
-            let i = (u as usize).min(self.values.len() - 2);
+            // u ∈ [0, n − 1] here: the narrow conversion is exact and cheaper.
+            let i = (u as u32 as usize).min(self.values.len() - 2);
             (i, u - i as f64)
         } else {
             self.locate_search(x)
@@ -187,6 +188,15 @@ impl Axis {
         let i = v.partition_point(|&g| g <= x).saturating_sub(1).min(n - 2);
         (i, ((x - v[i]) / (v[i + 1] - v[i])).clamp(0.0, 1.0))
     }
+}
+
+/// A speed located on a [`FuelTable`]'s speed axis ([`FuelTable::speed_cell`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedCell {
+    /// `i_speed · n_accels`.
+    row: usize,
+    /// Fraction within the speed cell [-].
+    fraction: f64,
 }
 
 /// Fuel rate `F(v, a)` [g/s] on a rectangular grid.
@@ -411,17 +421,34 @@ impl FuelTable {
     /// the grid edges.
     #[inline(always)]
     pub fn rate_gps(&self, speed_mps: f64, accel_mps2: f64) -> f64 {
+        self.rate_in_cell_gps(self.speed_cell(speed_mps), accel_mps2)
+    }
+
+    /// Where speed `v` [m/s] lies on the speed axis, for several lookups at the same speed
+    /// ([`FuelTable::rate_in_cell_gps`]; the result is bit for bit that of `rate_gps`).
+    #[inline(always)]
+    pub fn speed_cell(&self, speed_mps: f64) -> SpeedCell {
         let (i, fv) = self.speeds.locate(speed_mps);
+        SpeedCell {
+            row: i * self.accels.values.len(),
+            fraction: fv,
+        }
+    }
+
+    /// `rate_gps(v, a)` [g/s] for the speed of `cell`.
+    #[inline(always)]
+    pub fn rate_in_cell_gps(&self, cell: SpeedCell, accel_mps2: f64) -> f64 {
         let (j, fa) = self.accels.locate(accel_mps2);
         let na = self.accels.values.len();
         let r = &self.rates_gps;
-        let r00 = r[i * na + j];
-        let r01 = r[i * na + j + 1];
-        let r10 = r[(i + 1) * na + j];
-        let r11 = r[(i + 1) * na + j + 1];
+        let (i0, i1) = (cell.row + j, cell.row + na + j);
+        let r00 = r[i0];
+        let r01 = r[i0 + 1];
+        let r10 = r[i1];
+        let r11 = r[i1 + 1];
         let lo = r00 + (r01 - r00) * fa;
         let hi = r10 + (r11 - r10) * fa;
-        lo + (hi - lo) * fv
+        lo + (hi - lo) * cell.fraction
     }
 
     /// Fuel rate [g/s] on a grade `θ` [rad] (positive uphill): `F(v, a + g·sin θ)`.

@@ -13,8 +13,8 @@
 use crate::decision::{
     CandidateSummary, Decision, DecisionReason, Explanation, LaneEvaluation, Protocol,
 };
-use crate::eco_cruise::{CruiseContext, LanePlan};
-use crate::feasibility::LeadPrediction;
+use crate::eco_cruise::{CruiseContext, LanePlan, VelocityKeepingSet};
+use crate::feasibility::{LeadPrediction, RoadTable};
 use crate::fuel_table::FuelTable;
 use crate::lane_change::{LaneChangeEvent, LaneChangeMachine, LaneChangeState};
 use crate::lane_selection::{
@@ -27,13 +27,16 @@ use crate::penalty::lane_change_penalty_g;
 use crate::space_checker::{SpaceCheckFailure, check_space};
 
 /// Parameters, fuel table and the only state a planner carries: the lane-change machine
-/// (which also holds the time of the last change, for `t_Δ`).
+/// (which also holds the time of the last change, for `t_Δ`). The road table and the
+/// candidate set are buffers reused from tick to tick (their contents never carry over).
 #[derive(Debug, Clone)]
 pub(crate) struct PlannerCore {
     protocol: Protocol,
     params: PlannerParams,
     table: FuelTable,
     machine: LaneChangeMachine,
+    road: RoadTable,
+    vk: VelocityKeepingSet,
 }
 
 impl PlannerCore {
@@ -49,6 +52,8 @@ impl PlannerCore {
             params,
             table,
             machine,
+            road: RoadTable::default(),
+            vk: VelocityKeepingSet::default(),
         })
     }
 
@@ -73,8 +78,9 @@ impl PlannerCore {
         let completed = self.machine.advance(obs.time_s);
         events.extend(completed);
 
-        let ctx = CruiseContext::new(p, &self.table, obs);
-        let mut vk = ctx.velocity_keeping();
+        let ctx = CruiseContext::with_road(p, &self.table, obs, std::mem::take(&mut self.road));
+        let vk = &mut self.vk;
+        ctx.velocity_keeping_into(vk);
         let since = self.machine.since_last_change_s(obs.time_s);
         let penalty = lane_change_penalty_g(
             p.lane_selection.penalty_scale_g_s2_per_m,
@@ -95,7 +101,7 @@ impl PlannerCore {
             let Some(lane_obs) = obs.lane(lane) else {
                 continue;
             };
-            let plan = ctx.plan(&mut vk, &ctx.lane_leads(lane_obs));
+            let plan = ctx.plan(vk, &ctx.lane_leads(lane_obs));
             let current = role == LaneRole::Current;
             let option = LaneOption {
                 lane,
@@ -178,13 +184,13 @@ impl PlannerCore {
                     }
                 }
                 leads.extend(ctx.stop_line());
-                (ctx.plan(&mut vk, &leads), leads)
+                (ctx.plan(vk, &leads), leads)
             }
             None => {
                 let leads = ctx.lane_leads(&obs.current_lane);
                 match evaluated.iter().find(|(o, _)| o.role == LaneRole::Current) {
                     Some((_, plan)) => (*plan, leads),
-                    None => (ctx.plan(&mut vk, &leads), leads),
+                    None => (ctx.plan(vk, &leads), leads),
                 }
             }
         };
@@ -216,6 +222,9 @@ impl PlannerCore {
                 best: plan.best.as_ref().map(CandidateSummary::from),
             })
             .collect();
+        let speed_limit_mps = ctx.speed_limit_here_mps();
+        let speed_cap_mps = ctx.speed_cap_here_mps();
+        self.road = ctx.into_road();
         Decision {
             time_s: obs.time_s,
             accel_cmd_mps2,
@@ -229,8 +238,8 @@ impl PlannerCore {
                 reason_text: reason.to_string(),
                 reason,
                 since_last_change_s: since,
-                speed_limit_mps: ctx.speed_limit_here_mps(),
-                speed_cap_mps: ctx.speed_cap_here_mps(),
+                speed_limit_mps,
+                speed_cap_mps,
                 command_candidate: plan.best.as_ref().map(CandidateSummary::from),
             },
         }
