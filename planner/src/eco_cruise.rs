@@ -14,6 +14,7 @@ use crate::feasibility::{
     within_dynamic_limits,
 };
 use crate::fuel_table::{FuelTable, equivalent_accel_mps2};
+use crate::lower_bound::{BoundContext, PowerSums, velocity_keeping_lower_bound_g};
 use crate::observation::{LaneObservation, Observation};
 use crate::params::PlannerParams;
 use crate::trajectory::SpeedTrajectory;
@@ -85,6 +86,8 @@ pub struct VelocityKeepingSet {
     speeds: Vec<f64>,
     /// Gap constraints of the lane being planned (buffer).
     gaps: GapTable,
+    /// Power sums of the sample times, for the lower bounds.
+    sums: PowerSums,
     /// Candidates generated [-].
     generated: u32,
     /// Candidates whose exact Γ has been computed [-].
@@ -102,6 +105,11 @@ struct VkEntry {
     terminal_lb_g: f64,
     /// Highest speed over the horizon [m/s] (start, end or where `a = 0`), plus a margin.
     max_speed_mps: f64,
+    /// Exact terminal cost [g] and position after the horizon [m], for the tight bound.
+    terminal_g: f64,
+    s_end_m: f64,
+    /// Whether the tight lower bound ([`crate::lower_bound`]) is in `cost` yet.
+    bounded: bool,
     cost: VkCost,
 }
 
@@ -330,6 +338,9 @@ impl<'a> CruiseContext<'a> {
                     trajectory: tr,
                     lower_bound_g,
                     terminal_lb_g: terminal_g - 1e-9,
+                    terminal_g,
+                    s_end_m: s_end,
+                    bounded: false,
                     max_speed_mps: max_speed_mps + 1e-6 * (1.0 + max_speed_mps.abs()),
                     cost: VkCost::Partial(PartialCost {
                         next_k: 1,
@@ -351,6 +362,7 @@ impl<'a> CruiseContext<'a> {
                 .then(a.cmp(&b))
         });
         set.speeds = speeds;
+        set.sums.prepare(p.sample_count(), p.horizon.sample_dt_s);
         set.generated = generated;
         set.costed = 0;
         set.samples = 0;
@@ -381,11 +393,21 @@ impl<'a> CruiseContext<'a> {
             entries,
             order,
             gaps,
+            sums,
             generated: vk_generated,
             costed,
             samples,
             ..
         } = vk;
+        let bounds = BoundContext {
+            table: self.table,
+            road: &self.road,
+            weights: &self.weights,
+            sums,
+            samples: p.sample_count(),
+            dt_s: p.horizon.sample_dt_s,
+            ego_s_m: self.obs.ego.s_m,
+        };
         gaps.rebuild(
             leads
                 .iter()
@@ -431,6 +453,20 @@ impl<'a> CruiseContext<'a> {
             }
             checked += 1;
             let best_g = best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g);
+            // The tight bound, once per candidate and only for candidates a lane gets to.
+            if !e.bounded {
+                e.bounded = true;
+                if let VkCost::Partial(pc) = &mut e.cost
+                    && let Some(lb) = velocity_keeping_lower_bound_g(
+                        &bounds,
+                        &e.trajectory,
+                        e.terminal_g,
+                        e.s_end_m,
+                    )
+                {
+                    pc.lower_bound_g = pc.lower_bound_g.max(lb);
+                }
+            }
             // A memoised Γ (or lower bound) that is infeasible or no better than the best is
             // skipped whatever the gaps: the same outcome as checking the gaps first.
             match &e.cost {

@@ -146,6 +146,13 @@ pub struct RoadTable {
     run_end: Vec<usize>,
     /// Lowest cap of all samples [m/s].
     min_cap_mps: f64,
+    /// `∫ sin θ ds` [m] of the interpolated road from the start to sample `i`.
+    sin_integral_m: Vec<f64>,
+    /// Total variation of `sin θ` [-] from the start to sample `i`.
+    sin_variation: Vec<f64>,
+    /// Lowest and highest `sin θ` of all samples [-].
+    sin_range: (f64, f64),
+    spacing_m: f64,
 }
 
 impl RoadTable {
@@ -195,6 +202,23 @@ impl RoadTable {
         }
         self.start_s_m = start_s_m;
         self.inv_spacing = 1.0 / spacing_m;
+        self.spacing_m = spacing_m;
+        self.sin_integral_m.clear();
+        self.sin_variation.clear();
+        let (mut integral, mut variation) = (0.0, 0.0);
+        let mut range = (f64::INFINITY, f64::NEG_INFINITY);
+        for i in 0..n {
+            let sin_i = self.samples[i].1;
+            if i > 0 {
+                let sin_prev = self.samples[i - 1].1;
+                integral += 0.5 * (sin_prev + sin_i) * spacing_m;
+                variation += (sin_i - sin_prev).abs();
+            }
+            range = (range.0.min(sin_i), range.1.max(sin_i));
+            self.sin_integral_m.push(integral);
+            self.sin_variation.push(variation);
+        }
+        self.sin_range = range;
         self.min_cap_mps = self
             .samples
             .iter()
@@ -205,6 +229,34 @@ impl RoadTable {
     /// The lowest cap over the resampled stretch [m/s].
     pub fn min_cap_mps(&self) -> f64 {
         self.min_cap_mps
+    }
+
+    /// Lowest and highest `sin θ` anywhere on the table [-] (the interpolation stays within).
+    pub fn sin_range(&self) -> (f64, f64) {
+        self.sin_range
+    }
+
+    /// `∫ sin θ ds` [m] of the interpolated road from the start of the table to `s` [m]
+    /// (`s` ≥ start; beyond the end the last sample holds, as in [`RoadTable::at`]).
+    pub fn sin_integral_to_m(&self, s_m: f64) -> f64 {
+        let n = self.samples.len();
+        let x = (s_m - self.start_s_m).max(0.0);
+        let u = x * self.inv_spacing;
+        if n < 2 || u >= (n - 1) as f64 {
+            let end = (n - 1) as f64 * self.spacing_m;
+            return self.sin_integral_m[n - 1] + (x - end).max(0.0) * self.samples[n - 1].1;
+        }
+        let i = u as u32 as usize;
+        let f = u - i as f64;
+        let (a, b) = (self.samples[i].1, self.samples[i + 1].1);
+        let sin_s = a + (b - a) * f;
+        self.sin_integral_m[i] + 0.5 * (a + sin_s) * f * self.spacing_m
+    }
+
+    /// Total variation of `sin θ` [-] from the start of the table to `s` [m] (rounded up to
+    /// the next sample).
+    pub fn sin_variation_to(&self, s_m: f64) -> f64 {
+        self.sin_variation[self.ceil_index(s_m)]
     }
 
     /// Index of the sample at or before `s` [m] (`⌊·⌋`), clamped into the table.

@@ -460,6 +460,51 @@ impl FuelTable {
         )
     }
 
+    /// A bilinear minorant `g(v, a) = p0 + p1·v + p2·a + p3·v·a` [g/s] of the table over the
+    /// box `[v_lo, v_hi] × [a_lo, a_hi]` (`F(v, a) ≥ g(v, a)` there, up to rounding), or `None`
+    /// if the box leaves the grid (clamping would break the bilinear structure).
+    ///
+    /// On every grid cell both `F` and `g` are bilinear, so `F − g` takes its minimum over a
+    /// cell at a corner: `g` is the bilinear patch of the cell at the box's centre, lowered
+    /// by its largest excess over the table at the corners of the cells the box covers.
+    pub fn bilinear_minorant(&self, v_lo: f64, v_hi: f64, a_lo: f64, a_hi: f64) -> Option<[f64; 4]> {
+        let (sv, sa) = (&self.speeds.values, &self.accels.values);
+        let inside = |x: f64, lo: f64, hi: f64, axis: &[f64]| {
+            x.is_finite() && hi.is_finite() && lo <= hi && lo >= axis[0] && hi <= axis[axis.len() - 1]
+        };
+        if !inside(v_lo, v_lo, v_hi, sv) || !inside(a_lo, a_lo, a_hi, sa) {
+            return None;
+        }
+        let na = sa.len();
+        let r = &self.rates_gps;
+        let (ic, _) = self.speeds.locate(0.5 * (v_lo + v_hi));
+        let (jc, _) = self.accels.locate(0.5 * (a_lo + a_hi));
+        let (v0, dv) = (sv[ic], sv[ic + 1] - sv[ic]);
+        let (a0, da) = (sa[jc], sa[jc + 1] - sa[jc]);
+        let r00 = r[ic * na + jc];
+        let r01 = r[ic * na + jc + 1];
+        let r10 = r[(ic + 1) * na + jc];
+        let r11 = r[(ic + 1) * na + jc + 1];
+        let (gv, ga) = ((r10 - r00) / dv, (r01 - r00) / da);
+        let p3 = (r11 - r10 - r01 + r00) / (dv * da);
+        let p1 = gv - p3 * a0;
+        let p2 = ga - p3 * v0;
+        let mut p0 = r00 - gv * v0 - ga * a0 + p3 * v0 * a0;
+        let (i_lo, _) = self.speeds.locate(v_lo);
+        let (i_hi, _) = self.speeds.locate(v_hi);
+        let (j_lo, _) = self.accels.locate(a_lo);
+        let (j_hi, _) = self.accels.locate(a_hi);
+        let mut excess = 0.0f64;
+        for i in i_lo..=i_hi + 1 {
+            for j in j_lo..=j_hi + 1 {
+                let (v, a) = (sv[i], sa[j]);
+                excess = excess.max(p0 + p1 * v + p2 * a + p3 * v * a - r[i * na + j]);
+            }
+        }
+        p0 -= excess;
+        [p0, p1, p2, p3].iter().all(|x| x.is_finite()).then_some([p0, p1, p2, p3])
+    }
+
     /// Grid speeds [m/s], ascending.
     pub fn speeds_mps(&self) -> &[f64] {
         &self.speeds.values

@@ -22,6 +22,7 @@ pub mod feasibility;
 pub mod fuel_table;
 pub mod lane_change;
 pub mod lane_selection;
+pub mod lower_bound;
 pub mod multicruise;
 pub mod observation;
 pub mod params;

@@ -109,6 +109,16 @@ impl SpeedTrajectory {
         )
     }
 
+    /// The polynomial over `[0, T]`.
+    pub fn polynomial(&self) -> &Polynomial5 {
+        &self.poly
+    }
+
+    /// Position `s(T)` [m] at the end of the polynomial part.
+    pub fn end_position_m(&self) -> f64 {
+        self.end_s_m
+    }
+
     /// Manoeuvre duration `T` [s].
     pub fn duration_s(&self) -> f64 {
         self.duration_s

@@ -1,0 +1,239 @@
+//! A tight lower bound of a velocity-keeping candidate's Γ, in O(1) per candidate, so that
+//! Eco-Cruise never sums the samples of a candidate that cannot beat a lane's best (bounds
+//! before integration). It only ever skips work: a candidate is skipped when its bound is at
+//! least the best Γ found, which a candidate with a lower Γ can never be; what is summed is
+//! summed exactly as before, so the decisions are bit for bit those of costing everything.
+//!
+//! Each term of Γ (see [`crate::cost`]) is bounded from below:
+//!
+//! - **fuel** `Σ F(v_k, a_k + g·sin θ_k)·Δt`: `F ≥ p0 + p1·v + p2·a + p3·v·a` over the box of
+//!   speeds and equivalent accelerations the candidate can reach
+//!   ([`FuelTable::bilinear_minorant`]); summed, that needs `Σv`, `Σa`, `Σv·a` (closed forms of
+//!   the quartic over the samples, from power sums of the sample times), `Σ sin θ_k·Δt`
+//!   (between the lowest and highest grade) and `Σ v_k·sin θ_k·Δt`, which is `∫ sin θ ds` over
+//!   the distance travelled (a prefix integral of the road) within a Riemann-sum error of
+//!   `(v_max·Δt)·TV(sin θ) + max|sin θ|·Δt·TV(v)`;
+//! - **progress** `Σ (v_cap,k − v_k)⁺·Δt ≥ v_cap,min·N·Δt − Σ v_k·Δt`;
+//! - **comfort** `Σ j_k²·Δt` in closed form (the quartic's jerk is linear in t);
+//! - **terminal cost**: exact.
+//!
+//! The closed forms are sums in a different order than the samples', so the bound keeps a
+//! margin of `1e-6 g + 1e-9` of the magnitudes involved against rounding.
+
+use crate::cost::CostWeights;
+use crate::feasibility::RoadTable;
+use crate::fuel_table::FuelTable;
+use crate::params::GRAVITY_MPS2;
+use crate::trajectory::SpeedTrajectory;
+
+/// Highest power of t needed: `v·a` of a quartic is of degree 3 + 2.
+const POWERS: usize = 6;
+
+/// `S_p(K) = Σ_{k=1..K} t_k^p`, `t_k = k·Δt`, for `K = 0 … N`, `p = 0 … 5`.
+#[derive(Debug, Clone, Default)]
+pub struct PowerSums {
+    samples: usize,
+    dt_bits: u64,
+    sums: Vec<[f64; POWERS]>,
+}
+
+impl PowerSums {
+    /// Makes the table hold the sums for `samples` steps of `dt_s` [s] (recomputed only when
+    /// these change).
+    pub fn prepare(&mut self, samples: usize, dt_s: f64) {
+        if self.samples == samples && self.dt_bits == dt_s.to_bits() && !self.sums.is_empty() {
+            return;
+        }
+        self.samples = samples;
+        self.dt_bits = dt_s.to_bits();
+        self.sums.clear();
+        let mut acc = [0.0; POWERS];
+        self.sums.push(acc);
+        for k in 1..=samples {
+            let t = k as f64 * dt_s;
+            let mut tp = 1.0;
+            for s in acc.iter_mut() {
+                *s += tp;
+                tp *= t;
+            }
+            self.sums.push(acc);
+        }
+    }
+
+    fn get(&self, k: usize) -> &[f64; POWERS] {
+        &self.sums[k]
+    }
+}
+
+/// `Σ_p c_p·S_p` for a polynomial `Σ c_p t^p`.
+fn poly_sum(c: &[f64], s: &[f64; POWERS]) -> f64 {
+    c.iter().zip(s).map(|(c, s)| c * s).sum()
+}
+
+/// `min(x·lo, x·hi)`: the lower bound of `x·y` for `y ∈ [lo, hi]`.
+fn scaled_lower(x: f64, lo: f64, hi: f64) -> f64 {
+    (x * lo).min(x * hi)
+}
+
+/// Inputs shared by every candidate of a tick.
+pub struct BoundContext<'a> {
+    /// Fuel table.
+    pub table: &'a FuelTable,
+    /// The tick's road table (starting at the ego).
+    pub road: &'a RoadTable,
+    /// Cost weights.
+    pub weights: &'a CostWeights,
+    /// Power sums of the sample times.
+    pub sums: &'a PowerSums,
+    /// Samples `N` [-] and their spacing `Δt` [s].
+    pub samples: usize,
+    /// `Δt` [s].
+    pub dt_s: f64,
+    /// The ego's route position [m].
+    pub ego_s_m: f64,
+}
+
+/// The lower bound of the Γ of velocity-keeping candidate `tr` [g], given its exact terminal
+/// cost `terminal_g` [g] and its position after `N` samples `s_end_m` [m]; `None` when the
+/// candidate leaves the region where the bound is derived (speeds below zero, accelerations
+/// off the fuel grid).
+pub fn velocity_keeping_lower_bound_g(
+    b: &BoundContext<'_>,
+    tr: &SpeedTrajectory,
+    terminal_g: f64,
+    s_end_m: f64,
+) -> Option<f64> {
+    let (n, dt) = (b.samples, b.dt_s);
+    let c = &tr.polynomial().c;
+    if c[0] != 0.0 || c[5] != 0.0 {
+        return None;
+    }
+    let t_end = tr.duration_s();
+    // Samples on the polynomial (t_k ≤ T, as the summation decides it), the rest held.
+    let mut k_poly = ((t_end / dt).floor().max(0.0) as usize).min(n);
+    while k_poly < n && (k_poly + 1) as f64 * dt <= t_end {
+        k_poly += 1;
+    }
+    while k_poly > 0 && k_poly as f64 * dt > t_end {
+        k_poly -= 1;
+    }
+    let k_hold = (n - k_poly) as f64;
+    let v_t = tr.terminal_speed_mps();
+    let s = b.sums.get(k_poly);
+    // v, a, j of the quartic, and v·a.
+    let v = [c[1], 2.0 * c[2], 3.0 * c[3], 4.0 * c[4]];
+    let a = [2.0 * c[2], 6.0 * c[3], 12.0 * c[4]];
+    let j = [6.0 * c[3], 24.0 * c[4]];
+    let mut va = [0.0; POWERS];
+    for (p, vp) in v.iter().enumerate() {
+        for (q, aq) in a.iter().enumerate() {
+            va[p + q] += vp * aq;
+        }
+    }
+    let sum_v = dt * poly_sum(&v, s) + k_hold * dt * v_t;
+    let sum_a = dt * poly_sum(&a, s);
+    let sum_va = dt * poly_sum(&va, s);
+    let sum_j2 = dt * (j[0] * j[0] * s[0] + 2.0 * j[0] * j[1] * s[1] + j[1] * j[1] * s[2]);
+    // Ranges over the horizon: speed at the ends and where a = 0; acceleration at the ends
+    // and its vertex, and 0 while held.
+    let (v_lo, v_hi) = speed_range_mps(tr);
+    let (v_lo, v_hi) = (v_lo - 1e-6, v_hi + 1e-6);
+    let (a_lo, a_hi) = accel_range_mps2(tr);
+    let (a_lo, a_hi) = (a_lo - 1e-9, a_hi + 1e-9);
+    if v_lo < 0.0 {
+        return None;
+    }
+    let (sin_lo, sin_hi) = b.road.sin_range();
+    let g = GRAVITY_MPS2;
+    let minorant = b
+        .table
+        .bilinear_minorant(v_lo, v_hi, a_lo + g * sin_lo, a_hi + g * sin_hi)?;
+    let [p0, p1, p2, p3] = minorant;
+    let horizon_s = n as f64 * dt;
+    // Σ sin θ_k·Δt within [N·Δt·sin_lo, N·Δt·sin_hi]; Σ v_k·sin θ_k·Δt within ∫ sin θ ds ± E.
+    let end_s = b.ego_s_m + s_end_m;
+    let integral = b.road.sin_integral_to_m(end_s);
+    let sin_abs = sin_lo.abs().max(sin_hi.abs());
+    let v_variation = t_end * a_lo.abs().max(a_hi.abs());
+    let err = v_hi * dt * b.road.sin_variation_to(end_s) + sin_abs * dt * v_variation;
+    let fuel_terms = [
+        p0 * horizon_s,
+        p1 * sum_v,
+        p2 * sum_a,
+        scaled_lower(p2 * g, horizon_s * sin_lo, horizon_s * sin_hi),
+        p3 * sum_va,
+        scaled_lower(p3 * g, integral - err, integral + err),
+    ];
+    let fuel_gs = fuel_terms
+        .iter()
+        .sum::<f64>()
+        .max(horizon_s * b.table.min_rate_gps());
+    let shortfall_m = (b.road.min_cap_mps() * horizon_s - sum_v).max(0.0);
+    let w = b.weights;
+    let terms = [
+        terminal_g,
+        w.fuel_per_g * fuel_gs,
+        w.progress_g_per_m * shortfall_m,
+        w.comfort * sum_j2.max(0.0),
+    ];
+    let magnitude: f64 = terms.iter().map(|x| x.abs()).sum::<f64>()
+        + w.fuel_per_g * fuel_terms.iter().map(|x| x.abs()).sum::<f64>()
+        + w.progress_g_per_m * (b.road.min_cap_mps() * horizon_s).abs();
+    let total = terms.iter().sum::<f64>() - 1e-6 - 1e-9 * magnitude;
+    total.is_finite().then_some(total)
+}
+
+/// Lowest and highest speed over the horizon [m/s] of a quartic (held after `T`).
+fn speed_range_mps(tr: &SpeedTrajectory) -> (f64, f64) {
+    let p = tr.polynomial();
+    let c = &p.c;
+    let t_end = tr.duration_s();
+    let v0 = p.eval(0.0)[1];
+    let v_t = tr.terminal_speed_mps();
+    let (mut lo, mut hi) = (v0.min(v_t), v0.max(v_t));
+    let mut consider = |t: f64| {
+        if t > 0.0 && t < t_end {
+            let v = p.eval(t)[1];
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    };
+    // a(t) = 2c2 + 6c3 t + 12c4 t² = 0, roots in the numerically stable form.
+    let (qa, qb, qc) = (12.0 * c[4], 6.0 * c[3], 2.0 * c[2]);
+    if qa != 0.0 {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc >= 0.0 {
+            let q = -0.5 * (qb + qb.signum() * disc.sqrt());
+            if q != 0.0 {
+                consider(q / qa);
+                consider(qc / q);
+            } else {
+                consider(0.0);
+            }
+        }
+    } else if qb != 0.0 {
+        consider(-qc / qb);
+    }
+    // Near-degenerate roots: also bound by the endpoints' slopes (|a| ≤ max over [0, T]).
+    let (a_lo, a_hi) = accel_range_mps2(tr);
+    let slack = 1e-9 * (1.0 + t_end * a_lo.abs().max(a_hi.abs()));
+    (lo - slack, hi + slack)
+}
+
+/// Lowest and highest acceleration over the horizon [m/s²] of a quartic (0 after `T`).
+fn accel_range_mps2(tr: &SpeedTrajectory) -> (f64, f64) {
+    let p = tr.polynomial();
+    let c = &p.c;
+    let t_end = tr.duration_s();
+    let (a0, a1) = (p.eval(0.0)[2], p.eval(t_end)[2]);
+    let (mut lo, mut hi) = (a0.min(a1).min(0.0), a0.max(a1).max(0.0));
+    if c[4] != 0.0 {
+        let tv = -c[3] / (4.0 * c[4]);
+        if tv > 0.0 && tv < t_end {
+            let av = p.eval(tv)[2];
+            lo = lo.min(av);
+            hi = hi.max(av);
+        }
+    }
+    (lo, hi)
+}
