@@ -80,8 +80,8 @@ pub struct LanePlan {
 pub struct VelocityKeepingSet {
     /// Dynamically feasible candidates, in generation order.
     entries: Vec<VkEntry>,
-    /// Indices into `entries` by ascending lower bound (ties in generation order).
-    order: Vec<u32>,
+    /// `(lower bound, index into entries)` by ascending lower bound (ties in generation order).
+    order: Vec<(f64, u32)>,
     /// Terminal speeds of this tick [m/s] (buffer).
     speeds: Vec<f64>,
     /// Gap constraints of the lane being planned (buffer).
@@ -354,13 +354,14 @@ impl<'a> CruiseContext<'a> {
         }
         // Ascending lower bound, ties in generation order (what a stable sort gives).
         set.order.clear();
-        set.order.extend(0..entries.len() as u32);
-        set.order.sort_unstable_by(|&a, &b| {
-            entries[a as usize]
-                .lower_bound_g
-                .total_cmp(&entries[b as usize].lower_bound_g)
-                .then(a.cmp(&b))
-        });
+        set.order.extend(
+            entries
+                .iter()
+                .enumerate()
+                .map(|(i, e)| (e.lower_bound_g, i as u32)),
+        );
+        set.order
+            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         set.speeds = speeds;
         set.sums.prepare(p.sample_count(), p.horizon.sample_dt_s);
         set.generated = generated;
@@ -443,7 +444,7 @@ impl<'a> CruiseContext<'a> {
             }
         }
         // Velocity keeping in ascending lower bound, until the bound passes the best Γ.
-        for &idx in order.iter() {
+        for &(_, idx) in order.iter() {
             let e = &mut entries[idx as usize];
             if best
                 .as_ref()
@@ -453,8 +454,25 @@ impl<'a> CruiseContext<'a> {
             }
             checked += 1;
             let best_g = best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g);
-            // The tight bound, once per candidate and only for candidates a lane gets to.
-            if !e.bounded {
+            // A memoised Γ (or lower bound) that is infeasible or no better than the best is
+            // skipped whatever the gaps: the same outcome as checking the gaps first.
+            match &e.cost {
+                VkCost::Infeasible => continue,
+                VkCost::Done(c) if best.is_some() && c.total_g >= best_g => continue,
+                VkCost::Partial(pc) if pc.lower_bound_g >= best_g => continue,
+                _ => {}
+            }
+            // A gap violation at the end of the horizon (the usual one of a candidate faster
+            // than the lead): infeasible in this lane, as the full check below would find.
+            if !gaps.is_empty()
+                && !gaps.surely_satisfied(e.max_speed_mps)
+                && !self.gap_sample_ok(&e.trajectory, gaps, p.sample_count())
+            {
+                continue;
+            }
+            // The tight bound, once per candidate, only for candidates a lane gets to and only
+            // once there is a best Γ to compare it with.
+            if !e.bounded && best.is_some() {
                 e.bounded = true;
                 if let VkCost::Partial(pc) = &mut e.cost
                     && let Some(lb) = velocity_keeping_lower_bound_g(
@@ -467,13 +485,10 @@ impl<'a> CruiseContext<'a> {
                     pc.lower_bound_g = pc.lower_bound_g.max(lb);
                 }
             }
-            // A memoised Γ (or lower bound) that is infeasible or no better than the best is
-            // skipped whatever the gaps: the same outcome as checking the gaps first.
-            match &e.cost {
-                VkCost::Infeasible => continue,
-                VkCost::Done(c) if best.is_some() && c.total_g >= best_g => continue,
-                VkCost::Partial(pc) if pc.lower_bound_g >= best_g => continue,
-                _ => {}
+            if let VkCost::Partial(pc) = &e.cost
+                && pc.lower_bound_g >= best_g
+            {
+                continue;
             }
             if !self.gaps_ok(&e.trajectory, e.max_speed_mps, gaps) {
                 continue;
@@ -572,6 +587,15 @@ impl<'a> CruiseContext<'a> {
         // Held at v_T after T: a = 0, j = 0, the same speed cell of the fuel table.
         let hold_ok =
             v_t >= -STANDSTILL_SPEED_TOLERANCE_MPS && within_dynamic_limits(0.0, 0.0, &p.limits);
+        // Probe a few samples first (the end, the end of the manoeuvre, its middle): a
+        // violation there makes the candidate infeasible, which the loop would find too; most
+        // infeasible following candidates fail at a probe without summing anything.
+        let k_poly = ((t_end / dt).floor().max(0.0) as usize).min(n);
+        for k in [n, k_poly, k_poly / 2] {
+            if k >= 1 && !self.sample_feasible(tr, gaps, k) {
+                return None;
+            }
+        }
         let hold_cell = self.table.speed_cell(v_t);
         let (mut v_end, mut cap_end) = (self.v0_mps, self.cap_here_mps);
         for k in 1..=n {
@@ -623,6 +647,27 @@ impl<'a> CruiseContext<'a> {
             (v_end, cap_end) = (v_mps, cap);
         }
         Some(acc.finish(&self.weights, self.table, v_end, cap_end))
+    }
+
+    /// Whether sample `k` (1…N) of a candidate keeps every gap.
+    fn gap_sample_ok(&self, tr: &SpeedTrajectory, gaps: &GapTable, k: usize) -> bool {
+        let (s, v) = tr.position_speed(k as f64 * self.params.horizon.sample_dt_s);
+        gaps.satisfied(k, s, v)
+    }
+
+    /// Whether sample `k` (1…N) of a candidate passes every check of the summation loop.
+    fn sample_feasible(&self, tr: &SpeedTrajectory, gaps: &GapTable, k: usize) -> bool {
+        let p = self.params;
+        let t = k as f64 * p.horizon.sample_dt_s;
+        let kin = tr.at(t);
+        if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
+            || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+        {
+            return false;
+        }
+        let (cap, _) = self.road.at(self.obs.ego.s_m + kin.s_m);
+        kin.v_mps <= relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE
+            && gaps.satisfied(k, kin.s_m, kin.v_mps)
     }
 
     /// Sums a velocity-keeping candidate's Γ from where `pc` got to, checking the road

@@ -467,10 +467,20 @@ impl FuelTable {
     /// On every grid cell both `F` and `g` are bilinear, so `F − g` takes its minimum over a
     /// cell at a corner: `g` is the bilinear patch of the cell at the box's centre, lowered
     /// by its largest excess over the table at the corners of the cells the box covers.
-    pub fn bilinear_minorant(&self, v_lo: f64, v_hi: f64, a_lo: f64, a_hi: f64) -> Option<[f64; 4]> {
+    pub fn bilinear_minorant(
+        &self,
+        v_lo: f64,
+        v_hi: f64,
+        a_lo: f64,
+        a_hi: f64,
+    ) -> Option<[f64; 4]> {
         let (sv, sa) = (&self.speeds.values, &self.accels.values);
         let inside = |x: f64, lo: f64, hi: f64, axis: &[f64]| {
-            x.is_finite() && hi.is_finite() && lo <= hi && lo >= axis[0] && hi <= axis[axis.len() - 1]
+            x.is_finite()
+                && hi.is_finite()
+                && lo <= hi
+                && lo >= axis[0]
+                && hi <= axis[axis.len() - 1]
         };
         if !inside(v_lo, v_lo, v_hi, sv) || !inside(a_lo, a_lo, a_hi, sa) {
             return None;
@@ -502,7 +512,10 @@ impl FuelTable {
             }
         }
         p0 -= excess;
-        [p0, p1, p2, p3].iter().all(|x| x.is_finite()).then_some([p0, p1, p2, p3])
+        [p0, p1, p2, p3]
+            .iter()
+            .all(|x| x.is_finite())
+            .then_some([p0, p1, p2, p3])
     }
 
     /// Grid speeds [m/s], ascending.
