@@ -451,6 +451,8 @@ pub struct GapTable {
     hull: Vec<(f64, f64)>,
     /// End of each lead's hull in `hull`.
     hull_end: Vec<usize>,
+    /// A speed up to which [`GapTable::surely_satisfied`] holds [m/s] (−∞: none found).
+    sure_speed_mps: f64,
 }
 
 /// Margin of the sufficient gap test [m]: far above the rounding of the positions (≈1e-13 m)
@@ -509,6 +511,26 @@ impl GapTable {
             }
             self.hull_end.push(self.hull.len());
         }
+        // The test is monotone in the speed (the travel bound and the spacing both grow with
+        // it): bisect once per table for the speed up to which it holds, with twice the
+        // margin so that every lower speed passes with at least the margin.
+        self.sure_speed_mps = f64::NEG_INFINITY;
+        if self.surely_at(0.0, 2.0) {
+            let (mut lo, mut hi) = (0.0, 100.0);
+            if self.surely_at(hi, 2.0) {
+                lo = hi;
+            } else {
+                for _ in 0..40 {
+                    let mid = 0.5 * (lo + hi);
+                    if self.surely_at(mid, 2.0) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+            }
+            self.sure_speed_mps = lo;
+        }
     }
 
     /// `min_k (allowed_k − v·t_k)` of lead `i` [m], from its lower hull (within rounding).
@@ -540,7 +562,14 @@ impl GapTable {
     /// with speed never above `v_max_mps` [m/s] keeps every gap at every sample: then
     /// `s_k ≤ v_max·t_k`, and the spacing grows with speed. `false` means "not shown", not
     /// "violated".
+    #[inline]
     pub fn surely_satisfied(&self, v_max_mps: f64) -> bool {
+        v_max_mps <= self.sure_speed_mps && v_max_mps >= 0.0
+    }
+
+    /// The test of [`GapTable::surely_satisfied`] at one speed, with `margin_factor` times the
+    /// margin.
+    fn surely_at(&self, v_max_mps: f64, margin_factor: f64) -> bool {
         if !(v_max_mps.is_finite() && v_max_mps >= 0.0) {
             return false;
         }
@@ -550,7 +579,8 @@ impl GapTable {
             .enumerate()
             .all(|(i, &(lin, quad))| {
                 self.min_allowed_minus_travel_m(i, v)
-                    >= lin * v + quad * v * v - GAP_TOLERANCE_M + GAP_SUFFICIENT_MARGIN_M
+                    >= lin * v + quad * v * v - GAP_TOLERANCE_M
+                        + margin_factor * GAP_SUFFICIENT_MARGIN_M
             })
     }
 
