@@ -62,28 +62,35 @@ fn bench_tick(c: &mut Criterion) {
 
 criterion_group!(benches, bench_tick);
 
-/// Median and p99 of single-tick latencies over `n` ticks.
-fn sampled_percentiles(n: usize) {
-    let obs = heavy_observation();
-    let mut mc = MultiCruise::new(PlannerParams::default(), synthetic_fuel_table()).unwrap();
+/// Median and p99 of single-tick latencies of `planner` over `n` ticks [µs].
+fn percentiles(name: &str, planner: &mut dyn Planner, obs: &Observation, n: usize) {
     for _ in 0..100 {
-        black_box(mc.plan(black_box(&obs)));
+        black_box(planner.plan(black_box(obs)));
     }
     let mut us: Vec<f64> = (0..n)
         .map(|_| {
             let t0 = Instant::now();
-            black_box(mc.plan(black_box(&obs)));
+            black_box(planner.plan(black_box(obs)));
             t0.elapsed().as_secs_f64() * 1e6
         })
         .collect();
     us.sort_by(f64::total_cmp);
     let q = |p: f64| us[((n - 1) as f64 * p).round() as usize];
     println!(
-        "multicruise tick (heavy, 3 lanes), {n} samples: median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+        "{name} tick (heavy), {n} samples: median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
         q(0.5),
         q(0.99),
         us[n - 1]
     );
+}
+
+/// Median and p99 of single ticks of both planners on the heavy observation.
+fn sampled_percentiles(n: usize) {
+    let obs = heavy_observation();
+    let mut mc = MultiCruise::new(PlannerParams::default(), synthetic_fuel_table()).unwrap();
+    percentiles("multicruise (3 lanes)", &mut mc, &obs, n);
+    let mut lf = LaneFollowing::new(PlannerParams::default(), synthetic_fuel_table()).unwrap();
+    percentiles("lane-following", &mut lf, &obs, n);
 }
 
 /// Where a tick's time goes: the lane-independent velocity-keeping family vs one lane's plan.
@@ -109,8 +116,22 @@ fn breakdown(n: usize) {
     }
     let us = t0.elapsed().as_secs_f64() * 1e6 / n as f64;
     println!(
-        "breakdown: Eco-Cruise on 3 lanes {us:.1} µs; velocity keeping: {generated} generated, {costed} costed"
+        "breakdown: Eco-Cruise on 3 lanes {us:.1} µs; velocity keeping: {generated} generated, {costed} costed (exact Γ)"
     );
+    let mut mc = MultiCruise::new(params, table).unwrap();
+    let d = mc.plan(&obs);
+    let lanes: Vec<String> = d
+        .explanation
+        .lanes
+        .iter()
+        .map(|l| {
+            format!(
+                "lane {}: {} generated, {} checked",
+                l.lane, l.candidates, l.checked_candidates
+            )
+        })
+        .collect();
+    println!("multicruise tick: {}", lanes.join("; "));
 }
 
 fn main() {
