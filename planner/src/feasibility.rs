@@ -734,4 +734,53 @@ mod tests {
         assert!(stop_line_lead(&sig(SignalState::Yellow), 0.0, 30.0, &l, &f).is_none());
         assert!(stop_line_lead(&sig(SignalState::Red), 101.0, 30.0, &l, &f).is_none());
     }
+
+    #[test]
+    fn sure_gap_test_implies_every_sample_passes() {
+        use crate::trajectory::SpeedTrajectory;
+        let f = FollowingParams::default();
+        let mut x: u64 = 0x1234_5678_9abc_def1;
+        let mut rng = |lo: f64, hi: f64| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            lo + (hi - lo) * ((x >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let (mut sure, mut total) = (0, 0);
+        for case in 0..2000 {
+            let v0 = rng(0.0, 33.0);
+            let leads = [
+                LeadPrediction {
+                    gap0_m: rng(-2.0, 120.0),
+                    v_mps: rng(0.0, 34.0),
+                    a_mps2: rng(-3.0, 1.5),
+                    source: LeadSource::Vehicle,
+                },
+                LeadPrediction::stopped(rng(5.0, 300.0), LeadSource::StopLine),
+            ];
+            let constraints: Vec<GapConstraint> = leads[..1 + case % 2]
+                .iter()
+                .map(|&l| GapConstraint::new(l, v0, 10.0, &f))
+                .collect();
+            let table = GapTable::new(&constraints, 100, 0.1, &f);
+            let tr = SpeedTrajectory::velocity_keeping(
+                v0,
+                rng(-2.0, 1.5),
+                (v0 + rng(-10.0, 6.0)).max(0.0),
+                4.0 + (case % 7) as f64,
+            );
+            let v_max = tr.max_speed_until_end_mps() + 1e-6;
+            let exact = (1..=100).all(|k| {
+                let (s, v) = tr.position_speed(k as f64 * 0.1);
+                table.satisfied(k, s, v)
+            });
+            if table.surely_satisfied(v_max) {
+                assert!(exact, "case {case}: sure but a sample fails");
+                sure += 1;
+            }
+            total += usize::from(exact);
+        }
+        // The test is not vacuous: it is sure for a good share of the feasible cases.
+        assert!(sure * 4 > total, "sure {sure} of {total} feasible");
+    }
 }

@@ -237,3 +237,143 @@ fn accel_range_mps2(tr: &SpeedTrajectory) -> (f64, f64) {
     }
     (lo, hi)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cost::CostAccumulator;
+    use crate::observation::PreviewPoint;
+    use crate::params::CostParams;
+    use crate::testing::synthetic_fuel_table;
+
+    /// Deterministic pseudo-random numbers in `[lo, hi)`.
+    struct Rng(u64);
+    impl Rng {
+        fn range(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+        }
+    }
+
+    /// Γ by summing the samples, as Eco-Cruise does (road feasibility aside).
+    fn summed_gamma_g(
+        tr: &SpeedTrajectory,
+        table: &FuelTable,
+        road: &RoadTable,
+        w: &CostWeights,
+        ego_s_m: f64,
+        n: usize,
+        dt: f64,
+    ) -> f64 {
+        let mut acc = CostAccumulator::default();
+        let (mut v_end, mut cap_end) = (0.0, 0.0);
+        for k in 1..=n {
+            let kin = tr.at(k as f64 * dt);
+            let (cap, sin_grade) = road.at(ego_s_m + kin.s_m);
+            acc.add(
+                table,
+                dt,
+                kin.v_mps,
+                kin.a_mps2,
+                kin.jerk_mps3,
+                sin_grade,
+                cap,
+            );
+            (v_end, cap_end) = (kin.v_mps, cap);
+        }
+        acc.finish(w, table, v_end, cap_end).total_g
+    }
+
+    #[test]
+    fn bound_never_exceeds_the_summed_gamma_and_is_tight() {
+        let table = synthetic_fuel_table();
+        let (n, dt) = (100, 0.1);
+        let mut sums = PowerSums::default();
+        sums.prepare(n, dt);
+        let mut rng = Rng(0x5eed_1234_abcd_0001);
+        let (mut checked, mut gap_sum, mut weak_gap_sum) = (0usize, 0.0, 0.0);
+        for case in 0..400 {
+            let ego_s = rng.range(0.0, 2000.0);
+            let (amp, period, limit) = (
+                rng.range(0.0, 0.05),
+                rng.range(50.0, 400.0),
+                rng.range(15.0, 36.0),
+            );
+            let preview: Vec<PreviewPoint> = (0..60)
+                .map(|i| {
+                    let s = ego_s - 5.0 + 10.0 * i as f64;
+                    PreviewPoint {
+                        s_m: s,
+                        speed_limit_mps: limit,
+                        curvature_per_m: if case % 3 == 0 {
+                            (s / 70.0).sin() / 300.0
+                        } else {
+                            0.0
+                        },
+                        grade_rad: amp * (s / period).sin(),
+                    }
+                })
+                .collect();
+            let road = RoadTable::new(&preview, 2.0, ego_s, 450.0, 1.0);
+            let w = CostWeights::at_speed_limit(&CostParams::default(), &table, limit);
+            let b = BoundContext {
+                table: &table,
+                road: &road,
+                weights: &w,
+                sums: &sums,
+                samples: n,
+                dt_s: dt,
+                ego_s_m: ego_s,
+            };
+            let v0 = rng.range(0.0, 35.0);
+            let tr = SpeedTrajectory::velocity_keeping(
+                v0,
+                rng.range(-2.0, 1.5),
+                (v0 + rng.range(-8.0, 6.0)).max(0.0),
+                [4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0][case % 7],
+            );
+            let (s_end, v_end) = tr.position_speed(n as f64 * dt);
+            let (cap_end, _) = road.at(ego_s + s_end);
+            let terminal = crate::cost::terminal_cost_g(&w, &table, v_end, cap_end);
+            let Some(lb) = velocity_keeping_lower_bound_g(&b, &tr, terminal, s_end) else {
+                continue;
+            };
+            let gamma = summed_gamma_g(&tr, &table, &road, &w, ego_s, n, dt);
+            assert!(lb <= gamma, "case {case}: bound {lb} > Γ {gamma}");
+            checked += 1;
+            gap_sum += gamma - lb;
+            // The O(1) bound the candidates are ordered by: terminal cost and idle fuel.
+            weak_gap_sum += gamma - (terminal + n as f64 * dt * table.min_rate_gps());
+        }
+        // Most cases are inside the region of the bound, and it closes most of the distance
+        // left by the weak bound (a bound of 0 would pass the first assertion, prune nothing).
+        assert!(checked > 300, "{checked} cases bounded");
+        let (mean, weak) = (gap_sum / checked as f64, weak_gap_sum / checked as f64);
+        assert!(
+            mean < 0.2 * weak,
+            "mean Γ − bound {mean} g vs {weak} g for the weak bound"
+        );
+    }
+
+    #[test]
+    fn minorant_stays_below_the_table_in_its_box() {
+        let table = synthetic_fuel_table();
+        let mut rng = Rng(0x0dd_ba11);
+        for _ in 0..300 {
+            let v_lo = rng.range(0.0, 40.0);
+            let v_hi = (v_lo + rng.range(0.0, 5.0)).min(45.0);
+            let a_lo = rng.range(-4.0, 2.5);
+            let a_hi = (a_lo + rng.range(0.0, 2.0)).min(3.0);
+            let [p0, p1, p2, p3] = table.bilinear_minorant(v_lo, v_hi, a_lo, a_hi).unwrap();
+            for _ in 0..50 {
+                let (v, a) = (rng.range(v_lo, v_hi), rng.range(a_lo, a_hi));
+                let g = p0 + p1 * v + p2 * a + p3 * v * a;
+                assert!(g <= table.rate_gps(v, a) + 1e-12, "g {g} > F({v}, {a})");
+            }
+        }
+        assert!(table.bilinear_minorant(-1.0, 3.0, 0.0, 1.0).is_none());
+        assert!(table.bilinear_minorant(3.0, 4.0, 0.0, 3.5).is_none());
+    }
+}
