@@ -88,6 +88,8 @@ pub struct VelocityKeepingSet {
     gaps: GapTable,
     /// Power sums of the sample times, for the lower bounds.
     sums: PowerSums,
+    /// `(v_T, cap, terminal cost)` per terminal speed (buffer).
+    terminal_memo: Vec<(f64, f64, f64)>,
     /// Candidates generated [-].
     generated: u32,
     /// Candidates whose exact Γ has been computed [-].
@@ -315,8 +317,13 @@ impl<'a> CruiseContext<'a> {
         let entries = &mut set.entries;
         entries.clear();
         let mut generated = 0u32;
+        // Terminal costs by terminal speed: the durations share them whenever the cap at the
+        // end is the same (the same inputs, so the same bits).
+        let mut terminal_memo = std::mem::take(&mut set.terminal_memo);
+        terminal_memo.clear();
+        terminal_memo.resize(speeds.len(), (f64::NAN, f64::NAN, 0.0));
         for &t in &p.candidates.durations_s {
-            for &v1 in &speeds {
+            for (iv, &v1) in speeds.iter().enumerate() {
                 generated += 1;
                 // Necessary condition: the mean acceleration (v1 − v0)/T lies within bounds.
                 let mean_a = (v1 - self.v0_mps) / t;
@@ -331,7 +338,16 @@ impl<'a> CruiseContext<'a> {
                 }
                 let (s_end, v_end) = tr.position_speed(h);
                 let (cap_end, _) = self.road.at(self.obs.ego.s_m + s_end);
-                let terminal_g = terminal_cost_g(&self.weights, self.table, v_end, cap_end);
+                let memo = &mut terminal_memo[iv];
+                let terminal_g = if memo.0.to_bits() == v_end.to_bits()
+                    && memo.1.to_bits() == cap_end.to_bits()
+                {
+                    memo.2
+                } else {
+                    let g = terminal_cost_g(&self.weights, self.table, v_end, cap_end);
+                    *memo = (v_end, cap_end, g);
+                    g
+                };
                 let max_speed_mps = tr.max_speed_until_end_mps();
                 let lower_bound_g = self.lower_bound_g(&tr, terminal_g, max_speed_mps);
                 entries.push(VkEntry {
@@ -363,6 +379,7 @@ impl<'a> CruiseContext<'a> {
         set.order
             .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         set.speeds = speeds;
+        set.terminal_memo = terminal_memo;
         set.sums.prepare(p.sample_count(), p.horizon.sample_dt_s);
         set.generated = generated;
         set.costed = 0;

@@ -515,12 +515,13 @@ impl GapTable {
         // it): bisect once per table for the speed up to which it holds, with twice the
         // margin so that every lower speed passes with at least the margin.
         self.sure_speed_mps = f64::NEG_INFINITY;
-        if self.surely_at(0.0, 2.0) {
+        if !self.coefficients.is_empty() && self.surely_at(0.0, 2.0) {
             let (mut lo, mut hi) = (0.0, 100.0);
             if self.surely_at(hi, 2.0) {
                 lo = hi;
             } else {
-                for _ in 0..40 {
+                // 100 m/s / 2²⁴: to 6 µm/s.
+                for _ in 0..24 {
                     let mid = 0.5 * (lo + hi);
                     if self.surely_at(mid, 2.0) {
                         lo = mid;
