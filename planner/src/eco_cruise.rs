@@ -581,7 +581,6 @@ impl<'a> CruiseContext<'a> {
     ///
     /// With a finite `bound_g` [g] the evaluation also stops (`None`) as soon as Γ can no longer
     /// come out below it: the partial sums only grow, and the terminal cost is known upfront.
-    #[inline(never)]
     fn evaluate_following(
         &self,
         tr: &SpeedTrajectory,
@@ -691,7 +690,6 @@ impl<'a> CruiseContext<'a> {
     /// constraints, until it is complete, infeasible, or (at a multiple of 8 samples) the
     /// partial sums plus `terminal_lb_g` reach `bound_g` [g]; `pc` then keeps the sums and the
     /// lower bound reached. The samples and their order are those of a single pass.
-    #[inline(never)]
     fn sum_velocity_keeping(
         &self,
         tr: &SpeedTrajectory,
@@ -784,7 +782,6 @@ impl<'a> CruiseContext<'a> {
     }
 
     /// Gap constraints only (for road-feasible velocity-keeping candidates).
-    #[inline(never)]
     fn gaps_ok(&self, tr: &SpeedTrajectory, max_speed_mps: f64, gaps: &GapTable) -> bool {
         if gaps.is_empty() || gaps.surely_satisfied(max_speed_mps) {
             return true;
