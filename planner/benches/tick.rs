@@ -77,8 +77,9 @@ fn percentiles(name: &str, planner: &mut dyn Planner, obs: &Observation, n: usiz
     us.sort_by(f64::total_cmp);
     let q = |p: f64| us[((n - 1) as f64 * p).round() as usize];
     println!(
-        "{name} tick (heavy), {n} samples: median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+        "{name} tick (heavy), {n} samples: median {:.1} µs, p90 {:.1} µs, p99 {:.1} µs, max {:.1} µs",
         q(0.5),
+        q(0.9),
         q(0.99),
         us[n - 1]
     );
