@@ -168,7 +168,8 @@ impl Axis {
             let u = ((x - self.first) * self.inv_step)
                 .max(0.0)
                 .min(self.last_index);
-            let i = (u as usize).min(self.values.len() - 2);
+            // u ∈ [0, n − 1] here: the narrow conversion is exact and cheaper.
+            let i = (u as u32 as usize).min(self.values.len() - 2);
             (i, u - i as f64)
         } else {
             self.locate_search(x)
@@ -187,6 +188,15 @@ impl Axis {
         let i = v.partition_point(|&g| g <= x).saturating_sub(1).min(n - 2);
         (i, ((x - v[i]) / (v[i + 1] - v[i])).clamp(0.0, 1.0))
     }
+}
+
+/// A speed located on a [`FuelTable`]'s speed axis ([`FuelTable::speed_cell`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedCell {
+    /// `i_speed · n_accels`.
+    row: usize,
+    /// Fraction within the speed cell [-].
+    fraction: f64,
 }
 
 /// Fuel rate `F(v, a)` [g/s] on a rectangular grid.
@@ -411,17 +421,34 @@ impl FuelTable {
     /// the grid edges.
     #[inline(always)]
     pub fn rate_gps(&self, speed_mps: f64, accel_mps2: f64) -> f64 {
+        self.rate_in_cell_gps(self.speed_cell(speed_mps), accel_mps2)
+    }
+
+    /// Where speed `v` [m/s] lies on the speed axis, for several lookups at the same speed
+    /// ([`FuelTable::rate_in_cell_gps`]; the result is bit for bit that of `rate_gps`).
+    #[inline(always)]
+    pub fn speed_cell(&self, speed_mps: f64) -> SpeedCell {
         let (i, fv) = self.speeds.locate(speed_mps);
+        SpeedCell {
+            row: i * self.accels.values.len(),
+            fraction: fv,
+        }
+    }
+
+    /// `rate_gps(v, a)` [g/s] for the speed of `cell`.
+    #[inline(always)]
+    pub fn rate_in_cell_gps(&self, cell: SpeedCell, accel_mps2: f64) -> f64 {
         let (j, fa) = self.accels.locate(accel_mps2);
         let na = self.accels.values.len();
         let r = &self.rates_gps;
-        let r00 = r[i * na + j];
-        let r01 = r[i * na + j + 1];
-        let r10 = r[(i + 1) * na + j];
-        let r11 = r[(i + 1) * na + j + 1];
+        let (i0, i1) = (cell.row + j, cell.row + na + j);
+        let r00 = r[i0];
+        let r01 = r[i0 + 1];
+        let r10 = r[i1];
+        let r11 = r[i1 + 1];
         let lo = r00 + (r01 - r00) * fa;
         let hi = r10 + (r11 - r10) * fa;
-        lo + (hi - lo) * fv
+        lo + (hi - lo) * cell.fraction
     }
 
     /// Fuel rate [g/s] on a grade `θ` [rad] (positive uphill): `F(v, a + g·sin θ)`.
@@ -431,6 +458,64 @@ impl FuelTable {
             speed_mps,
             equivalent_accel_mps2(accel_mps2, grade_rad.sin()),
         )
+    }
+
+    /// A bilinear minorant `g(v, a) = p0 + p1·v + p2·a + p3·v·a` [g/s] of the table over the
+    /// box `[v_lo, v_hi] × [a_lo, a_hi]` (`F(v, a) ≥ g(v, a)` there, up to rounding), or `None`
+    /// if the box leaves the grid (clamping would break the bilinear structure).
+    ///
+    /// On every grid cell both `F` and `g` are bilinear, so `F − g` takes its minimum over a
+    /// cell at a corner: `g` is the bilinear patch of the cell at the box's centre, lowered
+    /// by its largest excess over the table at the corners of the cells the box covers.
+    pub fn bilinear_minorant(
+        &self,
+        v_lo: f64,
+        v_hi: f64,
+        a_lo: f64,
+        a_hi: f64,
+    ) -> Option<[f64; 4]> {
+        let (sv, sa) = (&self.speeds.values, &self.accels.values);
+        let inside = |x: f64, lo: f64, hi: f64, axis: &[f64]| {
+            x.is_finite()
+                && hi.is_finite()
+                && lo <= hi
+                && lo >= axis[0]
+                && hi <= axis[axis.len() - 1]
+        };
+        if !inside(v_lo, v_lo, v_hi, sv) || !inside(a_lo, a_lo, a_hi, sa) {
+            return None;
+        }
+        let na = sa.len();
+        let r = &self.rates_gps;
+        let (ic, _) = self.speeds.locate(0.5 * (v_lo + v_hi));
+        let (jc, _) = self.accels.locate(0.5 * (a_lo + a_hi));
+        let (v0, dv) = (sv[ic], sv[ic + 1] - sv[ic]);
+        let (a0, da) = (sa[jc], sa[jc + 1] - sa[jc]);
+        let r00 = r[ic * na + jc];
+        let r01 = r[ic * na + jc + 1];
+        let r10 = r[(ic + 1) * na + jc];
+        let r11 = r[(ic + 1) * na + jc + 1];
+        let (gv, ga) = ((r10 - r00) / dv, (r01 - r00) / da);
+        let p3 = (r11 - r10 - r01 + r00) / (dv * da);
+        let p1 = gv - p3 * a0;
+        let p2 = ga - p3 * v0;
+        let mut p0 = r00 - gv * v0 - ga * a0 + p3 * v0 * a0;
+        let (i_lo, _) = self.speeds.locate(v_lo);
+        let (i_hi, _) = self.speeds.locate(v_hi);
+        let (j_lo, _) = self.accels.locate(a_lo);
+        let (j_hi, _) = self.accels.locate(a_hi);
+        let mut excess = 0.0f64;
+        for i in i_lo..=i_hi + 1 {
+            for j in j_lo..=j_hi + 1 {
+                let (v, a) = (sv[i], sa[j]);
+                excess = excess.max(p0 + p1 * v + p2 * a + p3 * v * a - r[i * na + j]);
+            }
+        }
+        p0 -= excess;
+        [p0, p1, p2, p3]
+            .iter()
+            .all(|x| x.is_finite())
+            .then_some([p0, p1, p2, p3])
     }
 
     /// Grid speeds [m/s], ascending.
