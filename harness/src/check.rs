@@ -97,12 +97,14 @@ pub fn check(path: &Path, mapping: &Mapping) -> CheckReport {
             return r;
         }
     };
-    let binary_ok = match archive.require_cosimulation_binary() {
-        Ok(id) => {
+    let binary_ok = match archive.runnable_interface() {
+        Ok(i) => {
             r.ok(
                 "binary",
                 format!(
-                    "Co-Simulation {id} for {}",
+                    "{} {} for {}",
+                    i.kind.as_str(),
+                    i.model_identifier,
                     FmuArchive::host_platform(archive.description.fmi_version)
                 ),
             );

@@ -73,7 +73,7 @@ pub struct FmuArgs {
     pub fmu_map: Option<PathBuf>,
     /// FMU runtime: native (in-process, the `fmi` crate) or fmpy (FMPy through embedded Python;
     /// bit-identical results).
-    #[arg(long, value_enum, default_value_t = Backend::Native)]
+    #[arg(long, value_parser = fmu::backend_value_parser(), default_value_t = Backend::Native)]
     pub backend: Backend,
 }
 
@@ -234,7 +234,7 @@ fn fmu_path(p: Option<PathBuf>) -> Result<PathBuf, CliError> {
 fn mapping(p: Option<&Path>) -> Result<Mapping, CliError> {
     match p {
         Some(p) => Ok(Mapping::load(p).map_err(FmuError::from)?),
-        None => Ok(Mapping::bundled()),
+        None => Ok(fmu::bundled_mapping()),
     }
 }
 
@@ -253,7 +253,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         }
         Command::Fmu(FmuCommand::Info { fmu }) => {
             let path = fmu_path(fmu)?;
-            let archive = fmu::FmuArchive::open(&path)?;
+            let archive = fmu::FmuArchive::open(&path).map_err(FmuError::from)?;
             print!("{}", crate::info::render(&archive));
             Ok(())
         }
@@ -350,8 +350,8 @@ fn run_scenario(args: RunArgs) -> Result<(), CliError> {
 fn calibrate(args: CalibrateArgs) -> Result<(), CliError> {
     let path = fmu_path(args.fmu.fmu)?;
     let mapping = mapping(args.fmu.fmu_map.as_deref())?;
-    let archive = fmu::FmuArchive::open(&path)?;
-    archive.require_cosimulation_binary()?;
+    let archive = fmu::FmuArchive::open(&path).map_err(FmuError::from)?;
+    archive.runnable_interface().map_err(FmuError::from)?;
     let resolved = mapping
         .resolve(&archive.description, &path)
         .map_err(FmuError::from)?;

@@ -310,14 +310,14 @@ fn execute(
     let planner = build_planner(spec.protocol, params, table)?;
     let mapping = match &spec.fmu_map {
         Some(p) => Mapping::load(p)?,
-        None => Mapping::bundled(),
+        None => fmu::bundled_mapping(),
     };
     let start = ModelStart {
         start_time_s: 0.0,
         parameter_signals: vec![(Signal::InitialSpeed, map.ego_start.speed_mps)],
     };
-    let archive = fmu::FmuArchive::open(&spec.fmu)?;
-    archive.require_cosimulation_binary()?;
+    let archive = fmu::FmuArchive::open(&spec.fmu).map_err(fmu::FmuError::from)?;
+    archive.runnable_interface().map_err(fmu::FmuError::from)?;
     let resolved = mapping.resolve(&archive.description, &spec.fmu)?;
     // The kinetic-energy correction uses the FMU's own vehicle mass where it declares one.
     if let Some(m) = vehicle_mass_kg(&archive.description) {

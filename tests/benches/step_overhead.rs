@@ -14,7 +14,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::Criterion;
-use multicruise::fmu::{self, Backend, FmuArchive, Mapping, ModelStart, Signal, VehicleModel};
+use multicruise::fmu::{self, Backend, FmuArchive, ModelStart, Signal, VehicleModel};
 
 const H: f64 = 0.01;
 
@@ -70,7 +70,7 @@ impl ViaFmu {
     fn new(backend: Backend) -> Self {
         let model = fmu::open(
             &multicruise_tests::bundled_fmu(),
-            &Mapping::bundled(),
+            &fmu::bundled_mapping(),
             backend,
             &ModelStart::default(),
         )

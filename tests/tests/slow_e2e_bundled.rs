@@ -2,7 +2,7 @@
 //! cycles. Slow (a few seconds each in release, longer in debug): kept to two tests.
 
 use multicruise::cycle::{CycleParams, SpeedTrace, run_cycle};
-use multicruise::fmu::{self, Backend, Mapping, ModelStart, Signal};
+use multicruise::fmu::{self, Backend, ModelStart, Signal};
 use multicruise_tests::{bundled_fmu, cycle};
 
 fn drive(trace_name: &str, backend: Backend) -> multicruise::cycle::CycleRun {
@@ -11,7 +11,7 @@ fn drive(trace_name: &str, backend: Backend) -> multicruise::cycle::CycleRun {
         start_time_s: trace.start_s(),
         parameter_signals: vec![(Signal::InitialSpeed, trace.speed(trace.start_s()))],
     };
-    let mut m = fmu::open(&bundled_fmu(), &Mapping::bundled(), backend, &start).unwrap();
+    let mut m = fmu::open(&bundled_fmu(), &fmu::bundled_mapping(), backend, &start).unwrap();
     run_cycle(&mut m, &trace, &CycleParams::default(), &mut |_| {}).unwrap()
 }
 

@@ -1,12 +1,129 @@
 //! Opening an `.fmu` file safely: the zip is checked entry by entry (zip-slip, links, sizes)
-//! and extracted by the harness itself BEFORE any backend sees it, so that neither the `fmi`
-//! crate's nor FMPy's own extraction ever runs on an untrusted archive.
+//! and extracted by the runtime itself BEFORE any backend sees it, so that neither the `fmi`
+//! crate's nor FMPy's own extraction ever runs on an untrusted archive; and choosing the
+//! interface (Co-Simulation or Model Exchange) the runtime will run.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-use super::description::{FmiVersion, ModelDescription};
-use super::error::FmuError;
+use super::description::{DescriptionError, FmiVersion, ModelDescription};
+
+/// What the runtime supports, for refusal messages.
+pub const SUPPORTED: &str = "FMI 2.0 or 3.0, Co-Simulation or Model Exchange, without clocks";
+
+/// An archive that cannot be opened, or an FMU the runtime cannot run.
+#[derive(Debug, thiserror::Error)]
+pub enum ArchiveError {
+    #[error("cannot read FMU {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+
+    #[error("{path} is not an FMU: not a zip archive ({source})")]
+    NotAZip {
+        path: PathBuf,
+        #[source]
+        source: zip::result::ZipError,
+    },
+
+    #[error("{path} is not an FMU: corrupt zip entry {entry:?} ({detail})")]
+    CorruptEntry {
+        path: PathBuf,
+        entry: String,
+        detail: String,
+    },
+
+    #[error("{path} is not an FMU: it has no modelDescription.xml at the top level of the archive")]
+    MissingModelDescription { path: PathBuf },
+
+    #[error(
+        "{path}: zip entry {entry:?} would be extracted outside the extraction folder \
+         (absolute path or `..`); refusing the FMU"
+    )]
+    ZipSlip { path: PathBuf, entry: String },
+
+    #[error("{path}: zip entry {entry:?} is a symbolic link; FMUs may not contain links")]
+    SymlinkEntry { path: PathBuf, entry: String },
+
+    #[error(
+        "{path}: uncompressed size {bytes} bytes exceeds the limit of {limit} bytes \
+         (zip bomb or absurd FMU); refusing the FMU"
+    )]
+    TooLarge {
+        path: PathBuf,
+        bytes: u64,
+        limit: u64,
+    },
+
+    #[error("{path}: {entries} zip entries exceed the limit of {limit}; refusing the FMU")]
+    TooManyEntries {
+        path: PathBuf,
+        entries: usize,
+        limit: usize,
+    },
+
+    #[error("{path}: cannot extract to {dir}: {source}")]
+    Extract {
+        path: PathBuf,
+        dir: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+
+    #[error(transparent)]
+    Description(#[from] DescriptionError),
+
+    #[error(
+        "{path}: the FMU has no Co-Simulation or Model Exchange interface (it offers {offered}); \
+         the runtime runs {SUPPORTED}"
+    )]
+    NoSupportedInterface { path: PathBuf, offered: String },
+
+    #[error(
+        "{path}: the FMU uses FMI 3.0 clocks (variables {clocks}); the runtime runs {SUPPORTED}"
+    )]
+    Clocks { path: PathBuf, clocks: String },
+
+    #[error(
+        "{path}: no binary for this platform: expected {expected} in the archive; \
+         the FMU has binaries for: {available}"
+    )]
+    NoBinary {
+        path: PathBuf,
+        expected: String,
+        available: String,
+    },
+}
+
+/// The FMI interface the runtime drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum InterfaceType {
+    /// The FMU integrates itself (`doStep`).
+    #[serde(rename = "CS")]
+    CoSimulation,
+    /// The runtime integrates the FMU's derivatives (see [`crate::integrator`]).
+    #[serde(rename = "ME")]
+    ModelExchange,
+}
+
+impl InterfaceType {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            InterfaceType::CoSimulation => "Co-Simulation",
+            InterfaceType::ModelExchange => "Model Exchange",
+        }
+    }
+}
+
+/// The interface chosen for an FMU, with its binary.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunnableInterface {
+    pub fmi_version: FmiVersion,
+    pub kind: InterfaceType,
+    pub model_identifier: String,
+}
 
 /// Limits applied to an FMU archive before it is extracted.
 #[derive(Debug, Clone, Copy)]
@@ -44,12 +161,12 @@ pub struct FmuArchive {
     limits: ArchiveLimits,
 }
 
-fn open_zip(path: &Path) -> Result<zip::ZipArchive<std::fs::File>, FmuError> {
-    let file = std::fs::File::open(path).map_err(|source| FmuError::Io {
+fn open_zip(path: &Path) -> Result<zip::ZipArchive<std::fs::File>, ArchiveError> {
+    let file = std::fs::File::open(path).map_err(|source| ArchiveError::Io {
         path: path.to_owned(),
         source,
     })?;
-    zip::ZipArchive::new(file).map_err(|source| FmuError::NotAZip {
+    zip::ZipArchive::new(file).map_err(|source| ArchiveError::NotAZip {
         path: path.to_owned(),
         source,
     })
@@ -57,17 +174,17 @@ fn open_zip(path: &Path) -> Result<zip::ZipArchive<std::fs::File>, FmuError> {
 
 impl FmuArchive {
     /// Opens and checks `path` with the default limits.
-    pub fn open(path: &Path) -> Result<Self, FmuError> {
+    pub fn open(path: &Path) -> Result<Self, ArchiveError> {
         Self::open_with(path, ArchiveLimits::default())
     }
 
     /// Opens and checks `path`: every entry name must stay inside the extraction folder, no
     /// entry may be a link, the total size and count must be within `limits`, and
     /// `modelDescription.xml` must be present and parse.
-    pub fn open_with(path: &Path, limits: ArchiveLimits) -> Result<Self, FmuError> {
+    pub fn open_with(path: &Path, limits: ArchiveLimits) -> Result<Self, ArchiveError> {
         let mut zip = open_zip(path)?;
         if zip.len() > limits.max_entries {
-            return Err(FmuError::TooManyEntries {
+            return Err(ArchiveError::TooManyEntries {
                 path: path.to_owned(),
                 entries: zip.len(),
                 limit: limits.max_entries,
@@ -76,27 +193,29 @@ impl FmuArchive {
         let mut entries = Vec::with_capacity(zip.len());
         let mut total: u64 = 0;
         for i in 0..zip.len() {
-            let entry = zip.by_index_raw(i).map_err(|e| FmuError::CorruptEntry {
-                path: path.to_owned(),
-                entry: format!("#{i}"),
-                detail: e.to_string(),
-            })?;
+            let entry = zip
+                .by_index_raw(i)
+                .map_err(|e| ArchiveError::CorruptEntry {
+                    path: path.to_owned(),
+                    entry: format!("#{i}"),
+                    detail: e.to_string(),
+                })?;
             let name = entry.name().to_owned();
             if entry.enclosed_name().is_none() || (name.contains('\\') && name.contains("..")) {
-                return Err(FmuError::ZipSlip {
+                return Err(ArchiveError::ZipSlip {
                     path: path.to_owned(),
                     entry: name,
                 });
             }
             if entry.is_symlink() {
-                return Err(FmuError::SymlinkEntry {
+                return Err(ArchiveError::SymlinkEntry {
                     path: path.to_owned(),
                     entry: name,
                 });
             }
             total = total.saturating_add(entry.size());
             if total > limits.max_uncompressed_bytes {
-                return Err(FmuError::TooLarge {
+                return Err(ArchiveError::TooLarge {
                     path: path.to_owned(),
                     bytes: total,
                     limit: limits.max_uncompressed_bytes,
@@ -109,12 +228,12 @@ impl FmuArchive {
             let entry = match zip.by_name(MODEL_DESCRIPTION) {
                 Ok(e) => e,
                 Err(zip::result::ZipError::FileNotFound) => {
-                    return Err(FmuError::MissingModelDescription {
+                    return Err(ArchiveError::MissingModelDescription {
                         path: path.to_owned(),
                     });
                 }
                 Err(e) => {
-                    return Err(FmuError::CorruptEntry {
+                    return Err(ArchiveError::CorruptEntry {
                         path: path.to_owned(),
                         entry: MODEL_DESCRIPTION.into(),
                         detail: e.to_string(),
@@ -125,12 +244,12 @@ impl FmuArchive {
             entry
                 .take(limits.max_uncompressed_bytes + 1)
                 .read_to_end(&mut bytes)
-                .map_err(|e| FmuError::CorruptEntry {
+                .map_err(|e| ArchiveError::CorruptEntry {
                     path: path.to_owned(),
                     entry: MODEL_DESCRIPTION.into(),
                     detail: e.to_string(),
                 })?;
-            String::from_utf8(bytes).map_err(|e| FmuError::InvalidModelDescription {
+            String::from_utf8(bytes).map_err(|e| DescriptionError::InvalidModelDescription {
                 path: path.to_owned(),
                 message: format!("modelDescription.xml is not UTF-8 ({e})"),
             })?
@@ -178,31 +297,64 @@ impl FmuArchive {
         }
     }
 
-    /// Checks that the FMU is FMI 2.0 Co-Simulation with a binary for this platform; returns
-    /// the Co-Simulation model identifier.
-    pub fn require_cosimulation_binary(&self) -> Result<String, FmuError> {
+    /// Chooses the interface to run: Co-Simulation when offered, else Model Exchange; refuses
+    /// Scheduled-Execution-only FMUs, FMI 3.0 clocks and FMUs without a binary for this
+    /// platform.
+    pub fn runnable_interface(&self) -> Result<RunnableInterface, ArchiveError> {
+        self.interface_of(None)
+    }
+
+    /// As [`runnable_interface`](Self::runnable_interface), but for the given interface
+    /// (refused when the FMU does not offer it).
+    pub fn interface_of(
+        &self,
+        wanted: Option<InterfaceType>,
+    ) -> Result<RunnableInterface, ArchiveError> {
         let md = &self.description;
-        if md.fmi_version != FmiVersion::V2 {
-            return Err(FmuError::UnsupportedFmiVersion {
+        let clocks = md.clocks();
+        if !clocks.is_empty() {
+            return Err(ArchiveError::Clocks {
                 path: self.path.clone(),
-                version: md.fmi_version_text.clone(),
+                clocks: clocks.join(", "),
             });
         }
-        let cs = md
-            .co_simulation
-            .as_ref()
-            .ok_or_else(|| FmuError::NoCoSimulation {
+        let chosen = match wanted {
+            Some(InterfaceType::CoSimulation) => md
+                .co_simulation
+                .as_ref()
+                .map(|i| (InterfaceType::CoSimulation, i)),
+            Some(InterfaceType::ModelExchange) => md
+                .model_exchange
+                .as_ref()
+                .map(|i| (InterfaceType::ModelExchange, i)),
+            None => md
+                .co_simulation
+                .as_ref()
+                .map(|i| (InterfaceType::CoSimulation, i))
+                .or_else(|| {
+                    md.model_exchange
+                        .as_ref()
+                        .map(|i| (InterfaceType::ModelExchange, i))
+                }),
+        };
+        let Some((kind, iface)) = chosen else {
+            return Err(ArchiveError::NoSupportedInterface {
                 path: self.path.clone(),
                 offered: md.interfaces_text(),
-            })?;
+            });
+        };
         let platform = Self::host_platform(md.fmi_version);
         let expected = format!(
             "binaries/{platform}/{}{}",
-            cs.model_identifier,
+            iface.model_identifier,
             std::env::consts::DLL_SUFFIX
         );
         if self.entries.contains(&expected) {
-            return Ok(cs.model_identifier.clone());
+            return Ok(RunnableInterface {
+                fmi_version: md.fmi_version,
+                kind,
+                model_identifier: iface.model_identifier.clone(),
+            });
         }
         let available: Vec<String> = self
             .platforms()
@@ -217,7 +369,7 @@ impl FmuArchive {
                 format!("{p} ({})", files.join(", "))
             })
             .collect();
-        Err(FmuError::NoBinary {
+        Err(ArchiveError::NoBinary {
             path: self.path.clone(),
             expected,
             available: if available.is_empty() {
@@ -230,11 +382,11 @@ impl FmuArchive {
 
     /// Extracts the checked archive into a fresh temporary folder. Sizes are enforced while
     /// writing (the zip directory's declared sizes may lie).
-    pub fn extract(&self) -> Result<tempfile::TempDir, FmuError> {
+    pub fn extract(&self) -> Result<tempfile::TempDir, ArchiveError> {
         let dir = tempfile::Builder::new()
             .prefix("multicruise-fmu-")
             .tempdir()
-            .map_err(|source| FmuError::Extract {
+            .map_err(|source| ArchiveError::Extract {
                 path: self.path.clone(),
                 dir: std::env::temp_dir(),
                 source,
@@ -242,18 +394,18 @@ impl FmuArchive {
         let mut zip = open_zip(&self.path)?;
         let mut budget = self.limits.max_uncompressed_bytes;
         for i in 0..zip.len() {
-            let mut entry = zip.by_index(i).map_err(|e| FmuError::CorruptEntry {
+            let mut entry = zip.by_index(i).map_err(|e| ArchiveError::CorruptEntry {
                 path: self.path.clone(),
                 entry: format!("#{i}"),
                 detail: e.to_string(),
             })?;
             let name = entry.name().to_owned();
-            let rel = entry.enclosed_name().ok_or_else(|| FmuError::ZipSlip {
+            let rel = entry.enclosed_name().ok_or_else(|| ArchiveError::ZipSlip {
                 path: self.path.clone(),
                 entry: name.clone(),
             })?;
             let target = dir.path().join(rel);
-            let io_err = |source| FmuError::Extract {
+            let io_err = |source| ArchiveError::Extract {
                 path: self.path.clone(),
                 dir: dir.path().to_owned(),
                 source,
@@ -268,14 +420,14 @@ impl FmuArchive {
             let mut out = std::fs::File::create(&target).map_err(io_err)?;
             let written =
                 std::io::copy(&mut (&mut entry).take(budget + 1), &mut out).map_err(|e| {
-                    FmuError::CorruptEntry {
+                    ArchiveError::CorruptEntry {
                         path: self.path.clone(),
                         entry: name.clone(),
                         detail: e.to_string(),
                     }
                 })?;
             if written > budget {
-                return Err(FmuError::TooLarge {
+                return Err(ArchiveError::TooLarge {
                     path: self.path.clone(),
                     bytes: self.limits.max_uncompressed_bytes - budget + written,
                     limit: self.limits.max_uncompressed_bytes,

@@ -1,4 +1,4 @@
-//! Variable mapping: binds harness signals to an FMU's variables (TOML file, format in
+//! Variable mapping: binds signals to an FMU's variables (TOML file, format in
 //! `harness/data/README.md`), and resolves the binding against a model description.
 //!
 //! ```toml
@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::description::{Causality, ModelDescription, VarType, Variability};
+use super::description::{Causality, FmiVersion, ModelDescription, VarType, Variability};
 use super::signal::{Direction, Signal};
 use super::units;
 
@@ -81,6 +81,31 @@ pub enum MappingError {
         si: &'static str,
         unit: String,
         known: String,
+    },
+    #[error(
+        "mapping {origin}: signal {signal} gives unit {unit:?} and scale {scale}, but {unit:?} \
+         converts to the harness unit {si} with scale {unit_scale}; give only the unit, or a \
+         scale without a unit"
+    )]
+    ScaleContradictsUnit {
+        origin: String,
+        signal: Signal,
+        unit: String,
+        scale: f64,
+        si: &'static str,
+        unit_scale: f64,
+    },
+    #[error(
+        "mapping {origin}: parameter {name:?} maps to {variable:?}, which has causality \
+         {causality}, variability {variability}; expected causality parameter, variability \
+         fixed or tunable"
+    )]
+    NotAParameter {
+        origin: String,
+        name: String,
+        variable: String,
+        causality: &'static str,
+        variability: &'static str,
     },
     #[error("mapping {origin}: signal {signal} has scale {scale}; it must be finite and non-zero")]
     BadScale {
@@ -163,9 +188,6 @@ pub struct Mapping {
     parameters: BTreeMap<String, toml::Value>,
 }
 
-/// The built-in mapping of the bundled VD&PT FMU.
-pub const BUNDLED_MAPPING_TOML: &str = include_str!("../../data/vdpt.map.toml");
-
 /// A signal bound to a variable of a particular FMU.
 #[derive(Debug, Clone)]
 pub struct ResolvedSignal {
@@ -219,15 +241,6 @@ impl ResolvedMapping {
 }
 
 impl Mapping {
-    /// The bundled FMU's mapping (`harness/data/vdpt.map.toml`, compiled in).
-    pub fn bundled() -> Self {
-        Self::parse(
-            BUNDLED_MAPPING_TOML,
-            "harness/data/vdpt.map.toml (built in)",
-        )
-        .expect("the built-in mapping is valid (unit-tested)")
-    }
-
     /// Reads a mapping file.
     pub fn load(path: &Path) -> Result<Self, MappingError> {
         let text = std::fs::read_to_string(path).map_err(|source| MappingError::Read {
@@ -257,6 +270,19 @@ impl Mapping {
                     origin: origin.to_owned(),
                     signal,
                     scale,
+                });
+            }
+            if let (Some(scale), Some(unit)) = (entry.scale, &entry.unit)
+                && let Some(unit_scale) = units::scale_to(signal.si_unit(), unit)
+                && !scale_agrees(scale, unit_scale)
+            {
+                return Err(MappingError::ScaleContradictsUnit {
+                    origin: origin.to_owned(),
+                    signal,
+                    unit: unit.clone(),
+                    scale,
+                    si: signal.si_unit(),
+                    unit_scale,
                 });
             }
             signals.insert(
@@ -339,12 +365,16 @@ impl Mapping {
                     expected,
                 });
             }
-            let type_ok = match signal.direction() {
-                Direction::Output => matches!(
+            let type_ok = match (md.fmi_version, signal.direction()) {
+                (FmiVersion::V2, Direction::Output) => matches!(
                     var.var_type,
                     VarType::Real | VarType::Integer | VarType::Enumeration
                 ),
-                Direction::Input | Direction::Parameter => var.var_type == VarType::Real,
+                (FmiVersion::V3, Direction::Output) => {
+                    matches!(var.type_name.as_str(), "Float64" | "Int32")
+                }
+                (FmiVersion::V2, _) => var.var_type == VarType::Real,
+                (FmiVersion::V3, _) => var.type_name == "Float64",
             };
             if !type_ok {
                 return Err(MappingError::WrongType {
@@ -352,10 +382,11 @@ impl Mapping {
                     what: format!("signal {signal}"),
                     variable: var.name.clone(),
                     found: var.type_name.clone(),
-                    expected: if signal.direction() == Direction::Output {
-                        "Real or Integer"
-                    } else {
-                        "Real"
+                    expected: match (md.fmi_version, signal.direction()) {
+                        (FmiVersion::V2, Direction::Output) => "Real or Integer",
+                        (FmiVersion::V2, _) => "Real",
+                        (FmiVersion::V3, Direction::Output) => "Float64 or Int32",
+                        (FmiVersion::V3, _) => "Float64",
                     },
                 });
             }
@@ -408,13 +439,18 @@ impl Mapping {
             if !matches!(var.causality, Causality::Parameter)
                 || var.variability == Variability::Constant
             {
-                return Err(MappingError::WrongType {
+                return Err(MappingError::NotAParameter {
                     origin: origin(),
-                    what: format!("parameter {name:?}"),
+                    name: name.clone(),
                     variable: var.name.clone(),
-                    found: format!("{} {}", var.causality.as_str(), var.variability.as_str()),
-                    expected: "a parameter (fixed or tunable)",
+                    causality: var.causality.as_str(),
+                    variability: var.variability.as_str(),
                 });
+            }
+            if md.fmi_version == FmiVersion::V3
+                && !matches!(var.type_name.as_str(), "Float64" | "Int32" | "Boolean")
+            {
+                return Err(wrong("Float64, Int32 or Boolean"));
             }
             let value = match (var.var_type, value) {
                 (VarType::Real, toml::Value::Float(f)) => ParamValue::Real(*f),
@@ -443,15 +479,32 @@ impl Mapping {
     }
 }
 
+/// Whether a mapping's explicit `scale` is the unit's conversion (to 1e-12 relative: a
+/// scale written with 12+ significant digits of 1/3.6 passes).
+fn scale_agrees(scale: f64, unit_scale: f64) -> bool {
+    (scale - unit_scale).abs() <= 1e-12 * unit_scale.abs()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn bundled_mapping_parses() {
-        let m = Mapping::bundled();
-        assert_eq!(m.interface, InterfaceKind::Acceleration);
-        assert!(m.signals.contains_key(&Signal::FuelRate));
+    fn a_scale_contradicting_the_unit_is_refused() {
+        let err = Mapping::parse(
+            "[signals]\nvehicle_speed = { variable = \"v\", unit = \"km/h\", scale = 1.0 }",
+            "m.toml",
+        )
+        .unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.contains("gives unit \"km/h\" and scale 1"), "{msg}");
+        assert!(msg.contains("with scale 0.2777"), "{msg}");
+        // The unit's own conversion, written out, is accepted.
+        Mapping::parse(
+            "[signals]\nvehicle_speed = { variable = \"v\", unit = \"km/h\", scale = 0.2777777777777778 }",
+            "m.toml",
+        )
+        .unwrap();
     }
 
     #[test]

@@ -1,12 +1,33 @@
-//! The parts of `modelDescription.xml` the harness uses, read the same way for every backend.
+//! The parts of `modelDescription.xml` the runtime uses, read the same way for every backend.
 //!
-//! The harness reads the model description itself (rather than through one backend's schema
-//! types) so that both backends resolve the same value references, `multicruise fmu info` can list
-//! any FMI 2.0/3.0 FMU, and malformed XML is reported with its line and column.
+//! The runtime reads the model description itself (rather than through one backend's schema
+//! types) so that both backends resolve the same value references, `fmu info` can list any
+//! FMI 2.0/3.0 FMU, and malformed XML is reported with its line and column.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use super::error::FmuError;
+/// A model description that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum DescriptionError {
+    #[error(
+        "{path}: modelDescription.xml is malformed XML at line {line}, column {column}: {message}"
+    )]
+    MalformedXml {
+        path: PathBuf,
+        line: u32,
+        column: u32,
+        message: String,
+    },
+
+    #[error("{path}: invalid modelDescription.xml: {message}")]
+    InvalidModelDescription { path: PathBuf, message: String },
+
+    #[error(
+        "{path}: FMI version {version:?} is not supported (supported: FMI 2.0 and 3.0, \
+         Co-Simulation or Model Exchange)"
+    )]
+    UnsupportedFmiVersion { path: PathBuf, version: String },
+}
 
 /// The FMI major version of an FMU.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -118,12 +139,33 @@ pub struct Variable {
     /// The start value as written in the XML.
     pub start: Option<String>,
     pub description: Option<String>,
+    /// FMI 3.0 `<Alias>` names of this variable (same value reference).
+    pub aliases: Vec<String>,
 }
 
-/// The Co-Simulation or Model-Exchange interface element.
+/// The Co-Simulation, Model-Exchange or Scheduled-Execution interface element.
 #[derive(Debug, Clone)]
 pub struct Interface {
     pub model_identifier: String,
+    /// Model Exchange: whether the importer must call `completedIntegratorStep` (FMI 2.0:
+    /// `completedIntegratorStepNotNeeded` false, the default; FMI 3.0:
+    /// `needsCompletedIntegratorStep` true).
+    pub needs_completed_integrator_step: bool,
+}
+
+/// The `<ModelStructure>` facts the runtime uses.
+#[derive(Debug, Clone, Default)]
+pub struct ModelStructure {
+    /// Whether the element is present at all.
+    pub present: bool,
+    /// FMI 2.0 `<InitialUnknowns>` present (FMI 3.0 lists `<InitialUnknown>` elements).
+    pub has_initial_unknowns: bool,
+    /// Number of continuous states: FMI 2.0 `<Derivatives>` entries, FMI 3.0
+    /// `<ContinuousStateDerivative>` elements.
+    pub continuous_states: usize,
+    /// Number of event indicators: FMI 2.0 `numberOfEventIndicators`, FMI 3.0
+    /// `<EventIndicator>` elements.
+    pub event_indicators: usize,
 }
 
 /// What the harness knows of an FMU from its `modelDescription.xml`.
@@ -137,22 +179,25 @@ pub struct ModelDescription {
     pub guid: String,
     pub co_simulation: Option<Interface>,
     pub model_exchange: Option<Interface>,
+    /// FMI 3.0 `<ScheduledExecution>` (not supported by the runtime; listed by `fmu info`).
+    pub scheduled_execution: Option<Interface>,
     pub variables: Vec<Variable>,
+    pub model_structure: ModelStructure,
 }
 
 impl ModelDescription {
     /// Parses `xml`; `path` (the FMU file) is only used in error messages.
-    pub fn parse(xml: &str, path: &Path) -> Result<Self, FmuError> {
+    pub fn parse(xml: &str, path: &Path) -> Result<Self, DescriptionError> {
         let doc = roxmltree::Document::parse(xml).map_err(|e| {
             let pos = e.pos();
-            FmuError::MalformedXml {
+            DescriptionError::MalformedXml {
                 path: path.to_owned(),
                 line: pos.row,
                 column: pos.col,
                 message: e.to_string(),
             }
         })?;
-        let invalid = |message: String| FmuError::InvalidModelDescription {
+        let invalid = |message: String| DescriptionError::InvalidModelDescription {
             path: path.to_owned(),
             message,
         };
@@ -172,7 +217,7 @@ impl ModelDescription {
         } else if version_text.starts_with("3.") {
             FmiVersion::V3
         } else {
-            return Err(FmuError::UnsupportedFmiVersion {
+            return Err(DescriptionError::UnsupportedFmiVersion {
                 path: path.to_owned(),
                 version: version_text,
             });
@@ -188,21 +233,31 @@ impl ModelDescription {
             FmiVersion::V3 => required("instantiationToken")?,
         };
 
-        let interface = |tag: &str| -> Result<Option<Interface>, FmuError> {
+        let interface = |tag: &str| -> Result<Option<Interface>, DescriptionError> {
             match root.children().find(|n| n.has_tag_name(tag)) {
                 None => Ok(None),
                 Some(node) => {
                     let id = node.attribute("modelIdentifier").ok_or_else(|| {
                         invalid(format!("<{tag}> has no modelIdentifier attribute"))
                     })?;
+                    let needs_completed_integrator_step = match fmi_version {
+                        FmiVersion::V2 => {
+                            node.attribute("completedIntegratorStepNotNeeded") != Some("true")
+                        }
+                        FmiVersion::V3 => {
+                            node.attribute("needsCompletedIntegratorStep") == Some("true")
+                        }
+                    };
                     Ok(Some(Interface {
                         model_identifier: id.to_owned(),
+                        needs_completed_integrator_step,
                     }))
                 }
             }
         };
         let co_simulation = interface("CoSimulation")?;
         let model_exchange = interface("ModelExchange")?;
+        let scheduled_execution = interface("ScheduledExecution")?;
 
         // Units declared through <TypeDefinitions>.
         let mut type_units: Vec<(String, String)> = Vec::new();
@@ -308,8 +363,42 @@ impl ModelDescription {
                 unit,
                 start: typed.attribute("start").map(str::to_owned),
                 description: attrs.attribute("description").map(str::to_owned),
+                aliases: node
+                    .children()
+                    .filter(|n| n.has_tag_name("Alias"))
+                    .filter_map(|n| n.attribute("name").map(str::to_owned))
+                    .collect(),
             });
         }
+
+        let model_structure = match root.children().find(|n| n.has_tag_name("ModelStructure")) {
+            None => ModelStructure {
+                event_indicators: Self::fmi2_event_indicators(&root, fmi_version),
+                ..ModelStructure::default()
+            },
+            Some(ms) => {
+                let count = |tag: &str| ms.children().filter(|n| n.has_tag_name(tag)).count();
+                match fmi_version {
+                    FmiVersion::V2 => ModelStructure {
+                        present: true,
+                        has_initial_unknowns: count("InitialUnknowns") > 0,
+                        continuous_states: ms
+                            .children()
+                            .find(|n| n.has_tag_name("Derivatives"))
+                            .map_or(0, |d| {
+                                d.children().filter(|n| n.has_tag_name("Unknown")).count()
+                            }),
+                        event_indicators: Self::fmi2_event_indicators(&root, fmi_version),
+                    },
+                    FmiVersion::V3 => ModelStructure {
+                        present: true,
+                        has_initial_unknowns: count("InitialUnknown") > 0,
+                        continuous_states: count("ContinuousStateDerivative"),
+                        event_indicators: count("EventIndicator"),
+                    },
+                }
+            }
+        };
 
         Ok(Self {
             fmi_version,
@@ -318,13 +407,38 @@ impl ModelDescription {
             guid,
             co_simulation,
             model_exchange,
+            scheduled_execution,
             variables,
+            model_structure,
         })
     }
 
-    /// The variable called `name`.
+    fn fmi2_event_indicators(root: &roxmltree::Node<'_, '_>, version: FmiVersion) -> usize {
+        match version {
+            FmiVersion::V2 => root
+                .attribute("numberOfEventIndicators")
+                .and_then(|n| n.trim().parse().ok())
+                .unwrap_or(0),
+            FmiVersion::V3 => 0,
+        }
+    }
+
+    /// The variables of value type Clock (FMI 3.0), which the runtime does not support.
+    pub fn clocks(&self) -> Vec<&str> {
+        self.variables
+            .iter()
+            .filter(|v| v.type_name == "Clock")
+            .map(|v| v.name.as_str())
+            .collect()
+    }
+
+    /// The variable called `name`, or whose FMI 3.0 alias is `name`.
     pub fn variable(&self, name: &str) -> Option<&Variable> {
-        self.variables.iter().find(|v| v.name == name)
+        self.variables.iter().find(|v| v.name == name).or_else(|| {
+            self.variables
+                .iter()
+                .find(|v| v.aliases.iter().any(|a| a == name))
+        })
     }
 
     /// Up to `n` variable names nearest to `name` by edit distance (ties by name), for
@@ -363,6 +477,9 @@ impl ModelDescription {
         }
         if self.model_exchange.is_some() {
             v.push("ModelExchange");
+        }
+        if self.scheduled_execution.is_some() {
+            v.push("ScheduledExecution");
         }
         if v.is_empty() {
             "no interface".to_owned()

@@ -6,6 +6,10 @@
 //! under their instance (each native instance gets a unique name), keeping the last
 //! [`MAX_LINES`] per instance, so that errors can quote what the FMU said. Records from anywhere
 //! else are dropped unless `MULTICRUISE_LOG=1`, which echoes them to stderr.
+//!
+//! FMI 3.0 log records carry no instance name (the `fmi` crate passes no instance environment
+//! and files them under module path `"fmu"`, target = the category); they go to the instance
+//! whose call is running on this thread ([`LogCapture::scoped`]).
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -15,6 +19,11 @@ use std::sync::{Mutex, OnceLock};
 pub const MAX_LINES: usize = 200;
 
 type Registry = Mutex<BTreeMap<String, Vec<String>>>;
+
+thread_local! {
+    /// The instance whose FMI 3.0 call runs on this thread.
+    static CURRENT: std::cell::RefCell<Option<String>> = const { std::cell::RefCell::new(None) };
+}
 
 fn registry() -> &'static Registry {
     static REG: OnceLock<Registry> = OnceLock::new();
@@ -31,9 +40,19 @@ impl log::Log for CaptureLogger {
     }
 
     fn log(&self, record: &log::Record) {
-        if record.module_path() == Some("logger") {
+        let fmi3_owner = if record.module_path() == Some("fmu") {
+            CURRENT.with(|c| c.borrow().clone())
+        } else {
+            None
+        };
+        let owner = match (&fmi3_owner, record.module_path()) {
+            (Some(name), _) => Some(name.as_str()),
+            (None, Some("logger")) => Some(record.target()),
+            _ => None,
+        };
+        if let Some(owner) = owner {
             let mut reg = registry().lock().unwrap_or_else(|p| p.into_inner());
-            if let Some(lines) = reg.get_mut(record.target()) {
+            if let Some(lines) = reg.get_mut(owner) {
                 if lines.len() >= MAX_LINES {
                     lines.remove(0);
                 }
@@ -85,6 +104,14 @@ impl LogCapture {
     /// The instance name to pass to `fmi2Instantiate`.
     pub fn instance_name(&self) -> &str {
         &self.name
+    }
+
+    /// Runs `f` (an FMI 3.0 call of this instance), filing the log records it causes here.
+    pub fn scoped<T>(&self, f: impl FnOnce() -> T) -> T {
+        let previous = CURRENT.with(|c| c.replace(Some(self.name.clone())));
+        let r = f();
+        CURRENT.with(|c| *c.borrow_mut() = previous);
+        r
     }
 
     /// The captured lines so far.

@@ -1,33 +1,75 @@
-//! The stepped vehicle model the harness drives: SI inputs and outputs by harness signal,
-//! whatever the backend and however the FMU names and scales its variables.
+//! The stepped vehicle model a master drives: SI inputs and outputs by signal, whatever the
+//! backend, FMI version and interface, and however the FMU names and scales its variables.
 
 use std::path::PathBuf;
 
-use super::archive::FmuArchive;
+use super::archive::{FmuArchive, InterfaceType, RunnableInterface};
 use super::description::VarType;
-use super::error::FmuError;
+use super::error::{FmuError, RuntimeError};
+use super::integrator::{IntegratorParams, MeSlave};
 use super::mapping::{ParamValue, ResolvedMapping, ResolvedSignal};
 use super::signal::{Direction, Signal};
-use super::slave::{FmuSlave, SlaveError};
+use super::slave::{FmuSlave, MeInstance, SlaveError};
 
 /// Which runtime loads the FMU.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, clap::ValueEnum, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
     /// In-process through the `fmi` crate (default).
     #[default]
     Native,
-    /// FMPy 0.3.32 embedded through pyo3 (the reference implementation).
+    /// FMPy 0.3.32 embedded through pyo3 (the reference implementation; cargo feature `fmpy`).
     Fmpy,
 }
 
 impl Backend {
+    /// Every backend, in the order of `--help` lists.
+    pub const ALL: [Backend; 2] = [Backend::Native, Backend::Fmpy];
+
     pub fn as_str(self) -> &'static str {
         match self {
             Backend::Native => "native",
             Backend::Fmpy => "fmpy",
         }
     }
+
+    /// One line on what the backend is, for `--help`.
+    pub fn help(self) -> &'static str {
+        match self {
+            Backend::Native => "in-process through the `fmi` crate (default)",
+            Backend::Fmpy => "FMPy 0.3.32 embedded through pyo3 (the reference implementation)",
+        }
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// An unknown backend name.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown backend {0:?} (allowed: native, fmpy)")]
+pub struct UnknownBackend(pub String);
+
+impl std::str::FromStr for Backend {
+    type Err = UnknownBackend;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Backend::ALL
+            .into_iter()
+            .find(|b| b.as_str() == s)
+            .ok_or_else(|| UnknownBackend(s.to_owned()))
+    }
+}
+
+/// Runtime options beyond the start conditions.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RuntimeOptions {
+    /// The interface to run; `None`: Co-Simulation when offered, else Model Exchange.
+    pub interface: Option<InterfaceType>,
+    /// The Model Exchange integrator's settings.
+    pub integrator: IntegratorParams,
 }
 
 /// Identification of a loaded FMU, as recorded in results.
@@ -39,7 +81,8 @@ pub struct FmuIdentity {
     pub backend: Backend,
 }
 
-/// A stepped vehicle model (FMI 2.0 Co-Simulation semantics).
+/// A stepped vehicle model (Co-Simulation semantics; a Model Exchange FMU is integrated by the
+/// runtime, see [`crate::integrator`]).
 ///
 /// Inputs set with [`set_input`](Self::set_input) are held until changed; outputs read with
 /// [`output`](Self::output) are those after the last [`do_step`](Self::do_step) (or after
@@ -53,7 +96,7 @@ pub trait VehicleModel {
     fn output(&self, signal: Signal) -> Result<f64, FmuError>;
     /// Whether the mapping binds `signal`.
     fn has(&self, signal: Signal) -> bool;
-    /// Ends the simulation (`fmi2Terminate`); the instance is freed on drop.
+    /// Ends the simulation (`Terminate`); the instance is freed on drop.
     fn terminate(&mut self) -> Result<(), FmuError>;
     /// Path, GUID, model name, backend.
     fn identity(&self) -> &FmuIdentity;
@@ -74,6 +117,7 @@ pub struct ModelStart {
 pub struct FmuModel {
     slave: Box<dyn FmuSlave>,
     identity: FmuIdentity,
+    interface: RunnableInterface,
     mapping: ResolvedMapping,
     input_vrs: Vec<u32>,
     input_signals: Vec<Signal>,
@@ -106,10 +150,19 @@ impl FmuModel {
         backend: Backend,
         start: &ModelStart,
     ) -> Result<Self, FmuError> {
-        let slave: Box<dyn FmuSlave> = match backend {
-            Backend::Native => Box::new(super::native::NativeSlave::instantiate(archive)?),
-            Backend::Fmpy => Box::new(super::fmpy::FmpySlave::instantiate(archive)?),
-        };
+        Self::instantiate_with(archive, mapping, backend, start, &RuntimeOptions::default())
+    }
+
+    /// As [`instantiate`](Self::instantiate), with explicit [`RuntimeOptions`].
+    pub fn instantiate_with(
+        archive: &FmuArchive,
+        mapping: ResolvedMapping,
+        backend: Backend,
+        start: &ModelStart,
+        options: &RuntimeOptions,
+    ) -> Result<Self, FmuError> {
+        let interface = archive.interface_of(options.interface)?;
+        let slave = instantiate_slave(archive, &interface, backend, options)?;
         let identity = FmuIdentity {
             path: archive.path.clone(),
             guid: archive.description.guid.clone(),
@@ -124,6 +177,7 @@ impl FmuModel {
         let mut model = Self {
             slave,
             identity,
+            interface,
             input_vrs: inputs.iter().map(|s| s.value_reference).collect(),
             input_signals: inputs.iter().map(|s| s.signal).collect(),
             input_values: inputs.iter().map(|s| s.from_si(0.0)).collect(),
@@ -171,15 +225,20 @@ impl FmuModel {
         Ok(model)
     }
 
+    /// The FMI version, interface and model identifier being run.
+    pub fn interface(&self) -> &RunnableInterface {
+        &self.interface
+    }
+
     fn fail(&self, e: SlaveError, time_s: f64) -> FmuError {
         match e {
-            SlaveError::Status { call, status } => FmuError::CallFailed {
+            SlaveError::Status { call, status } => FmuError::Runtime(RuntimeError::CallFailed {
                 path: self.identity.path.clone(),
                 call: call.to_owned(),
                 time_s,
                 status,
                 log: self.slave.log_lines(),
-            },
+            }),
             SlaveError::Other(e) => e,
         }
     }
@@ -209,13 +268,13 @@ impl FmuModel {
         for (s, raw) in reals.chain(ints) {
             let si = s.to_si(raw);
             if !si.is_finite() {
-                return Err(FmuError::NonFinite {
+                return Err(FmuError::Runtime(RuntimeError::NonFinite {
                     path: self.identity.path.clone(),
                     signal: s.signal.name().to_owned(),
                     variable: s.variable.clone(),
                     value: raw,
                     time_s,
-                });
+                }));
             }
             self.outputs[s.signal as usize] = Some(si);
         }
@@ -226,10 +285,10 @@ impl FmuModel {
 impl VehicleModel for FmuModel {
     fn set_input(&mut self, signal: Signal, si_value: f64) -> Result<(), FmuError> {
         let Some(i) = self.input_signals.iter().position(|&s| s == signal) else {
-            return Err(FmuError::Unmapped {
+            return Err(FmuError::Runtime(RuntimeError::Unmapped {
                 path: self.identity.path.clone(),
                 signal: signal.name().to_owned(),
-            });
+            }));
         };
         let s = self
             .mapping
@@ -247,9 +306,11 @@ impl VehicleModel for FmuModel {
     }
 
     fn output(&self, signal: Signal) -> Result<f64, FmuError> {
-        self.outputs[signal as usize].ok_or_else(|| FmuError::Unmapped {
-            path: self.identity.path.clone(),
-            signal: signal.name().to_owned(),
+        self.outputs[signal as usize].ok_or_else(|| {
+            FmuError::Runtime(RuntimeError::Unmapped {
+                path: self.identity.path.clone(),
+                signal: signal.name().to_owned(),
+            })
         })
     }
 
@@ -268,5 +329,45 @@ impl VehicleModel for FmuModel {
 
     fn mapping(&self) -> &ResolvedMapping {
         &self.mapping
+    }
+}
+
+/// The backend's instance for `iface`, a Model Exchange one wrapped in the runtime's integrator.
+fn instantiate_slave(
+    archive: &FmuArchive,
+    iface: &RunnableInterface,
+    backend: Backend,
+    options: &RuntimeOptions,
+) -> Result<Box<dyn FmuSlave>, FmuError> {
+    let me = |inner: Box<dyn MeInstance>| -> Box<dyn FmuSlave> {
+        let md = &archive.description;
+        let needs_cis = md
+            .model_exchange
+            .as_ref()
+            .is_some_and(|i| i.needs_completed_integrator_step);
+        Box::new(MeSlave::new(
+            inner,
+            &archive.path,
+            md.model_structure.continuous_states,
+            md.model_structure.event_indicators,
+            needs_cis,
+            options.integrator,
+        ))
+    };
+    match backend {
+        Backend::Native => Ok(match super::native::instantiate(archive, iface)? {
+            super::native::NativeInstance::Cs(s) => s,
+            super::native::NativeInstance::Me(m) => me(m),
+        }),
+        #[cfg(feature = "fmpy")]
+        Backend::Fmpy => {
+            let s = super::fmpy::FmpySlave::instantiate(archive, iface)?;
+            Ok(match iface.kind {
+                InterfaceType::CoSimulation => Box::new(s),
+                InterfaceType::ModelExchange => me(Box::new(s)),
+            })
+        }
+        #[cfg(not(feature = "fmpy"))]
+        Backend::Fmpy => Err(FmuError::BackendUnavailable),
     }
 }

@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::error::FmuError;
+use super::PythonError;
 
 /// The environment variable that overrides venv discovery.
 pub const VENV_ENV: &str = "MULTICRUISE_VENV";
@@ -38,14 +38,14 @@ fn search_upward(start: &Path, searched: &mut Vec<PathBuf>) -> Option<PathBuf> {
 }
 
 /// Finds the venv, or says where it looked.
-pub fn find_venv() -> Result<PathBuf, FmuError> {
+pub fn find_venv() -> Result<PathBuf, PythonError> {
     let mut searched = Vec::new();
     if let Some(v) = std::env::var_os(VENV_ENV) {
         let v = PathBuf::from(v);
         if !fmpy_site_packages(&v).is_empty() {
             return Ok(v);
         }
-        return Err(FmuError::VenvNotFound {
+        return Err(PythonError::VenvNotFound {
             searched: format!(
                 "{VENV_ENV}={} (no lib/python*/site-packages/fmpy in it)",
                 v.display()
@@ -65,7 +65,7 @@ pub fn find_venv() -> Result<PathBuf, FmuError> {
     {
         return Ok(v);
     }
-    Err(FmuError::VenvNotFound {
+    Err(PythonError::VenvNotFound {
         searched: format!(
             "{VENV_ENV} unset; .venv/ upward from the executable and the current folder: {}",
             searched

@@ -1,8 +1,8 @@
 //! Every bad-FMU case gives a message naming the file and the problem (library level; the CLI
 //! exit codes are tested in harness/tests/cli.rs).
 
-use multicruise::fmu::archive::{ArchiveLimits, FmuArchive};
-use multicruise::fmu::{self, Backend, FmuError, Mapping, ModelStart};
+use fmu_runtime::archive::{ArchiveLimits, FmuArchive};
+use fmu_runtime::{self as fmu, Backend, FmuError, Mapping, ModelStart, RuntimeError};
 use multicruise_tests::{fixture_entries, write_zip};
 
 fn md(version: &str, interfaces: &str) -> String {
@@ -17,15 +17,17 @@ fn md(version: &str, interfaces: &str) -> String {
     )
 }
 
+const MAP: &str = "[signals]\naccel_demand = { variable = \"accel_demand\" }\nvehicle_speed = { variable = \"vehicle_speed\" }\nfuel_rate = { variable = \"fuel_rate\" }";
+
 fn open_err(path: &std::path::Path) -> String {
     let e = fmu::open(
         path,
-        &Mapping::bundled(),
+        &Mapping::parse(MAP, "m.toml").unwrap(),
         Backend::Native,
         &ModelStart::default(),
     )
     .unwrap_err();
-    multicruise::cli::error_chain(&e)
+    fmu::error_chain(&e)
 }
 
 #[test]
@@ -93,18 +95,17 @@ fn fmi_1_0_is_unsupported() {
 }
 
 #[test]
-fn model_exchange_only_is_unsupported() {
+fn no_cs_or_me_interface_is_unsupported() {
     let dir = tempfile::tempdir().unwrap();
-    let xml = md("2.0", r#"<ModelExchange modelIdentifier="m"/>"#);
     let p = write_zip(
         dir.path(),
-        "me.fmu",
-        &[("modelDescription.xml", xml.as_bytes())],
+        "none.fmu",
+        &[("modelDescription.xml", md("2.0", "").as_bytes())],
     );
     let msg = open_err(&p);
     assert!(
         msg.contains(
-            "me.fmu: the FMU has no Co-Simulation interface (it offers ModelExchange only)"
+            "none.fmu: the FMU has no Co-Simulation or Model Exchange interface (it offers no interface)"
         ),
         "{msg}"
     );
@@ -187,10 +188,17 @@ fn a_corrupt_binary_fails_to_load_with_the_file_named() {
         .map(|(n, c)| (n.as_str(), c.as_slice()))
         .collect();
     let p = write_zip(dir.path(), "corrupt.fmu", &refs);
-    let e = fmu::open(&p, &Mapping::parse(
-        "[signals]\naccel_demand = { variable = \"accel_demand\" }\nvehicle_speed = { variable = \"vehicle_speed\" }\nfuel_rate = { variable = \"fuel_rate\" }",
-        "m.toml").unwrap(), Backend::Native, &ModelStart::default()).unwrap_err();
-    assert!(matches!(e, FmuError::Load { .. }), "{e}");
+    let e = fmu::open(
+        &p,
+        &Mapping::parse(MAP, "m.toml").unwrap(),
+        Backend::Native,
+        &ModelStart::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, FmuError::Runtime(RuntimeError::Load { .. })),
+        "{e}"
+    );
     assert!(
         e.to_string()
             .contains("corrupt.fmu: cannot load the FMU binary"),
