@@ -11,6 +11,16 @@ struct Fixture {
     defines: &'static [&'static str],
 }
 
+impl Fixture {
+    fn fmi3(&self) -> bool {
+        self.defines.contains(&"FMI3")
+    }
+}
+
+const ME2: &[&str] = &["FIXTURE_ME"];
+const ME3: &[&str] = &["FIXTURE_ME", "FMI3"];
+const CS3: &[&str] = &["FMI3"];
+
 const FIXTURES: &[Fixture] = &[
     Fixture {
         name: "dahlquist",
@@ -27,8 +37,49 @@ const FIXTURES: &[Fixture] = &[
         source: "vehicle.c",
         defines: &["PEDAL"],
     },
+    Fixture {
+        name: "dahlquist_cs3",
+        source: "dahlquist.c",
+        defines: CS3,
+    },
+    Fixture {
+        name: "pointmass_cs3",
+        source: "vehicle.c",
+        defines: CS3,
+    },
+    Fixture {
+        name: "dahlquist_me2",
+        source: "dahlquist.c",
+        defines: ME2,
+    },
+    Fixture {
+        name: "dahlquist_me3",
+        source: "dahlquist.c",
+        defines: ME3,
+    },
+    Fixture {
+        name: "pointmass_me2",
+        source: "vehicle.c",
+        defines: ME2,
+    },
+    Fixture {
+        name: "pointmass_me3",
+        source: "vehicle.c",
+        defines: ME3,
+    },
+    Fixture {
+        name: "ball_me2",
+        source: "ball.c",
+        defines: ME2,
+    },
+    Fixture {
+        name: "ball_me3",
+        source: "ball.c",
+        defines: ME3,
+    },
 ];
 
+/// The FMI 2.0 platform folder (FMI 3.0 uses [`platform3`]).
 fn platform() -> &'static str {
     match (
         std::env::var("CARGO_CFG_TARGET_OS").as_deref(),
@@ -40,6 +91,17 @@ fn platform() -> &'static str {
         (Ok("windows"), Ok("x86")) => "win32",
         _ => "win64",
     }
+}
+
+/// The FMI 3.0 platform tuple.
+fn platform3() -> String {
+    let arch = std::env::var("CARGO_CFG_TARGET_ARCH").unwrap_or_default();
+    let os = match std::env::var("CARGO_CFG_TARGET_OS").as_deref() {
+        Ok("macos") => "darwin".to_owned(),
+        Ok(os) => os.to_owned(),
+        Err(_) => "linux".to_owned(),
+    };
+    format!("{arch}-{os}")
 }
 
 fn dll_suffix() -> &'static str {
@@ -92,8 +154,13 @@ fn main() {
         zip.start_file("modelDescription.xml", opts).unwrap();
         zip.write_all(&std::fs::read(src_dir.join(format!("{}.xml", f.name))).unwrap())
             .unwrap();
+        let folder = if f.fmi3() {
+            platform3()
+        } else {
+            platform().to_owned()
+        };
         zip.start_file(
-            format!("binaries/{}/{}{}", platform(), f.name, dll_suffix()),
+            format!("binaries/{folder}/{}{}", f.name, dll_suffix()),
             opts,
         )
         .unwrap();

@@ -280,12 +280,14 @@ impl FmuSlave for MeSlave {
                 "communication step {step_s} s at t = {time_s} s; it must be positive and finite"
             )));
         }
-        if time_s.to_bits() != self.time_s.to_bits() {
+        // A master computing t = k·H differs from the integrator's t + H by rounding only.
+        if (time_s - self.time_s).abs() > 1e-9 * step_s {
             return Err(self.me_error(format!(
                 "communication point t = {time_s} s, but the integrator is at t = {} s",
                 self.time_s
             )));
         }
+        self.time_s = time_s;
         // Inputs were set at this communication point: indicators may have moved with them.
         self.refresh_indicators()?;
         let target = time_s + step_s;

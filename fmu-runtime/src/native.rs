@@ -114,6 +114,11 @@ pub fn instantiate(
             }
         }
         FmiVersion::V3 => {
+            // The `fmi` crate's schema (fmi-schema 0.8) refuses valid FMI 3.0 attributes (e.g.
+            // `unit` on a Float64 variable); the runtime reads the model description itself,
+            // so the crate gets only what instantiation needs.
+            drop(xml);
+            let xml = minimal_fmi3_description(archive, iface);
             let import = Fmi3Import::new(dir, &xml).map_err(|e| load_error(path, e.to_string()))?;
             match iface.kind {
                 InterfaceType::CoSimulation => {
@@ -150,6 +155,32 @@ pub fn instantiate(
             }
         }
     })
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The FMI 3.0 model description the `fmi` crate needs to instantiate `iface`: name, token and
+/// the one interface element.
+fn minimal_fmi3_description(archive: &FmuArchive, iface: &RunnableInterface) -> String {
+    let md = &archive.description;
+    let element = match iface.kind {
+        InterfaceType::CoSimulation => "CoSimulation",
+        InterfaceType::ModelExchange => "ModelExchange",
+    };
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"{}\" \
+         modelName=\"{}\" instantiationToken=\"{}\">\n  <{element} modelIdentifier=\"{}\"/>\n  \
+         <ModelVariables/>\n  <ModelStructure/>\n</fmiModelDescription>\n",
+        xml_escape(&md.fmi_version_text),
+        xml_escape(&md.model_name),
+        xml_escape(&md.guid),
+        xml_escape(&iface.model_identifier),
+    )
 }
 
 /// A native FMI 2.0 instance (Co-Simulation or Model Exchange).

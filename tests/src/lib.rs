@@ -1,7 +1,9 @@
 //! Support for the multicruise end-to-end tests: where the fixture FMUs and the bundled FMU are,
 //! and how to make deliberately broken FMUs.
 //!
-//! Fixture FMUs (built from `tests/fixtures/fmu` by `build.rs`, FMI 2.0 Co-Simulation):
+//! Fixture FMUs (built from `tests/fixtures/fmu` by `build.rs`; FMI 2.0 Co-Simulation unless
+//! the name says otherwise: `_cs3` FMI 3.0 Co-Simulation, `_me2` / `_me3` FMI 2.0 / 3.0 Model
+//! Exchange, whose model descriptions `fixtures/fmu/gen_xml.py` writes):
 //! - `dahlquist`: der(x) = −k·x by explicit Euler at a fixed internal step `h_int` (default
 //!   1 ms), so x_n = x0·(1 − k·h_int)ⁿ exactly; feedthrough y = u; Integer `steps`; fault
 //!   injection by the parameters `fail_time` (doStep → fmi2Error with a log line) and `nan_time`
@@ -9,11 +11,16 @@
 //! - `pointmass`: a point-mass vehicle that achieves its acceleration demand (bundled-FMU
 //!   variable names, `fuel_rate_kgps` in kg/s for scale tests), with `fail_time`/`nan_time`.
 //! - `pedalmass`: the same with accelerator/brake pedal inputs and a non-linear response.
+//! - `dahlquist_cs3`, `pointmass_cs3`: the same models as FMI 3.0 Co-Simulation FMUs.
+//! - `dahlquist_me2`/`_me3`: der(x) = −k·x for the importer to integrate, with a time event
+//!   (`t_reset`: x := x0) and step events (`halvings`).
+//! - `pointmass_me2`/`_me3`: the point mass (states v, distance, fuel mass), gears by step events.
+//! - `ball_me2`/`_me3`: a bouncing ball (state event on h = 0, restitution `e`).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// The path of fixture FMU `name` (`dahlquist`, `pointmass`, `pedalmass`).
+/// The path of fixture FMU `name` (see the crate documentation for the list).
 pub fn fixture(name: &str) -> PathBuf {
     let p = Path::new(env!("OUT_DIR")).join(format!("{name}.fmu"));
     assert!(p.is_file(), "fixture {name} was not built: {}", p.display());
