@@ -225,6 +225,13 @@ impl FmuModel {
         Ok(model)
     }
 
+    /// Reads Real (FMI 3.0: Float64) variables by value reference, in FMU units, bypassing the
+    /// mapping (for checks that need no mapping, e.g. a smoke run over every output).
+    pub fn read_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmuError> {
+        let r = self.slave.get_real(vrs, out);
+        r.map_err(|e| self.fail(e, f64::NAN))
+    }
+
     /// The FMI version, interface and model identifier being run.
     pub fn interface(&self) -> &RunnableInterface {
         &self.interface

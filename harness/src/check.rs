@@ -1,8 +1,20 @@
-//! `multicruise fmu check`: validates an FMU and its mapping, one line per check.
+//! `multicruise fmu check`: validates an FMU (and, when given, its mapping), one line per check,
+//! each with a severity:
+//! - `ok`: passed;
+//! - `WARN`: the FMU runs, but is not strictly conformant (e.g. FMPy's `validate_fmu` problems
+//!   such as a missing `ModelStructure/InitialUnknowns`, which pythonfmu FMUs lack);
+//! - `FAIL`: an error: the FMU cannot be run (archive, interface, binary, mapping, smoke run,
+//!   backends disagreeing);
+//! - `skip`: not checked, with the reason.
+//!
+//! The exit code follows errors only. The smoke run (load, initialise, 2 s of 10 ms steps on
+//! both backends, every Real output read back) needs no mapping; a mapping is checked only when
+//! one is given (`--fmu-map`, or the bundled FMU with its built-in mapping).
 
 use std::path::Path;
 
 use crate::cli::error_chain;
+use crate::fmu::description::{Causality, VarType};
 use crate::fmu::{
     self, Backend, FmuArchive, InterfaceKind, Mapping, ModelStart, Signal, VehicleModel,
 };
@@ -14,14 +26,21 @@ const SMOKE_STEP_S: f64 = 0.01;
 /// The result of `fmu check`.
 #[derive(Debug, Clone, Default)]
 pub struct CheckReport {
-    /// `ok   name: detail`, `FAIL name: detail` or `skip name: reason`.
+    /// `ok   name: detail`, `WARN name: detail`, `FAIL name: detail` or `skip name: reason`.
     pub lines: Vec<String>,
+    /// Errors (the FMU cannot be run): the exit code follows these only.
     pub failed: usize,
+    /// Warnings (runs, but not strictly conformant).
+    pub warnings: usize,
 }
 
 impl CheckReport {
     fn ok(&mut self, name: &str, detail: impl std::fmt::Display) {
         self.lines.push(format!("ok   {name}: {detail}"));
+    }
+    fn warn(&mut self, name: &str, detail: impl std::fmt::Display) {
+        self.warnings += 1;
+        self.lines.push(format!("WARN {name}: {detail}"));
     }
     fn fail(&mut self, name: &str, detail: impl std::fmt::Display) {
         self.failed += 1;
@@ -32,8 +51,8 @@ impl CheckReport {
     }
 }
 
-/// Every output (SI) at every step of a short run with a gentle constant demand.
-fn smoke(
+/// Every mapped output (SI) at every step of a short run with a gentle constant demand.
+fn smoke_mapped(
     archive: &FmuArchive,
     mapping: &fmu::ResolvedMapping,
     backend: Backend,
@@ -63,8 +82,63 @@ fn smoke(
     Ok(values)
 }
 
-/// Runs every check on the FMU at `path` with `mapping`.
-pub fn check(path: &Path, mapping: &Mapping) -> CheckReport {
+/// Every Real (Float64) output at every step of a short run with inputs at their start values.
+fn smoke_unmapped(archive: &FmuArchive, backend: Backend) -> Result<Vec<f64>, fmu::FmuError> {
+    let empty = fmu::ResolvedMapping {
+        origin: "(no mapping)".into(),
+        interface: InterfaceKind::Acceleration,
+        signals: Vec::new(),
+        parameters: Vec::new(),
+    };
+    let mut m = fmu::FmuModel::instantiate(archive, empty, backend, &ModelStart::default())?;
+    let vrs: Vec<u32> = archive
+        .description
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Output && v.var_type == VarType::Real)
+        .filter(|v| v.type_name != "Float32")
+        .map(|v| v.value_reference)
+        .collect();
+    let mut buf = vec![0.0; vrs.len()];
+    let steps = (SMOKE_TIME_S / SMOKE_STEP_S).round() as u64;
+    let mut values = Vec::new();
+    for k in 0..steps {
+        m.do_step(k as f64 * SMOKE_STEP_S, SMOKE_STEP_S)?;
+        if !vrs.is_empty() {
+            m.read_reals(&vrs, &mut buf)?;
+        }
+        values.extend_from_slice(&buf);
+    }
+    m.terminate()?;
+    Ok(values)
+}
+
+/// Where FMPy's and the runtime's variable lists differ, naming variables and value references.
+fn variable_differences(ours: &[(String, u32)], fmpy: &[(String, u32)]) -> String {
+    let mut parts = Vec::new();
+    for (name, vr) in ours {
+        match fmpy.iter().find(|(n, _)| n == name) {
+            None => parts.push(format!("{name:?} (vr {vr}) only in the runtime's reading")),
+            Some((_, v)) if v != vr => parts.push(format!(
+                "{name:?}: value reference {vr} (runtime) vs {v} (FMPy)"
+            )),
+            Some(_) => {}
+        }
+    }
+    for (name, vr) in fmpy {
+        if !ours.iter().any(|(n, _)| n == name) {
+            parts.push(format!("{name:?} (vr {vr}) only in FMPy's reading"));
+        }
+    }
+    if parts.is_empty() {
+        "the same variables in a different order".into()
+    } else {
+        parts.join("; ")
+    }
+}
+
+/// Runs every check on the FMU at `path`; the mapping is checked only when given.
+pub fn check(path: &Path, mapping: Option<&Mapping>) -> CheckReport {
     let mut r = CheckReport::default();
     let archive = match FmuArchive::open(path) {
         Ok(a) => {
@@ -80,11 +154,12 @@ pub fn check(path: &Path, mapping: &Mapping) -> CheckReport {
             r.ok(
                 "model description",
                 format!(
-                    "FMI {}, model {:?}, GUID {}, {} variables",
+                    "FMI {}, model {:?}, GUID {}, {} variables, offers {}",
                     md.fmi_version_text,
                     md.model_name,
                     md.guid,
-                    md.variables.len()
+                    md.variables.len(),
+                    md.interfaces_text()
                 ),
             );
             a
@@ -97,6 +172,18 @@ pub fn check(path: &Path, mapping: &Mapping) -> CheckReport {
             return r;
         }
     };
+    let ms = &archive.description.model_structure;
+    if !ms.present {
+        r.warn(
+            "model structure",
+            "no <ModelStructure> (the FMU runs, but the standard requires it)",
+        );
+    } else if !ms.has_initial_unknowns {
+        r.warn(
+            "model structure",
+            "no InitialUnknowns in <ModelStructure> (the FMU runs; strict importers may refuse it)",
+        );
+    }
     let binary_ok = match archive.runnable_interface() {
         Ok(i) => {
             r.ok(
@@ -117,18 +204,34 @@ pub fn check(path: &Path, mapping: &Mapping) -> CheckReport {
     };
     match fmu::fmpy::validate_fmu(path) {
         Ok(p) if p.is_empty() => r.ok("fmpy validate_fmu", "no problems"),
-        Ok(p) => r.fail("fmpy validate_fmu", p.join("; ").replace('\n', " ")),
+        Ok(p) => r.warn(
+            "fmpy validate_fmu",
+            format!(
+                "{} (not strictly conformant; the smoke run decides whether it runs)",
+                p.join("; ").replace('\n', " ")
+            ),
+        ),
         Err(e) => r.fail("fmpy validate_fmu", error_chain(&e)),
     }
     match fmu::fmpy::variable_refs(path) {
         Ok(refs) => {
+            // FMPy lists an FMI 3.0 <Alias> as a variable of its own, with the same vr.
             let ours: Vec<(String, u32)> = archive
                 .description
                 .variables
                 .iter()
-                .map(|v| (v.name.clone(), v.value_reference))
+                .flat_map(|v| {
+                    std::iter::once(v.name.clone())
+                        .chain(v.aliases.iter().cloned())
+                        .map(|n| (n, v.value_reference))
+                })
                 .collect();
-            if ours == refs {
+            let sorted = |l: &[(String, u32)]| {
+                let mut l = l.to_vec();
+                l.sort();
+                l
+            };
+            if sorted(&ours) == sorted(&refs) {
                 r.ok(
                     "fmpy model description",
                     format!(
@@ -137,51 +240,76 @@ pub fn check(path: &Path, mapping: &Mapping) -> CheckReport {
                     ),
                 );
             } else {
-                r.fail(
+                r.warn(
                     "fmpy model description",
-                    "FMPy and the harness read different variables or value references",
+                    format!(
+                        "FMPy and the runtime read different variables: {}",
+                        variable_differences(&ours, &refs)
+                    ),
                 );
             }
         }
         Err(e) => r.fail("fmpy model description", error_chain(&e)),
     }
-    let resolved = match mapping.resolve(&archive.description, path) {
-        Ok(m) => {
-            r.ok(
+    let resolved = match mapping {
+        None => {
+            r.skip(
                 "mapping",
-                format!(
-                    "{} ({} interface): {} signals, {} parameters bound",
-                    m.origin,
-                    match m.interface {
-                        InterfaceKind::Acceleration => "acceleration",
-                        InterfaceKind::Pedal => "pedal",
-                    },
-                    m.signals.len(),
-                    m.parameters.len()
-                ),
+                "no --fmu-map given (a foreign FMU is not checked against the bundled mapping)",
             );
-            Some(m)
-        }
-        Err(e) => {
-            r.fail("mapping", error_chain(&e));
             None
         }
+        Some(mapping) => match mapping.resolve(&archive.description, path) {
+            Ok(m) => {
+                r.ok(
+                    "mapping",
+                    format!(
+                        "{} ({} interface): {} signals, {} parameters bound",
+                        m.origin,
+                        match m.interface {
+                            InterfaceKind::Acceleration => "acceleration",
+                            InterfaceKind::Pedal => "pedal",
+                        },
+                        m.signals.len(),
+                        m.parameters.len()
+                    ),
+                );
+                Some(m)
+            }
+            Err(e) => {
+                r.fail("mapping", error_chain(&e));
+                None
+            }
+        },
     };
-    let (Some(resolved), true) = (resolved, binary_ok) else {
-        r.skip("smoke run", "needs a loadable binary and a valid mapping");
+    if !binary_ok {
+        r.skip("smoke run", "needs a loadable binary");
         return r;
-    };
+    }
+    if mapping.is_some() && resolved.is_none() {
+        r.skip("smoke run", "needs a valid mapping (when one is given)");
+        return r;
+    }
     let mut runs = Vec::new();
-    for backend in [Backend::Native, Backend::Fmpy] {
+    for backend in Backend::ALL {
         let name = format!("smoke run ({})", backend.as_str());
-        match smoke(&archive, &resolved, backend) {
+        let result = match &resolved {
+            Some(m) => smoke_mapped(&archive, m, backend),
+            None => smoke_unmapped(&archive, backend),
+        };
+        match result {
             Ok(v) => {
                 r.ok(
                     &name,
                     format!(
-                        "{SMOKE_TIME_S} s at {} ms, {} finite output values",
+                        "load, initialise, {SMOKE_TIME_S} s at {} ms, {} finite output values{}",
                         SMOKE_STEP_S * 1000.0,
-                        v.len()
+                        v.len(),
+                        if resolved.is_some() {
+                            " (mapped signals)"
+                        } else {
+                            " (every Real output, no mapping)"
+                        }
                     ),
                 );
                 runs.push(v);

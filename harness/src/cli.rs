@@ -160,16 +160,19 @@ pub enum FmuCommand {
         /// The FMU. Default: the bundled one.
         fmu: Option<PathBuf>,
     },
-    /// Validate an FMU and its mapping, one line per check; non-zero exit if any fails.
+    /// Validate an FMU (and its mapping, when given), one line per check (ok, WARN, FAIL,
+    /// skip); non-zero exit only if an error (FAIL) is found.
     ///
-    /// Checks: the archive (zip-slip, links, sizes), the model description, a binary for this
-    /// platform, FMPy's validate_fmu, FMPy and the harness reading the same value references,
-    /// the mapping against the model description, and a 2 s smoke run on both backends that must
-    /// give finite, bit-identical outputs.
+    /// Errors (cannot run): the archive (zip-slip, links, sizes), the model description, the
+    /// interface and a binary for this platform, the mapping against the model description, a
+    /// 2 s smoke run on both backends that must give finite, bit-identical outputs. Warnings
+    /// (runs, not strictly conformant): FMPy's validate_fmu problems, a missing
+    /// ModelStructure/InitialUnknowns, FMPy reading other variables than the runtime.
     Check {
         /// The FMU. Default: the bundled one.
         fmu: Option<PathBuf>,
-        /// Variable mapping TOML. Default: the bundled FMU's mapping.
+        /// Variable mapping TOML to check. Default: none for a given FMU (the mapping check is
+        /// skipped), the built-in mapping for the bundled FMU.
         #[arg(long, value_name = "M.toml")]
         fmu_map: Option<PathBuf>,
     },
@@ -258,9 +261,14 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             Ok(())
         }
         Command::Fmu(FmuCommand::Check { fmu, fmu_map }) => {
+            // The built-in mapping only for the bundled FMU; a foreign FMU needs --fmu-map.
+            let bundled = fmu.is_none();
             let path = fmu_path(fmu)?;
-            let mapping = mapping(fmu_map.as_deref())?;
-            let report = crate::check::check(&path, &mapping);
+            let mapping = match fmu_map {
+                Some(p) => Some(mapping(Some(&p))?),
+                None => bundled.then(fmu::bundled_mapping),
+            };
+            let report = crate::check::check(&path, mapping.as_ref());
             for line in &report.lines {
                 println!("{line}");
             }

@@ -1,4 +1,7 @@
-//! `multicruise fmu info`: a plain-text listing of an FMU.
+//! `multicruise fmu info`: a plain-text listing of an FMU: its interfaces (Co-Simulation, Model
+//! Exchange, Scheduled Execution offered or not, and what the runtime will run), platforms, and
+//! every variable with causality, variability, type, unit, start value, aliases and
+//! description.
 
 use std::fmt::Write;
 
@@ -17,8 +20,29 @@ pub fn render(archive: &FmuArchive) -> String {
             format!("modelIdentifier {}", i.model_identifier)
         })
     };
-    let _ = writeln!(s, "CoSimulation:  {}", iface(&md.co_simulation));
-    let _ = writeln!(s, "ModelExchange: {}", iface(&md.model_exchange));
+    let _ = writeln!(s, "CoSimulation:       {}", iface(&md.co_simulation));
+    let _ = writeln!(s, "ModelExchange:      {}", iface(&md.model_exchange));
+    let _ = writeln!(s, "ScheduledExecution: {}", iface(&md.scheduled_execution));
+    if md.model_exchange.is_some() {
+        let _ = writeln!(
+            s,
+            "continuous states: {}, event indicators: {}",
+            md.model_structure.continuous_states, md.model_structure.event_indicators
+        );
+    }
+    let _ = writeln!(
+        s,
+        "runs as:     {}",
+        match archive.runnable_interface() {
+            Ok(i) => format!(
+                "FMI {} {} ({})",
+                md.fmi_version_text,
+                i.kind.as_str(),
+                i.model_identifier
+            ),
+            Err(e) => format!("not runnable: {e}"),
+        }
+    );
     let platforms = archive.platforms();
     let _ = writeln!(
         s,
@@ -30,7 +54,7 @@ pub fn render(archive: &FmuArchive) -> String {
         }
     );
     let _ = writeln!(s, "variables:   {}", md.variables.len());
-    let rows: Vec<[String; 7]> = md
+    let rows: Vec<[String; 9]> = md
         .variables
         .iter()
         .map(|v| {
@@ -42,6 +66,12 @@ pub fn render(archive: &FmuArchive) -> String {
                 v.type_name.clone(),
                 v.unit.clone().unwrap_or_else(|| "-".into()),
                 v.start.clone().unwrap_or_else(|| "-".into()),
+                if v.aliases.is_empty() {
+                    "-".into()
+                } else {
+                    v.aliases.join(", ")
+                },
+                v.description.clone().unwrap_or_else(|| "-".into()),
             ]
         })
         .collect();
@@ -53,6 +83,8 @@ pub fn render(archive: &FmuArchive) -> String {
         "type",
         "unit",
         "start",
+        "aliases",
+        "description",
     ];
     let mut width = head.map(str::len);
     for r in &rows {
