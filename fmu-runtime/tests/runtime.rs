@@ -193,3 +193,22 @@ fn input_mapped_to_an_output_is_refused() {
         .to_string();
     assert!(msg.contains("causality is output; expected input"), "{msg}");
 }
+
+#[test]
+fn a_parameter_mapped_onto_an_input_names_its_causality_and_variability() {
+    let map = Mapping::parse(
+        "[signals]\naccel_demand = { variable = \"accel_demand\" }\nvehicle_speed = { variable = \"vehicle_speed\" }\nfuel_rate = { variable = \"fuel_rate\" }\n[parameters]\nroad_grade = 0.1",
+        "param.map.toml",
+    )
+    .unwrap();
+    let msg = open("pointmass", &map, Backend::Native)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains(
+            "parameter \"road_grade\" maps to \"road_grade\", which has causality input, \
+             variability continuous; expected causality parameter"
+        ),
+        "{msg}"
+    );
+}
