@@ -399,3 +399,24 @@ fn scheduled_execution_only_and_clocks_are_refused_naming_what_is_allowed() {
         "{msg}"
     );
 }
+
+#[test]
+fn fmi3_error_status_names_the_call_and_quotes_the_fmu_log_on_both_backends() {
+    let map = dahlquist_mapping("fail_time = 0.5");
+    for backend in Backend::ALL {
+        let mut m = open("dahlquist_cs3", &map, backend, &ModelStart::default());
+        let err = (0..100u32)
+            .find_map(|k| m.do_step(f64::from(k) * H, H).err())
+            .expect("fail_time must stop the run");
+        let msg = err.to_string();
+        assert!(msg.contains("dahlquist_cs3.fmu"), "{msg}");
+        assert!(
+            msg.contains("fmi3DoStep failed with status Error at t = 0.5 s"),
+            "{backend}: {msg}"
+        );
+        assert!(
+            msg.contains("fixture fault injected: t = 0.5 s >= fail_time = 0.5 s"),
+            "{backend}: {msg}"
+        );
+    }
+}
