@@ -275,6 +275,14 @@ impl Common for MeSlave {
 
 impl FmuSlave for MeSlave {
     fn do_step(&mut self, time_s: f64, step_s: f64) -> SlaveResult {
+        let p = self.params;
+        if !(p.max_step_s > 0.0 && p.max_step_s.is_finite() && p.event_tolerance_s > 0.0) {
+            return Err(self.me_error(format!(
+                "integrator settings max_step_s = {} s, event_tolerance_s = {} s; both must be \
+                 positive (and finite)",
+                p.max_step_s, p.event_tolerance_s
+            )));
+        }
         if !(step_s > 0.0 && step_s.is_finite()) {
             return Err(self.me_error(format!(
                 "communication step {step_s} s at t = {time_s} s; it must be positive and finite"
