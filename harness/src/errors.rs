@@ -1,19 +1,9 @@
 //! Errors as one line of text, for summaries, results and the command line's single message.
+//!
+//! The function lives in the FMU runtime (the lowest crate that needs it, for its own
+//! messages); the harness uses that one implementation.
 
-/// `e` and its sources on one line, each once.
-pub fn error_chain(e: &dyn std::error::Error) -> String {
-    let mut s = e.to_string();
-    let mut cur = e.source();
-    while let Some(c) = cur {
-        let m = c.to_string();
-        if !s.contains(&m) {
-            s.push_str(": ");
-            s.push_str(&m);
-        }
-        cur = c.source();
-    }
-    s.replace('\n', " ")
-}
+pub use fmu_runtime::error_chain;
 
 #[cfg(test)]
 mod tests {

@@ -11,7 +11,7 @@ use multicruise_planner::Protocol;
 /// FMU selection shared by the commands.
 #[derive(Debug, Args)]
 pub struct FmuArgs {
-    /// The vehicle FMU (FMI 2.0 Co-Simulation). Default: the bundled VD&PT FMU (see
+    /// The vehicle FMU (FMI 2.0 or 3.0, Co-Simulation or Model Exchange). Default: the bundled VD&PT FMU (see
     /// `multicruise fmu path`).
     #[arg(long, value_name = "F.fmu")]
     pub fmu: Option<PathBuf>,
@@ -21,8 +21,8 @@ pub struct FmuArgs {
     pub fmu_map: Option<PathBuf>,
     /// FMU runtime: native (in-process, the `fmi` crate) or fmpy (FMPy through embedded Python;
     /// bit-identical results).
-    #[arg(long, value_enum, default_value_t = BackendArg::Native)]
-    pub backend: BackendArg,
+    #[arg(long, value_parser = fmu::backend_value_parser(), default_value_t = Backend::Native)]
+    pub backend: Backend,
 }
 
 impl FmuArgs {
@@ -34,24 +34,6 @@ impl FmuArgs {
     /// The mapping given, or the bundled FMU's.
     pub fn mapping(&self) -> Result<Mapping, CliError> {
         mapping(self.fmu_map.as_deref())
-    }
-}
-
-/// The FMU runtime on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum BackendArg {
-    /// In-process through the `fmi` crate (default).
-    Native,
-    /// FMPy embedded through pyo3 (the reference implementation).
-    Fmpy,
-}
-
-impl From<BackendArg> for Backend {
-    fn from(b: BackendArg) -> Self {
-        match b {
-            BackendArg::Native => Backend::Native,
-            BackendArg::Fmpy => Backend::Fmpy,
-        }
     }
 }
 
@@ -83,6 +65,6 @@ pub fn fmu_path(p: Option<PathBuf>) -> Result<PathBuf, CliError> {
 pub fn mapping(p: Option<&Path>) -> Result<Mapping, CliError> {
     match p {
         Some(p) => Ok(Mapping::load(p).map_err(FmuError::from)?),
-        None => Ok(Mapping::bundled()),
+        None => Ok(fmu::bundled_mapping()),
     }
 }

@@ -23,8 +23,8 @@ pub struct CalibrateArgs {
 pub fn run(args: CalibrateArgs) -> Result<ExitCode, CliError> {
     let path = args.fmu.fmu_path()?;
     let mapping = args.fmu.mapping()?;
-    let archive = fmu::FmuArchive::open(&path)?;
-    archive.require_cosimulation_binary()?;
+    let archive = fmu::FmuArchive::open(&path).map_err(FmuError::from)?;
+    archive.runnable_interface().map_err(FmuError::from)?;
     let resolved = mapping
         .resolve(&archive.description, &path)
         .map_err(FmuError::from)?;
@@ -37,7 +37,7 @@ pub fn run(args: CalibrateArgs) -> Result<ExitCode, CliError> {
     let cal = calibrate(
         &archive,
         &resolved,
-        args.fmu.backend.into(),
+        args.fmu.backend,
         &params,
         &mut |done, total| {
             if let Some(b) = &bar {

@@ -31,7 +31,7 @@ pub fn run(args: CycleArgs) -> Result<ExitCode, CliError> {
         start_time_s: trace.start_s(),
         parameter_signals: vec![(Signal::InitialSpeed, trace.speed(trace.start_s()))],
     };
-    let mut model = fmu::open(&path, &mapping, args.fmu.backend.into(), &start)?;
+    let mut model = fmu::open(&path, &mapping, args.fmu.backend, &start)?;
     let params = CycleParams::default();
     let duration_s = trace.end_s() - trace.start_s();
     let name = args

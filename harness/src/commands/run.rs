@@ -57,7 +57,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
         seed: args.seed,
         fmu: args.fmu.fmu_path()?,
         fmu_map: args.fmu.fmu_map,
-        backend: args.fmu.backend.into(),
+        backend: args.fmu.backend,
         fuel_table: args.fuel_table,
         planner_params: args.planner_params,
         cosim: crate::sim::CoSimParams::default(),

@@ -94,7 +94,7 @@ impl SuitePlanArgs {
             traffic_presets: self.traffic_presets.clone(),
             fmu: self.fmu.fmu.clone(),
             fmu_map: self.fmu.fmu_map.clone(),
-            backend: self.fmu.backend.into(),
+            backend: self.fmu.backend,
             fuel_table: self.fuel_table.clone(),
             planner_params: self.planner_params.clone(),
             shard,
