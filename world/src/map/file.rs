@@ -146,6 +146,38 @@ pub(crate) struct ScriptedFile {
     pub schedule: Vec<SchedulePointFile>,
     pub length_m: Option<f64>,
     pub width_m: Option<f64>,
+    pub oscillation: Option<OscillationFile>,
+    #[serde(default)]
+    pub braking: Vec<BrakingFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct OscillationFile {
+    #[serde(default = "default_shape")]
+    pub shape: super::script::OscillationShape,
+    pub amplitude_mps: f64,
+    pub period_s: f64,
+    #[serde(default)]
+    pub phase_deg: f64,
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn default_shape() -> super::script::OscillationShape {
+    super::script::OscillationShape::Sine
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct BrakingFile {
+    pub at_t_s: Option<f64>,
+    pub at_s_m: Option<f64>,
+    pub decel_mps2: f64,
+    pub to_speed_kmh: f64,
+    #[serde(default)]
+    pub hold_s: f64,
+    pub recover_accel_mps2: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -433,6 +433,19 @@ fn check_scripted(
     let width_m = sf.width_m.unwrap_or(dw);
     c.range(&f("length_m"), length_m, 2.0, 25.0, "m")?;
     c.range(&f("width_m"), width_m, 1.0, 3.0, "m")?;
+    let oscillation = match &sf.oscillation {
+        Some(o) => Some(super::script::check_oscillation(&f("oscillation"), o, c)?),
+        None => None,
+    };
+    let mut braking = Vec::with_capacity(sf.braking.len());
+    for (j, b) in sf.braking.iter().enumerate() {
+        braking.push(super::script::check_braking(
+            map,
+            &f(&format!("braking[{j}]")),
+            b,
+            c,
+        )?);
+    }
     Ok(ScriptedVehicle {
         name: sf.name.clone().unwrap_or_else(|| format!("scripted[{i}]")),
         kind: sf.kind,
@@ -441,5 +454,7 @@ fn check_scripted(
         schedule: Profile::new(ts, vs),
         length_m,
         width_m,
+        oscillation,
+        braking,
     })
 }

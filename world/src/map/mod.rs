@@ -11,6 +11,7 @@ mod load;
 pub use load::{CAR_LENGTH_M, CAR_WIDTH_M, TRUCK_LENGTH_M, TRUCK_WIDTH_M};
 mod profile;
 mod road;
+mod script;
 mod signal;
 
 pub use error::MapError;
@@ -18,6 +19,10 @@ pub use file::{SegmentKind, VehicleKind};
 pub use lanes::{LaneEnd, LaneInterval, NavDeadline};
 pub use profile::Profile;
 pub use road::{RoadPoint, RoadSample, SignalAhead};
+pub use script::{
+    BrakingEvent, BrakingTrigger, MapOverrideError, OscillationShape, SpeedOscillation,
+    random_offset_mps, sine_offset_mps,
+};
 pub use signal::{Signal, SignalPlan, SignalState};
 
 use serde::Serialize;
@@ -86,6 +91,10 @@ pub struct ScriptedVehicle {
     pub length_m: f64,
     /// Width \[m\].
     pub width_m: f64,
+    /// Speed oscillation around the schedule (opt-in; `None` = the schedule alone).
+    pub oscillation: Option<SpeedOscillation>,
+    /// Braking events, in file order (each starts after the previous one is over).
+    pub braking: Vec<BrakingEvent>,
 }
 
 /// Where and how the ego starts.

@@ -9,6 +9,7 @@
 mod boundary;
 mod model;
 mod queries;
+mod script;
 mod step;
 
 use crate::Ego;
@@ -76,6 +77,11 @@ pub struct World {
     sources: Vec<Source>,
     sinks: Vec<Sink>,
     rng: Rng,
+    /// The run's seed (streams of the opt-in disturbance models derive from it without touching
+    /// `rng`).
+    seed: u64,
+    /// Run-time state of each scripted vehicle of the map (by index in `map.scripted`).
+    scripts: Vec<script::ScriptRun>,
     next_id: u32,
     ego: Option<Ego>,
     stats: WorldStats,
@@ -123,6 +129,8 @@ impl World {
             sources: Vec::new(),
             sinks: Vec::new(),
             rng: Rng::seed_from_u64(seed),
+            seed,
+            scripts: Vec::new(),
             next_id: 0,
             ego: None,
             stats: WorldStats::default(),
@@ -132,6 +140,7 @@ impl World {
             remove: Vec::new(),
         };
         w.build_boundaries();
+        w.init_scripts();
         w.spawn_scripted();
         w.populate();
         w
@@ -213,7 +222,7 @@ impl World {
                 scripted: Some(i),
                 s_m: sv.start_s_m,
                 prev_s_m: sv.start_s_m,
-                v_mps: sv.schedule.at(0.0),
+                v_mps: self.scripted_target_mps(i, 0.0),
                 a_mps2: 0.0,
                 lane: sv.lane,
                 lane_change: None,

@@ -81,9 +81,14 @@ impl World {
     pub(crate) fn follow_accel(&self, v: &Vehicle, v0: f64, lead: Option<Lead>) -> f64 {
         let a = match v.scripted {
             Some(i) => {
-                let target = self.map.scripted[i].schedule.at(self.t_s);
-                let free = ((target - v.v_mps) / self.params.scripted_speed_time_constant_s)
-                    .clamp(-v.idm.comfortable_decel_mps2, v.idm.max_accel_mps2);
+                let free = match self.scripts[i].cmd_mps2 {
+                    Some(a) => a,
+                    None => {
+                        let target = self.scripted_target_mps(i, self.t_s);
+                        ((target - v.v_mps) / self.params.scripted_speed_time_constant_s)
+                            .clamp(-v.idm.comfortable_decel_mps2, v.idm.max_accel_mps2)
+                    }
+                };
                 match lead {
                     Some(l) => free.min(idm::interaction_acceleration(
                         &v.idm,

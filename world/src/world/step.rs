@@ -30,6 +30,7 @@ impl World {
             self.check_ego(e)?;
         }
         self.ego = ego.copied();
+        self.update_scripts(dt_s);
         self.compute_accelerations();
         self.decide_lane_changes();
         self.integrate(dt_s);

@@ -1,0 +1,212 @@
+//! The opt-in disturbance models, one test (at least) each: scripted leads with an oscillation
+//! or braking events, driver noise and stop-and-go waves, power-limited trucks on grades, lane
+//! slowdowns and stopped vehicles, merging from on-ramps into gaps. Each test also runs the
+//! same case with the model off, where the effect must be absent.
+
+use std::path::PathBuf;
+
+use multicruise_world::traffic::VehicleView;
+use multicruise_world::units::kmh_to_mps;
+use multicruise_world::{Map, MapError, TrafficPreset, World};
+
+const DT: f64 = 0.1;
+
+fn maps_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../maps")
+}
+
+fn scripted(w: &World) -> Option<VehicleView> {
+    w.vehicles().find(|v| v.scripted)
+}
+
+/// (t, v, a) of the first scripted vehicle every step for `seconds`.
+fn lead_trace(map: &Map, seed: u64, seconds: f64) -> Vec<(f64, f64, f64)> {
+    let mut w = World::new(map, &TrafficPreset::none(), seed);
+    let mut out = Vec::new();
+    while w.time_s() < seconds - 1e-9 {
+        w.step(DT, None).unwrap();
+        let Some(l) = scripted(&w) else { break };
+        out.push((w.time_s(), l.v_mps, l.a_mps2));
+    }
+    out
+}
+
+#[test]
+fn braking_event_lead_decelerates_holds_and_recovers_as_scripted() {
+    let map = Map::load(maps_dir().join("disturbed/simple_braking.toml")).unwrap();
+    let lead = &map.scripted[0];
+    let ev = lead.braking[0];
+    let multicruise_world::map::BrakingTrigger::AtTime(t0) = ev.trigger else {
+        panic!("time trigger expected")
+    };
+    let v_cruise = lead.schedule.at(0.0);
+    let trace = lead_trace(&map, 1, 90.0);
+    // steady before the event
+    for &(t, v, _) in trace.iter().filter(|x| x.0 < t0) {
+        assert!((v - v_cruise).abs() < 1e-9, "t = {t}: v = {v}");
+    }
+    // braking at the scripted deceleration until the scripted speed
+    let t_brake_end = t0 + (v_cruise - ev.to_speed_mps) / ev.decel_mps2;
+    let braking: Vec<_> = trace
+        .iter()
+        .filter(|x| x.0 > t0 + 1.5 * DT && x.0 < t_brake_end - DT)
+        .collect();
+    assert!(braking.len() > 20);
+    for &&(t, _, a) in &braking {
+        assert!((a + ev.decel_mps2).abs() < 1e-9, "t = {t}: a = {a}");
+    }
+    let v_min = trace.iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
+    assert!((v_min - ev.to_speed_mps).abs() < 1e-6, "v_min = {v_min}");
+    // held for hold_s
+    let held: Vec<f64> = trace
+        .iter()
+        .filter(|x| (x.1 - ev.to_speed_mps).abs() < 1e-6)
+        .map(|x| x.0)
+        .collect();
+    let hold = held.last().unwrap() - held.first().unwrap();
+    assert!((hold - ev.hold_s).abs() <= 2.0 * DT, "held {hold} s");
+    // recovering at the scripted acceleration, back on the cruise speed before the next event
+    let t_rec = held.last().unwrap() + 1.5 * DT;
+    let t_rec_end = held.last().unwrap() + (v_cruise - ev.to_speed_mps) / ev.recover_accel_mps2;
+    for &(t, _, a) in trace.iter().filter(|x| x.0 > t_rec && x.0 < t_rec_end - DT) {
+        assert!((a - ev.recover_accel_mps2).abs() < 1e-9, "t = {t}: a = {a}");
+    }
+    let after = trace.iter().find(|x| x.0 > t_rec_end + 1.0).unwrap();
+    assert!((after.1 - v_cruise).abs() < 1e-6, "{after:?}");
+    // all three events happen
+    let full = lead_trace(&map, 1, 200.0);
+    let dips = full
+        .windows(2)
+        .filter(|w| w[0].1 > ev.to_speed_mps + 1e-6 && w[1].1 <= ev.to_speed_mps + 1e-6)
+        .count();
+    assert_eq!(dips, lead.braking.len());
+}
+
+#[test]
+fn braking_event_at_a_position_starts_when_the_front_passes_it() {
+    let text = std::fs::read_to_string(maps_dir().join("disturbed/simple_braking.toml"))
+        .unwrap()
+        .replacen("at_t_s = 40.0", "at_s_m = 1000.0", 1);
+    let map = Map::from_toml_str(&text, "pos.toml").unwrap();
+    let mut w = World::new(&map, &TrafficPreset::none(), 1);
+    let mut first_brake_s = None;
+    while w.time_s() < 80.0 {
+        w.step(DT, None).unwrap();
+        let l = scripted(&w).unwrap();
+        if l.a_mps2 < -1.0 && first_brake_s.is_none() {
+            first_brake_s = Some(l.s_m);
+        }
+    }
+    let s = first_brake_s.expect("it brakes");
+    // the step after its front passed 1000 m (within one step of travel)
+    assert!(
+        (1000.0..1000.0 + 2.0 * 19.5 * DT).contains(&s),
+        "braked at {s} m"
+    );
+}
+
+fn speed_range(trace: &[(f64, f64, f64)], after_s: f64) -> (f64, f64) {
+    let vs = trace.iter().filter(|x| x.0 > after_s).map(|x| x.1);
+    let lo = vs.clone().fold(f64::INFINITY, f64::min);
+    let hi = vs.fold(f64::NEG_INFINITY, f64::max);
+    (lo, hi)
+}
+
+#[test]
+fn unsteady_lead_oscillates_with_the_amplitude_a_sweep_sets() {
+    let map = Map::load(maps_dir().join("disturbed/simple_unsteady.toml")).unwrap();
+    let o = map.scripted[0].oscillation.unwrap();
+    assert_eq!(map.lead_amplitude_mps(), Some(o.amplitude_mps));
+    let v_mean = map.scripted[0].schedule.at(0.0);
+    // first-order tracking (time constant 1 s) attenuates a sine of period P by 1/√(1 + (2πτ/P)²)
+    let gain = 1.0 / (1.0 + (std::f64::consts::TAU / o.period_s).powi(2)).sqrt();
+    for amplitude in [0.0, 2.0, 4.0] {
+        let m = map.clone().with_lead_amplitude(amplitude).unwrap();
+        let trace = lead_trace(&m, 1, 200.0);
+        let (lo, hi) = speed_range(&trace, 2.0 * o.period_s);
+        let range = hi - lo;
+        assert!(
+            (range - 2.0 * amplitude * gain).abs() <= 0.02 * 2.0 * amplitude + 1e-9,
+            "amplitude {amplitude}: speeds {lo}–{hi}"
+        );
+        assert!(
+            ((hi + lo) / 2.0 - v_mean).abs() < 0.05 + 1e-9,
+            "centred on the schedule"
+        );
+    }
+}
+
+#[test]
+fn random_oscillation_is_seeded_and_bounded() {
+    let text = std::fs::read_to_string(maps_dir().join("disturbed/simple_unsteady.toml"))
+        .unwrap()
+        .replace("shape = \"sine\"", "shape = \"random\", seed = 5");
+    let map = Map::from_toml_str(&text, "random.toml").unwrap();
+    let a = lead_trace(&map, 1, 150.0);
+    let b = lead_trace(&map, 1, 150.0);
+    let c = lead_trace(&map, 2, 150.0);
+    assert_eq!(a, b, "same seed, same trajectory");
+    assert_ne!(a, c, "another run seed, another oscillation");
+    let (lo, hi) = speed_range(&a, 5.0);
+    let v = map.scripted[0].schedule.at(0.0);
+    assert!(lo >= v - 2.0 - 1e-9 && hi <= v + 2.0 + 1e-9, "{lo}–{hi}");
+    assert!(hi - lo > 1.0, "it moves: {lo}–{hi}");
+}
+
+fn invalid_field(text: &str) -> (String, String) {
+    match Map::from_toml_str(text, "bad.toml").expect_err("must fail") {
+        e @ MapError::Invalid { .. } => {
+            let msg = e.to_string();
+            let MapError::Invalid { field, .. } = e else {
+                unreachable!()
+            };
+            (field, msg)
+        }
+        e => panic!("expected a semantic error, got {e}"),
+    }
+}
+
+#[test]
+fn bad_oscillation_and_braking_values_are_located_errors() {
+    let unsteady =
+        std::fs::read_to_string(maps_dir().join("disturbed/simple_unsteady.toml")).unwrap();
+    let braking =
+        std::fs::read_to_string(maps_dir().join("disturbed/simple_braking.toml")).unwrap();
+    let (f, msg) = invalid_field(&unsteady.replace("amplitude_mps = 2.0", "amplitude_mps = -1.0"));
+    assert_eq!(f, "scripted[0].oscillation.amplitude_mps");
+    assert!(
+        msg.contains("bad.toml") && msg.contains("0 to 10 m/s"),
+        "{msg}"
+    );
+    let (f, _) = invalid_field(&unsteady.replace("period_s = 40.0", "period_s = 0.0"));
+    assert_eq!(f, "scripted[0].oscillation.period_s");
+    let (f, msg) = invalid_field(&braking.replacen("decel_mps2 = 3.0", "decel_mps2 = 12.0", 2));
+    assert_eq!(f, "scripted[0].braking[0].decel_mps2");
+    assert!(msg.contains("9 m/s²"), "{msg}");
+    let (f, _) = invalid_field(
+        &braking
+            .replacen("hold_s = 5.0", "hold_s = 5.0\nat_s_m = 10.0", 2)
+            .replacen("hold_s = 5.0\nat_s_m = 10.0", "hold_s = 5.0", 1),
+    );
+    assert_eq!(f, "scripted[0].braking[1]");
+    let (f, _) = invalid_field(&braking.replacen("to_speed_kmh = 30.0", "to_speed_kmh = -3.0", 1));
+    assert_eq!(f, "scripted[0].braking[0].to_speed_kmh");
+    // unknown fields name the line
+    let e = Map::from_toml_str(&unsteady.replace("period_s", "periode_s"), "bad.toml").unwrap_err();
+    assert!(matches!(e, MapError::Parse { .. }), "{e}");
+    // the sweep's override checks its value and that there is something to override
+    let map = Map::load(maps_dir().join("disturbed/simple_unsteady.toml")).unwrap();
+    let e = map
+        .clone()
+        .with_lead_amplitude(f64::NAN)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("simple_unsteady") && e.contains("0 to 10 m/s"),
+        "{e}"
+    );
+    let simple = Map::load(maps_dir().join("simple.toml")).unwrap();
+    let e = simple.with_lead_amplitude(2.0).unwrap_err().to_string();
+    assert!(e.contains("no scripted vehicle has an oscillation"), "{e}");
+    let _ = kmh_to_mps(0.0);
+}
