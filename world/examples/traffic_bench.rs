@@ -51,6 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         desired_speed_factor_mean: 1.0,
         desired_speed_factor_sd: 0.08,
         truck_max_speed_mps: 25.0,
+        ..TrafficPreset::none()
     };
     let mut world = World::new(&map, &preset, seed);
     let initial = world.vehicle_count();

@@ -208,5 +208,185 @@ fn bad_oscillation_and_braking_values_are_located_errors() {
     let simple = Map::load(maps_dir().join("simple.toml")).unwrap();
     let e = simple.with_lead_amplitude(2.0).unwrap_err().to_string();
     assert!(e.contains("no scripted vehicle has an oscillation"), "{e}");
-    let _ = kmh_to_mps(0.0);
+}
+
+/// A preset without background traffic but with the given models (for hand-placed vehicles).
+fn bare(models: TrafficPreset) -> TrafficPreset {
+    TrafficPreset {
+        spacing_m: None,
+        ..models
+    }
+}
+
+fn scripted_or_first(w: &World) -> Option<VehicleView> {
+    let first = w.vehicles().next();
+    first
+}
+
+fn presets() -> multicruise_world::TrafficPresets {
+    multicruise_world::TrafficPresets::load(maps_dir().join("traffic.toml")).unwrap()
+}
+
+/// Speed standard deviation [m/s] of each platoon member (0 = the scripted lead) over
+/// 100–600 s, behind a lead at 15 m/s on a single lane, starting at the IDM's equilibrium gap.
+fn platoon_speed_sd(preset: &TrafficPreset, seed: u64, n: usize) -> Vec<f64> {
+    use multicruise_world::{SpawnSpec, VehicleKind};
+    let text = "name = \"platoon\"\n[ego]\n[[segment]]\nkind = \"highway\"\nlength_m = 20000\nlanes = 1\nspeed_limit_kmh = 100\n[[scripted]]\nlane = 0\nstart_s_m = 3000\nspeed_kmh = 54\n";
+    let map = Map::from_toml_str(text, "platoon.toml").unwrap();
+    let mut w = World::new(&map, preset, seed);
+    let idm = w.params().car_idm;
+    let spacing = multicruise_world::map::CAR_LENGTH_M
+        + multicruise_world::traffic::idm::equilibrium_gap(&idm, 15.0, kmh_to_mps(100.0));
+    for k in 1..=n {
+        w.spawn(SpawnSpec {
+            lane: 0,
+            s_m: 3000.0 - k as f64 * spacing,
+            v_mps: 15.0,
+            kind: VehicleKind::Car,
+            desired_speed_factor: 1.0,
+        })
+        .unwrap();
+    }
+    let (mut s1, mut s2, mut c) = (vec![0.0; n + 1], vec![0.0; n + 1], 0.0);
+    while w.time_s() < 600.0 {
+        w.step(DT, None).unwrap();
+        assert!(w.min_traffic_gap_m().unwrap() > 0.0, "no collision");
+        if w.time_s() > 100.0 {
+            let mut vs: Vec<_> = w.vehicles().collect();
+            vs.sort_by(|a, b| b.s_m.total_cmp(&a.s_m));
+            assert_eq!(vs.len(), n + 1);
+            for (k, v) in vs.iter().enumerate() {
+                s1[k] += v.v_mps;
+                s2[k] += v.v_mps * v.v_mps;
+            }
+            c += 1.0;
+        }
+    }
+    (0..=n)
+        .map(|k| {
+            let m = s1[k] / c;
+            (s2[k] / c - m * m).max(0.0).sqrt()
+        })
+        .collect()
+}
+
+#[test]
+fn driver_noise_makes_speed_variance_grow_from_the_front_to_the_back_of_a_platoon() {
+    let sg = presets().get("stop_and_go").unwrap();
+    let noisy = bare(sg.clone());
+    let n = 40;
+    let sd = platoon_speed_sd(&noisy, 1, n);
+    assert_eq!(sd[0], 0.0, "the scripted lead is steady");
+    let front: f64 = sd[1..=5].iter().sum::<f64>() / 5.0;
+    let back: f64 = sd[n - 4..=n].iter().sum::<f64>() / 5.0;
+    assert!(front > 0.1, "the noise perturbs: {front}");
+    assert!(
+        back > 2.0 * front,
+        "waves grow upstream: front {front:.2}, back {back:.2} m/s"
+    );
+    // the same drivers without noise stay on the lead's speed: no disturbance at all
+    let quiet = TrafficPreset {
+        driver_noise: None,
+        ..noisy.clone()
+    };
+    let sd0 = platoon_speed_sd(&quiet, 1, n);
+    assert!(sd0.iter().all(|&x| x < 1e-3), "{sd0:?}");
+    // deterministic for a seed, another seed differs
+    assert_eq!(sd, platoon_speed_sd(&noisy, 1, n));
+    assert_ne!(sd, platoon_speed_sd(&noisy, 2, n));
+}
+
+/// Share of vehicle samples below 5 m/s on a 6 km, 3-lane highway over 300–900 s (1 Hz).
+fn slow_share(preset: &str, seed: u64) -> (f64, f64) {
+    let text = "name = \"hw\"\n[ego]\n[[segment]]\nkind = \"highway\"\nlength_m = 6000\nlanes = 3\nspeed_limit_kmh = 105\n";
+    let map = Map::from_toml_str(text, "hw.toml").unwrap();
+    let mut w = World::new(&map, &presets().get(preset).unwrap(), seed);
+    let (mut slow, mut total, mut min_gap) = (0usize, 0usize, f64::INFINITY);
+    let mut k = 0u64;
+    while w.time_s() < 900.0 {
+        w.step(DT, None).unwrap();
+        k += 1;
+        min_gap = min_gap.min(w.min_traffic_gap_m().unwrap());
+        if w.time_s() > 300.0 && k % 10 == 0 {
+            for v in w.vehicles() {
+                total += 1;
+                slow += usize::from(v.v_mps < 5.0);
+            }
+        }
+    }
+    (slow as f64 / total as f64, min_gap)
+}
+
+#[test]
+fn stop_and_go_preset_forms_stop_and_go_waves_where_heavy_does_not() {
+    let (sg, gap_sg) = slow_share("stop_and_go", 1);
+    let (heavy, _) = slow_share("heavy", 1);
+    assert!(sg > 0.05, "stop-and-go: {sg:.3} of the samples below 5 m/s");
+    assert_eq!(heavy, 0.0, "heavy is free-flowing: {heavy}");
+    assert!(
+        gap_sg > 0.0,
+        "no collision in the waves: min gap {gap_sg} m"
+    );
+}
+
+#[test]
+fn power_limited_truck_slows_to_its_crawl_speed_on_a_4_percent_grade() {
+    use multicruise_world::traffic::TruckPowerParams;
+    use multicruise_world::traffic::power::crawl_speed_mps;
+    use multicruise_world::units::grade_pct_to_rad;
+    use multicruise_world::{SpawnSpec, VehicleKind};
+    // flat for 1000 m, then 4 % up to the end
+    let text = "name = \"grade\"\n[ego]\n[[segment]]\nkind = \"highway\"\nlength_m = 6000\nlanes = 1\nspeed_limit_kmh = 100\ngrade = [{ s_m = 1000, grade_pct = 0 }, { s_m = 1100, grade_pct = 4 }]\n";
+    let map = Map::from_toml_str(text, "grade.toml").unwrap();
+    let run = |truck_power: Option<TruckPowerParams>| {
+        let preset = TrafficPreset {
+            truck_power,
+            ..TrafficPreset::none()
+        };
+        let mut w = World::new(&map, &preset, 1);
+        w.spawn(SpawnSpec {
+            lane: 0,
+            s_m: 200.0,
+            v_mps: 25.0,
+            kind: VehicleKind::Truck,
+            desired_speed_factor: 1.0,
+        })
+        .unwrap();
+        let mut at = Vec::new();
+        loop {
+            let Some(v) = scripted_or_first(&w) else {
+                break;
+            };
+            let (s_m, v_mps) = (v.s_m, v.v_mps);
+            if s_m > 4500.0 {
+                break;
+            }
+            at.push((s_m, v_mps));
+            w.step(DT, None).unwrap();
+        }
+        at
+    };
+    let p = TruckPowerParams::default();
+    let crawl = crawl_speed_mps(&p, grade_pct_to_rad(4.0));
+    let limited = run(Some(p));
+    let free = run(None);
+    let v_flat = limited.iter().find(|x| x.0 > 900.0).unwrap().1;
+    assert!(
+        (v_flat - 25.0).abs() < 0.05,
+        "on the flat it holds 90 km/h: {v_flat}"
+    );
+    for &(s, v) in limited.iter().filter(|x| x.0 > 3500.0) {
+        assert!(
+            (v - crawl).abs() < 0.2,
+            "at {s} m: {v} m/s, crawl speed {crawl} m/s"
+        );
+    }
+    assert!(
+        crawl < 25.0 - 5.0,
+        "a real slow-down: crawl speed {crawl} m/s"
+    );
+    // without the power limit the IDM truck climbs at its desired speed
+    for &(s, v) in free.iter().filter(|x| x.0 > 3500.0) {
+        assert!((v - 25.0).abs() < 0.05, "at {s} m: {v} m/s");
+    }
 }

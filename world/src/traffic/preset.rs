@@ -6,6 +6,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
+use super::{DriverNoiseParams, RampMergeParams, TruckPowerParams};
 use crate::map::{MapError, SegmentKind};
 
 /// Background traffic of one preset, in SI units.
@@ -24,6 +25,47 @@ pub struct TrafficPreset {
     pub desired_speed_factor_sd: f64,
     /// Trucks' top desired speed [m/s].
     pub truck_max_speed_mps: f64,
+    /// Driver noise on background vehicles (opt-in; `None` = deterministic IDM).
+    pub driver_noise: Option<DriverNoiseParams>,
+    /// Power-limited background trucks (opt-in; `None` = trucks limited by the IDM alone).
+    pub truck_power: Option<TruckPowerParams>,
+    /// Merging from the interchange on-ramps into gaps (opt-in; `None` = hole-filling entries).
+    pub ramp_merge: Option<RampMergeParams>,
+    /// Cars' IDM parameters instead of [`crate::TrafficParams`]' (opt-in; `None` = those).
+    pub car_idm: Option<CarIdmOverride>,
+}
+
+/// A preset's replacement of the cars' IDM parameters (each field optional: unset ones keep the
+/// [`crate::TrafficParams`] value). The `stop_and_go` preset uses the original IDM parameters
+/// of Treiber, Hennecke & Helbing, "Congested traffic states in empirical observations and
+/// microscopic simulations", Phys. Rev. E 62, 2000 (a = 0.73 m/s², b = 1.67 m/s², T = 1.6 s),
+/// with which dense IDM traffic is string-unstable and forms stop-and-go waves.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CarIdmOverride {
+    /// Range [m/s²] a car's maximum acceleration a is drawn from.
+    pub max_accel_range_mps2: Option<(f64, f64)>,
+    /// Range [m/s²] a car's comfortable deceleration b is drawn from.
+    pub comfortable_decel_range_mps2: Option<(f64, f64)>,
+    /// Desired time headway T \[s\].
+    pub time_headway_s: Option<f64>,
+}
+
+impl CarIdmOverride {
+    /// `params` with these replacements.
+    pub fn apply(&self, params: &mut crate::TrafficParams) {
+        if let Some(r) = self.max_accel_range_mps2 {
+            params.car_max_accel_range_mps2 = r;
+            params.car_idm.max_accel_mps2 = r.1;
+        }
+        if let Some(r) = self.comfortable_decel_range_mps2 {
+            params.car_comfortable_decel_range_mps2 = r;
+            params.car_idm.comfortable_decel_mps2 = r.1;
+        }
+        if let Some(t) = self.time_headway_s {
+            params.car_idm.time_headway_s = t;
+        }
+    }
 }
 
 /// Lane length per vehicle \[m\] for each segment kind.
@@ -62,6 +104,10 @@ impl TrafficPreset {
             desired_speed_factor_mean: 1.0,
             desired_speed_factor_sd: 0.0,
             truck_max_speed_mps: 25.0,
+            driver_noise: None,
+            truck_power: None,
+            ramp_merge: None,
+            car_idm: None,
         }
     }
 }
@@ -83,6 +129,10 @@ struct PresetFile {
     desired_speed_factor_mean: f64,
     desired_speed_factor_sd: f64,
     truck_max_speed_kmh: f64,
+    driver_noise: Option<DriverNoiseParams>,
+    truck_power: Option<TruckPowerParams>,
+    ramp_merge: Option<RampMergeParams>,
+    car_idm: Option<CarIdmOverride>,
 }
 
 /// All presets of one file, by name (ordered).
@@ -148,6 +198,95 @@ impl TrafficPresets {
                 130.0,
                 "km/h",
             )?;
+            if let Some(n) = &p.driver_noise {
+                c.range(
+                    &f("driver_noise.accel_sd_mps2"),
+                    n.accel_sd_mps2,
+                    0.0,
+                    2.0,
+                    "m/s²",
+                )?;
+                c.range(
+                    &f("driver_noise.correlation_time_s"),
+                    n.correlation_time_s,
+                    0.1,
+                    600.0,
+                    "s",
+                )?;
+            }
+            if let Some(t) = &p.truck_power {
+                let g = |n: &str| f(&format!("truck_power.{n}"));
+                c.range(&g("power_w"), t.power_w, 50_000.0, 1_000_000.0, "W")?;
+                c.range(&g("mass_kg"), t.mass_kg, 3_500.0, 60_000.0, "kg")?;
+                c.range(
+                    &g("drivetrain_efficiency"),
+                    t.drivetrain_efficiency,
+                    0.5,
+                    1.0,
+                    "",
+                )?;
+                c.range(
+                    &g("rolling_resistance_coeff"),
+                    t.rolling_resistance_coeff,
+                    0.0,
+                    0.05,
+                    "",
+                )?;
+                c.range(&g("drag_area_m2"), t.drag_area_m2, 1.0, 15.0, "m²")?;
+                c.range(
+                    &g("air_density_kgpm3"),
+                    t.air_density_kgpm3,
+                    0.9,
+                    1.5,
+                    "kg/m³",
+                )?;
+                c.range(&g("min_speed_mps"), t.min_speed_mps, 0.5, 10.0, "m/s")?;
+            }
+            if let Some(r) = &p.ramp_merge {
+                let g = |n: &str| f(&format!("ramp_merge.{n}"));
+                c.range(
+                    &g("acceleration_lane_m"),
+                    r.acceleration_lane_m,
+                    50.0,
+                    2000.0,
+                    "m",
+                )?;
+                c.range(&g("approach_m"), r.approach_m, 10.0, 2000.0, "m")?;
+                c.range(
+                    &g("arrival_headway_s"),
+                    r.arrival_headway_s,
+                    1.0,
+                    3600.0,
+                    "s",
+                )?;
+                c.range(
+                    &g("entry_speed_factor"),
+                    r.entry_speed_factor,
+                    0.1,
+                    1.2,
+                    "(× limit)",
+                )?;
+            }
+            if let Some(o) = &p.car_idm {
+                let g = |n: &str| f(&format!("car_idm.{n}"));
+                for (name, r, lo, hi) in [
+                    ("max_accel_range_mps2", o.max_accel_range_mps2, 0.2, 4.0),
+                    (
+                        "comfortable_decel_range_mps2",
+                        o.comfortable_decel_range_mps2,
+                        0.5,
+                        5.0,
+                    ),
+                ] {
+                    if let Some((a, b)) = r {
+                        c.range(&g(name), a, lo, hi, "m/s² (low end)")?;
+                        c.range(&g(name), b, a, hi, "m/s² (high end, at least the low end)")?;
+                    }
+                }
+                if let Some(t) = o.time_headway_s {
+                    c.range(&g("time_headway_s"), t, 0.5, 3.0, "s")?;
+                }
+            }
             presets.insert(
                 name.clone(),
                 TrafficPreset {
@@ -157,6 +296,10 @@ impl TrafficPresets {
                     desired_speed_factor_mean: p.desired_speed_factor_mean,
                     desired_speed_factor_sd: p.desired_speed_factor_sd,
                     truck_max_speed_mps: crate::units::kmh_to_mps(p.truck_max_speed_kmh),
+                    driver_noise: p.driver_noise,
+                    truck_power: p.truck_power,
+                    ramp_merge: p.ramp_merge,
+                    car_idm: p.car_idm,
                 },
             );
         }

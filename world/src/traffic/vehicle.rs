@@ -53,6 +53,8 @@ pub struct Vehicle {
     pub max_speed_mps: f64,
     /// Time left before the next lane-change decision \[s\].
     pub cooldown_s: f64,
+    /// Driver-noise acceleration perturbation [m/s²] (0 unless the preset has driver noise).
+    pub noise_mps2: f64,
 }
 
 impl Vehicle {

@@ -19,6 +19,9 @@ use crate::traffic::{TrafficParams, TrafficPreset, Vehicle, VehicleId};
 
 pub use boundary::{Sink, Source, SourceKind};
 
+/// Mixed into the seed for the driver-noise stream.
+const NOISE_STREAM: u64 = 0x6E6F_6973_655F_7331;
+
 /// Default step \[s\].
 pub const DEFAULT_STEP_S: f64 = 0.1;
 
@@ -82,6 +85,8 @@ pub struct World {
     seed: u64,
     /// Run-time state of each scripted vehicle of the map (by index in `map.scripted`).
     scripts: Vec<script::ScriptRun>,
+    /// Stream of the driver noise (seeded from `seed`; drawn only when the preset has noise).
+    noise_rng: Rng,
     next_id: u32,
     ego: Option<Ego>,
     stats: WorldStats,
@@ -106,18 +111,22 @@ impl World {
         Self::with_params(map, preset, seed, TrafficParams::default())
     }
 
-    /// As [`World::new`] with explicit traffic parameters.
+    /// As [`World::new`] with explicit traffic parameters (a preset's `car_idm` replacements
+    /// are applied on top of them).
     pub fn with_params(
         map: &Map,
         preset: &TrafficPreset,
         seed: u64,
-        params: TrafficParams,
+        mut params: TrafficParams,
     ) -> World {
         let preset = if map.background_traffic {
             preset.clone()
         } else {
             TrafficPreset::none()
         };
+        if let Some(o) = preset.car_idm {
+            o.apply(&mut params);
+        }
         let lanes = vec![Vec::new(); map.max_lanes() as usize];
         let mut w = World {
             map: map.clone(),
@@ -131,6 +140,7 @@ impl World {
             rng: Rng::seed_from_u64(seed),
             seed,
             scripts: Vec::new(),
+            noise_rng: Rng::seed_from_u64(seed ^ NOISE_STREAM),
             next_id: 0,
             ego: None,
             stats: WorldStats::default(),
@@ -210,6 +220,7 @@ impl World {
             desired_speed_factor: factor,
             max_speed_mps: max_speed,
             cooldown_s: 0.0,
+            noise_mps2: 0.0,
         }
     }
 
@@ -236,6 +247,7 @@ impl World {
                 desired_speed_factor: 1.0,
                 max_speed_mps: f64::INFINITY,
                 cooldown_s: 0.0,
+                noise_mps2: 0.0,
             };
             self.push_vehicle(v);
         }
@@ -410,6 +422,7 @@ impl World {
             desired_speed_factor: spec.desired_speed_factor,
             max_speed_mps: max_speed,
             cooldown_s: 0.0,
+            noise_mps2: 0.0,
         };
         Ok(self.push_vehicle(v))
     }

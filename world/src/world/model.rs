@@ -2,8 +2,8 @@
 //! (lane ends, signals), IDM or scripted acceleration.
 
 use super::World;
-use crate::map::{LaneEnd, SignalState};
-use crate::traffic::{Vehicle, idm};
+use crate::map::{LaneEnd, SignalState, VehicleKind};
+use crate::traffic::{Vehicle, idm, power};
 
 /// A leader as the car-following model sees it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -99,12 +99,21 @@ impl World {
                     None => free,
                 }
             }
-            None => idm::acceleration(
-                &v.idm,
-                v.v_mps,
-                v0,
-                lead.map(|l| (l.gap_m, v.v_mps - l.v_mps)),
-            ),
+            None => {
+                let a = idm::acceleration(
+                    &v.idm,
+                    v.v_mps,
+                    v0,
+                    lead.map(|l| (l.gap_m, v.v_mps - l.v_mps)),
+                );
+                match self.preset.truck_power {
+                    Some(tp) if v.kind == VehicleKind::Truck => {
+                        let grade = self.map.road_at(v.s_m).grade_rad;
+                        a.min(power::max_accel_mps2(&tp, v.v_mps, grade))
+                    }
+                    _ => a,
+                }
+            }
         };
         a.max(-self.params.max_decel_mps2)
     }

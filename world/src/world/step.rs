@@ -343,8 +343,29 @@ impl World {
 
     /// Ballistic update with the step's acceleration; speed never negative.
     fn integrate(&mut self, dt: f64) {
+        if let Some(noise) = self.preset.driver_noise {
+            self.integrate_noisy(dt, &noise);
+            return;
+        }
         for (v, &a) in self.vehicles.iter_mut().zip(&self.acc) {
             let a = if a.is_finite() { a } else { 0.0 };
+            integrate_one(v, a, dt);
+            v.cooldown_s -= dt;
+        }
+        self.stats.vehicle_updates += self.vehicles.len() as u64;
+    }
+
+    /// As [`Self::integrate`], with each background driver's noise perturbation advanced and
+    /// added to its acceleration (`crate::traffic::noise`), in id order.
+    fn integrate_noisy(&mut self, dt: f64, noise: &crate::traffic::DriverNoiseParams) {
+        let max_decel = self.params.max_decel_mps2;
+        for (v, &a) in self.vehicles.iter_mut().zip(&self.acc) {
+            let mut a = if a.is_finite() { a } else { 0.0 };
+            if v.scripted.is_none() {
+                let xi = self.noise_rng.standard_normal();
+                v.noise_mps2 = crate::traffic::noise::ou_step(noise, v.noise_mps2, dt, xi);
+                a = (a + v.noise_mps2).max(-max_decel);
+            }
             integrate_one(v, a, dt);
             v.cooldown_s -= dt;
         }
