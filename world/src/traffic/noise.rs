@@ -65,11 +65,14 @@ mod tests {
         let mut hist = std::collections::VecDeque::new();
         for i in 0..n {
             x = ou_step(&p, x, dt, r.standard_normal());
+            let old = if hist.len() == k {
+                hist.pop_front()
+            } else {
+                None
+            };
             if i > 1000 {
                 sum2 += x * x;
-                if hist.len() == k {
-                    lag += x * hist.pop_front().unwrap();
-                }
+                lag += x * old.unwrap_or(0.0);
             }
             hist.push_back(x);
         }
