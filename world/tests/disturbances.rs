@@ -390,3 +390,137 @@ fn power_limited_truck_slows_to_its_crawl_speed_on_a_4_percent_grade() {
         assert!((v - 25.0).abs() < 0.05, "at {s} m: {v} m/s");
     }
 }
+
+/// Over 120–600 s of heavy traffic on a 3-lane, 5 km highway (`extra` appended to the map):
+/// (mean speed of lane-0 vehicles with their front in 2700–3400 m, share of the vehicles
+/// crossing 3000 m that do so in lane 0, vehicles crossing 3000 m, min gap).
+fn lane0_through_zone(extra: &str, seed: u64) -> (f64, f64, usize, f64) {
+    let text = format!(
+        "name = \"zone\"\n[ego]\n[[segment]]\nkind = \"highway\"\nlength_m = 5000\nlanes = 3\nspeed_limit_kmh = 105\n{extra}"
+    );
+    let map = Map::from_toml_str(&text, "zone.toml").unwrap();
+    let mut w = World::new(&map, &presets().get("heavy").unwrap(), seed);
+    let (mut vsum, mut vn) = (0.0f64, 0.0f64);
+    let (mut cross0, mut cross) = (0usize, 0usize);
+    let mut min_gap = f64::INFINITY;
+    let mut prev: std::collections::BTreeMap<u32, f64> = Default::default();
+    while w.time_s() < 600.0 {
+        w.step(DT, None).unwrap();
+        min_gap = min_gap.min(w.min_traffic_gap_m().unwrap());
+        if w.time_s() < 120.0 {
+            continue;
+        }
+        let mut now = std::collections::BTreeMap::new();
+        for v in w.vehicles() {
+            if v.lane == 0 && v.from_lane.is_none() && (2700.0..3400.0).contains(&v.s_m) {
+                vsum += v.v_mps;
+                vn += 1.0;
+            }
+            if prev.get(&v.id.0).is_some_and(|&s| s < 3000.0) && v.s_m >= 3000.0 {
+                cross += 1;
+                cross0 += usize::from(v.lane == 0);
+            }
+            now.insert(v.id.0, v.s_m);
+        }
+        prev = now;
+    }
+    (
+        vsum / vn.max(1.0),
+        cross0 as f64 / cross as f64,
+        cross,
+        min_gap,
+    )
+}
+
+#[test]
+fn lane_slowdown_slows_its_lane_and_mobil_moves_drivers_out() {
+    let zone = "[[lane_slowdown]]\nname = \"incident\"\nlane = 0\nfrom_s_m = 2500\nto_s_m = 3500\nspeed_limit_kmh = 30\n";
+    let (v_zone, share_zone, n_zone, gap_zone) = lane0_through_zone(zone, 1);
+    let (v_free, share_free, n_free, _) = lane0_through_zone("", 1);
+    assert!(
+        v_zone <= kmh_to_mps(30.0) + 0.5,
+        "in the zone lane 0 drives {v_zone} m/s"
+    );
+    assert!(v_free > 2.0 * kmh_to_mps(30.0), "without it {v_free} m/s");
+    assert!(
+        share_zone < 0.75 * share_free,
+        "lane 0 carries {share_zone:.3} of the flow with the zone, {share_free:.3} without"
+    );
+    assert!(
+        n_zone > n_free / 2,
+        "the road still flows: {n_zone} vs {n_free} vehicles"
+    );
+    assert!(gap_zone > 0.0, "no collision: {gap_zone}");
+    // a time window: before it starts, no effect at all (bit-identical to no zone)
+    let late = format!("{zone}start_t_s = 10000\n");
+    assert_eq!(lane0_through_zone(&late, 1), lane0_through_zone("", 1));
+}
+
+#[test]
+fn a_stopped_vehicle_blocks_its_lane_and_traffic_changes_out_around_it() {
+    let stopped = "[[scripted]]\nname = \"breakdown\"\nlane = 0\nstart_s_m = 3002\nspeed_kmh = 0\n";
+    let (_, share, n, gap) = lane0_through_zone(stopped, 2);
+    let (_, share_free, n_free, _) = lane0_through_zone("", 2);
+    assert_eq!(share, 0.0, "nobody passes the stopped car in its lane");
+    assert!(share_free > 0.1);
+    assert!(
+        n > n_free / 2,
+        "traffic passes in the other lanes: {n} vs {n_free}"
+    );
+    assert!(
+        gap > 0.0,
+        "no collision with the stopped car: min gap {gap} m"
+    );
+}
+
+#[test]
+fn bad_lane_slowdowns_are_located_errors() {
+    let base = "name = \"z\"\n[ego]\n[[segment]]\nkind = \"highway\"\nlength_m = 5000\nlanes = 2\nspeed_limit_kmh = 105\n";
+    let ok = "[[lane_slowdown]]\nlane = 1\nfrom_s_m = 100\nto_s_m = 200\nspeed_limit_kmh = 30\n";
+    let m = Map::from_toml_str(&format!("{base}{ok}"), "z.toml").unwrap();
+    assert_eq!(m.lane_speed_limit_mps(1, 150.0, 0.0), kmh_to_mps(30.0));
+    assert_eq!(m.lane_speed_limit_mps(0, 150.0, 0.0), kmh_to_mps(105.0));
+    for (bad, field) in [
+        (ok.replace("lane = 1", "lane = 2"), "lane_slowdown[0].lane"),
+        (
+            ok.replace("to_s_m = 200", "to_s_m = 50"),
+            "lane_slowdown[0].to_s_m",
+        ),
+        (
+            ok.replace("speed_limit_kmh = 30", "speed_limit_kmh = 0"),
+            "lane_slowdown[0].speed_limit_kmh",
+        ),
+        (
+            format!("{ok}start_t_s = 10\nend_t_s = 5\n"),
+            "lane_slowdown[0].end_t_s",
+        ),
+    ] {
+        let (f, msg) = invalid_field(&format!("{base}{bad}"));
+        assert_eq!(f, field, "{msg}");
+        assert!(msg.contains("bad.toml"), "{msg}");
+    }
+}
+
+#[test]
+fn the_shipped_disturbed_maps_load_and_run_without_collisions() {
+    let dir = maps_dir().join("disturbed");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 3);
+    let heavy = presets().get("heavy_disturbed").unwrap();
+    for p in names {
+        let map = Map::load(&p).unwrap_or_else(|e| panic!("{e}"));
+        assert!(map.synthetic, "{}", p.display());
+        let mut w = World::new(&map, &heavy, 1);
+        for _ in 0..1500 {
+            w.step(DT, None).unwrap();
+            if let Some(g) = w.min_traffic_gap_m() {
+                assert!(g > 0.0, "{}: gap {g} m at t = {}", p.display(), w.time_s());
+            }
+        }
+    }
+}

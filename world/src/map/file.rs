@@ -58,6 +58,21 @@ pub(crate) struct MapFile {
     pub segment: Vec<SegmentFile>,
     #[serde(default)]
     pub scripted: Vec<ScriptedFile>,
+    #[serde(default)]
+    pub lane_slowdown: Vec<SlowdownFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct SlowdownFile {
+    pub name: Option<String>,
+    pub lane: i64,
+    pub from_s_m: f64,
+    pub to_s_m: f64,
+    pub speed_limit_kmh: f64,
+    #[serde(default)]
+    pub start_t_s: f64,
+    pub end_t_s: Option<f64>,
 }
 
 fn yes() -> bool {

@@ -89,6 +89,7 @@ fn check(raw: MapFile, c: &Checker<'_>) -> Result<Map, MapError> {
         segments,
         signals,
         scripted: Vec::new(),
+        lane_slowdowns: Vec::new(),
         lane_intervals,
     };
 
@@ -123,6 +124,10 @@ fn check(raw: MapFile, c: &Checker<'_>) -> Result<Map, MapError> {
     for (i, sf) in raw.scripted.iter().enumerate() {
         let v = check_scripted(&map, i, sf, c)?;
         map.scripted.push(v);
+    }
+    for (i, z) in raw.lane_slowdown.iter().enumerate() {
+        let z = super::slowdown::check_slowdown(&map, i, z, c)?;
+        map.lane_slowdowns.push(z);
     }
     Ok(map)
 }

@@ -13,6 +13,7 @@ mod profile;
 mod road;
 mod script;
 mod signal;
+mod slowdown;
 
 pub use error::MapError;
 pub use file::{SegmentKind, VehicleKind};
@@ -24,6 +25,7 @@ pub use script::{
     random_offset_mps, sine_offset_mps,
 };
 pub use signal::{Signal, SignalPlan, SignalState};
+pub use slowdown::{LaneSlowdown, anticipated_cap_mps};
 
 use serde::Serialize;
 
@@ -130,6 +132,8 @@ pub struct Map {
     pub signals: Vec<Signal>,
     /// Scripted vehicles.
     pub scripted: Vec<ScriptedVehicle>,
+    /// Lane-specific slowdowns (opt-in; empty = none).
+    pub lane_slowdowns: Vec<LaneSlowdown>,
     /// Per lane, the stretches of the route where it exists, ordered by position.
     pub(crate) lane_intervals: Vec<Vec<LaneInterval>>,
 }

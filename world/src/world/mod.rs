@@ -294,10 +294,27 @@ impl World {
                     let gap_for_speed = sp - v.length_m;
                     let v_cap = ((gap_for_speed - v.idm.min_gap_m) / v.idm.time_headway_s).max(0.0);
                     v.v_mps = self.desired_speed(&v, s).min(v_cap);
+                    if let Some(cap) = self.stop_behind_scripted_cap(&v) {
+                        v.v_mps = v.v_mps.min(cap);
+                    }
                     self.push_vehicle(v);
                 }
             }
         }
+    }
+
+    /// If the next vehicle ahead of `v` in its lane is scripted (it may be slow or stopped: a
+    /// breakdown), the highest speed [m/s] from which `v` can still stop behind it at its
+    /// comfortable deceleration: √(v_l² + 2·b·(gap − s0)). Placing background vehicles at their
+    /// spacing's speed right behind a stopped car would crash them. (Maps without scripted
+    /// vehicles in traffic never reach this, so their populations are unchanged.)
+    fn stop_behind_scripted_cap(&self, v: &Vehicle) -> Option<f64> {
+        let list = &self.lanes[v.lane as usize];
+        let p = list.partition_point(|&j| self.vehicles[j as usize].s_m <= v.s_m);
+        let l = &self.vehicles[*list.get(p)? as usize];
+        l.scripted?;
+        let gap = (l.rear_m() - v.s_m - v.idm.min_gap_m).max(0.0);
+        Some((l.v_mps * l.v_mps + 2.0 * v.idm.comfortable_decel_mps2 * gap).sqrt())
     }
 
     /// Whether no vehicle in `lane` overlaps `[lo, hi]`.

@@ -118,8 +118,34 @@ impl World {
         a.max(-self.params.max_decel_mps2)
     }
 
+    /// Desired speed [m/s] of `v` in `lane`: `v0` capped by the lane slowdowns in force there or
+    /// ahead within look-ahead (`crate::map::LaneSlowdown`); `v0` itself on maps without any.
+    pub(crate) fn lane_desired_speed(&self, v: &Vehicle, v0: f64, lane: u8) -> f64 {
+        let mut v0 = v0;
+        for z in &self.map.lane_slowdowns {
+            if z.lane != lane || !z.is_active(self.t_s) || v.s_m > z.to_m {
+                continue;
+            }
+            let d = z.from_m - v.s_m;
+            if d < OBSTACLE_LOOKAHEAD_M {
+                let cap = crate::map::anticipated_cap_mps(
+                    z.speed_limit_mps,
+                    d,
+                    self.params.anticipation_decel_mps2,
+                );
+                v0 = v0.min(cap);
+            }
+        }
+        v0
+    }
+
     /// Acceleration of `v` in `lane` behind `lead`, including that lane's end and the signals.
     pub(crate) fn accel_in_lane(&self, v: &Vehicle, v0: f64, lane: u8, lead: Option<Lead>) -> f64 {
+        let v0 = if self.map.lane_slowdowns.is_empty() {
+            v0
+        } else {
+            self.lane_desired_speed(v, v0, lane)
+        };
         let mut a = self.follow_accel(v, v0, lead);
         if let Some(o) = self.lane_end_obstacle(v, lane) {
             a = a.min(self.follow_accel(v, v0, Some(o)));

@@ -69,6 +69,12 @@ impl World {
         self.map.preview(s_m, horizon_m, step_m)
     }
 
+    /// The speed limit [m/s] in `lane` at `s` now: the segment's, or a lane slowdown's in force
+    /// there (`Map::lane_slowdowns`).
+    pub fn lane_speed_limit_mps(&self, lane: u8, s_m: f64) -> f64 {
+        self.map.lane_speed_limit_mps(lane, s_m, self.t_s)
+    }
+
     /// Signals ahead within `range_m`, with state and time to change at the current time.
     pub fn signals_ahead(&self, s_m: f64, range_m: f64) -> Vec<SignalAhead> {
         self.map.signals_ahead(s_m, range_m, self.t_s)

@@ -182,11 +182,16 @@ impl World {
 
     /// The acceleration `follower` would have behind `lead` (car-following only; the ego is
     /// modelled as a default IDM car at the speed limit).
-    fn agent_acc_behind(&self, follower: Agent, lead: Option<Lead>) -> f64 {
+    fn agent_acc_behind(&self, follower: Agent, lane: u8, lead: Option<Lead>) -> f64 {
         match follower {
             Agent::Traffic(i) => {
                 let v = &self.vehicles[i];
-                self.follow_accel(v, self.v0[i], lead)
+                let v0 = if self.map.lane_slowdowns.is_empty() {
+                    self.v0[i]
+                } else {
+                    self.lane_desired_speed(v, self.v0[i], lane)
+                };
+                self.follow_accel(v, v0, lead)
             }
             Agent::Ego => {
                 let Some(e) = self.ego else { return 0.0 };
@@ -293,6 +298,7 @@ impl World {
                 acc.new_follower_now = self.agent_acc_now(f);
                 acc.new_follower_after = acc.new_follower_now.min(self.agent_acc_behind(
                     f,
+                    target,
                     Some(Lead {
                         gap_m: gap,
                         v_mps: v.v_mps,
@@ -302,7 +308,7 @@ impl World {
             if let Some(o) = old_follower {
                 acc.old_follower_now = self.agent_acc_now(o);
                 acc.old_follower_after =
-                    self.agent_acc_behind(o, self.lead_for(old_leader, self.agent_s(o)));
+                    self.agent_acc_behind(o, lane, self.lead_for(old_leader, self.agent_s(o)));
             }
             let score = if mandatory {
                 mobil::is_safe(&p.mobil, &acc)
