@@ -524,3 +524,84 @@ fn the_shipped_disturbed_maps_load_and_run_without_collisions() {
         }
     }
 }
+
+#[test]
+fn ramp_vehicles_merge_only_into_gaps() {
+    use multicruise_world::traffic::{RampMergeParams, Spacing};
+    use multicruise_world::{SpawnSpec, VehicleKind};
+    // 1-lane highway, an exit at 2000 m that nobody takes; its entry's acceleration lane is
+    // 2100–2350 m. A dense platoon (lead scripted at 10 m/s, 30 cars at the IDM's equilibrium
+    // gap) covers it for the first minute; then lane 0 is empty.
+    let text = "name = \"merge\"\n[ego]\n[[segment]]\nkind = \"highway\"\nlength_m = 6000\nlanes = 1\nspeed_limit_kmh = 100\n[[segment.exit]]\nat_m = 2000\nexit_share = 0\n[[scripted]]\nlane = 0\nstart_s_m = 2400\nspeed_kmh = 36\n";
+    let map = Map::from_toml_str(text, "merge.toml").unwrap();
+    let far = 100_000.0;
+    let preset = TrafficPreset {
+        spacing_m: Some(Spacing {
+            highway: far,
+            on_ramp: far,
+            off_ramp: far,
+            arterial: far,
+        }),
+        ramp_merge: Some(RampMergeParams {
+            arrival_headway_s: 3.0,
+            ..RampMergeParams::default()
+        }),
+        ..TrafficPreset::none()
+    };
+    let mut w = World::new(&map, &preset, 1);
+    let (entry, end) = w.acceleration_lanes()[0];
+    assert_eq!((entry, end), (2100.0, 2350.0));
+    let idm = w.params().car_idm;
+    let spacing = multicruise_world::map::CAR_LENGTH_M
+        + multicruise_world::traffic::idm::equilibrium_gap(&idm, 10.0, kmh_to_mps(100.0));
+    for k in 1..=30 {
+        w.spawn(SpawnSpec {
+            lane: 0,
+            s_m: 2400.0 - k as f64 * spacing,
+            v_mps: 10.0,
+            kind: VehicleKind::Car,
+            desired_speed_factor: 1.0,
+        })
+        .unwrap();
+    }
+    let tail = |w: &World| {
+        w.vehicles()
+            .filter(|v| v.lane == 0)
+            .map(|v| v.s_m - v.length_m)
+            .fold(f64::INFINITY, f64::min)
+    };
+    let (mut waited, mut merged_during, mut t_free) = (0usize, 0u64, None);
+    while w.time_s() < 240.0 {
+        w.step(DT, None).unwrap();
+        assert!(
+            w.min_traffic_gap_m().unwrap_or(1.0) > 0.0,
+            "t = {}",
+            w.time_s()
+        );
+        for v in w.ramp_vehicles() {
+            assert!(
+                v.s_m <= end + 1e-6,
+                "ramp vehicle past the lane's end: {v:?}"
+            );
+        }
+        if tail(&w) < entry {
+            // the platoon still covers the whole acceleration lane
+            merged_during = w.stats().ramp_merges;
+            waited = waited.max(w.ramp_vehicle_count());
+        } else if t_free.is_none() {
+            t_free = Some((w.time_s(), w.stats().ramp_merges));
+        }
+    }
+    let (t_free, merged_before) = t_free.expect("the platoon passes");
+    assert!(
+        t_free > 30.0,
+        "the platoon covered the lane for a while: {t_free} s"
+    );
+    assert_eq!(merged_during, 0, "no merge into the platoon's gaps");
+    assert!(waited >= 2, "ramp vehicles queued: {waited}");
+    let merged = w.stats().ramp_merges;
+    assert!(
+        merged >= merged_before + 10,
+        "they merge once lane 0 is free: {merged}"
+    );
+}

@@ -8,7 +8,8 @@
 //! - where it is larger (sparser), vehicles crossing the boundary leave with probability
 //!   `1 − spacing_before / spacing_after` (they stay on the road the route turns off);
 //! - every highway exit the route passes: lane-0 vehicles leave with the exit's share, and a
-//!   `FillHole` source 100 m downstream (the interchange's on-ramp) refills lane 0;
+//!   `FillHole` source 100 m downstream (the interchange's on-ramp) refills lane 0 — or, with
+//!   the preset's `ramp_merge`, an on-ramp there whose vehicles merge into gaps (`ramps.rs`);
 //! - every lane stretch ends in a sink that removes all (route end, diverge; for a lane drop
 //!   only vehicles that failed to merge and reached its end).
 
@@ -61,6 +62,7 @@ impl World {
         let map = &self.map;
         let mut sources = Vec::new();
         let mut sinks = Vec::new();
+        let mut ramps = Vec::new();
         for lane in 0..map.max_lanes() {
             for iv in map.lane_intervals(lane) {
                 sinks.push(Sink {
@@ -110,7 +112,11 @@ impl World {
                         leave_probability: e.exit_share,
                     });
                     let at = e.at_m + EXIT_ENTRY_OFFSET_M;
-                    if at < seg.end_m {
+                    if let Some(rm) = self.preset.ramp_merge {
+                        if at < seg.end_m {
+                            ramps.push(super::ramps::Ramp::new(at, seg.end_m, &rm));
+                        }
+                    } else if at < seg.end_m {
                         let spacing_m = sp.for_kind(seg.kind);
                         sources.push(Source {
                             lane: 0,
@@ -128,6 +134,7 @@ impl World {
         sinks.sort_by(|a, b| a.lane.cmp(&b.lane).then(a.s_m.total_cmp(&b.s_m)));
         self.sources = sources;
         self.sinks = sinks;
+        self.ramps = ramps;
     }
 
     /// Removes vehicles whose front crossed a sink this step (with the sink's probability).

@@ -9,6 +9,7 @@
 mod boundary;
 mod model;
 mod queries;
+mod ramps;
 mod script;
 mod step;
 
@@ -65,6 +66,8 @@ pub struct WorldStats {
     pub removed: u64,
     /// Traffic lane changes begun.
     pub lane_changes: u64,
+    /// Vehicles merged from on-ramps into lane 0 (only with the preset's `ramp_merge`).
+    pub ramp_merges: u64,
 }
 
 /// The traffic world.
@@ -79,6 +82,8 @@ pub struct World {
     lanes: Vec<Vec<u32>>,
     sources: Vec<Source>,
     sinks: Vec<Sink>,
+    /// On-ramps with merging (only with the preset's `ramp_merge`).
+    ramps: Vec<ramps::Ramp>,
     rng: Rng,
     /// The run's seed (streams of the opt-in disturbance models derive from it without touching
     /// `rng`).
@@ -137,6 +142,7 @@ impl World {
             lanes,
             sources: Vec::new(),
             sinks: Vec::new(),
+            ramps: Vec::new(),
             rng: Rng::seed_from_u64(seed),
             seed,
             scripts: Vec::new(),

@@ -38,6 +38,7 @@ impl World {
         self.advance_lane_changes(dt_s);
         self.apply_sinks();
         self.apply_sources();
+        self.step_ramps(dt_s);
         self.t_s += dt_s;
         self.stats.steps += 1;
         Ok(())
@@ -415,7 +416,7 @@ impl World {
 }
 
 /// One ballistic step for a vehicle with acceleration `a` over `dt`; stops at v = 0.
-fn integrate_one(v: &mut Vehicle, a: f64, dt: f64) {
+pub(super) fn integrate_one(v: &mut Vehicle, a: f64, dt: f64) {
     v.prev_s_m = v.s_m;
     let v_new = v.v_mps + a * dt;
     if v_new < 0.0 {
