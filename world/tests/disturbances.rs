@@ -543,7 +543,7 @@ fn ramp_vehicles_merge_only_into_gaps() {
             arterial: far,
         }),
         ramp_merge: Some(RampMergeParams {
-            arrival_headway_s: 3.0,
+            arrival_headway_s: Some(3.0),
             ..RampMergeParams::default()
         }),
         ..TrafficPreset::none()

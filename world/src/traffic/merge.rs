@@ -12,7 +12,7 @@
 //! vehicles are not on a route lane until they merge: they do not appear in the world's
 //! vehicle queries (`World::ramp_vehicle_count` counts them).
 
-/// Ramp-merging parameters. `Default` gives the values of the `*_disturbed` presets.
+/// Ramp-merging parameters. `Default` gives the values of the disturbed presets.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RampMergeParams {
@@ -21,9 +21,11 @@ pub struct RampMergeParams {
     pub acceleration_lane_m: f64,
     /// Length of ramp before the acceleration lane on which arrivals appear \[m\]. Default 150.
     pub approach_m: f64,
-    /// Mean time between arrivals on one ramp \[s\] (jittered by the preset's spacing jitter).
-    /// Default 6 (600 vehicles per hour: a busy on-ramp; synthetic).
-    pub arrival_headway_s: f64,
+    /// Arrivals on one ramp: `None` (default) = balanced, one arrival for every vehicle that
+    /// left at the exit 100 m before it (the interchange's traffic is conserved, so the preset's
+    /// density holds as with the hole-filling entry it replaces); `Some(h)` = one arrival every
+    /// h seconds (jittered by the spacing jitter), whatever left.
+    pub arrival_headway_s: Option<f64>,
     /// Arrival speed as a share of the highway's limit \[-\]. Default 0.6 (synthetic: ramps
     /// are slower than the mainline).
     pub entry_speed_factor: f64,
@@ -34,7 +36,7 @@ impl Default for RampMergeParams {
         Self {
             acceleration_lane_m: 250.0,
             approach_m: 150.0,
-            arrival_headway_s: 6.0,
+            arrival_headway_s: None,
             entry_speed_factor: 0.6,
         }
     }

@@ -252,13 +252,9 @@ impl TrafficPresets {
                     "m",
                 )?;
                 c.range(&g("approach_m"), r.approach_m, 10.0, 2000.0, "m")?;
-                c.range(
-                    &g("arrival_headway_s"),
-                    r.arrival_headway_s,
-                    1.0,
-                    3600.0,
-                    "s",
-                )?;
+                if let Some(h) = r.arrival_headway_s {
+                    c.range(&g("arrival_headway_s"), h, 1.0, 3600.0, "s")?;
+                }
                 c.range(
                     &g("entry_speed_factor"),
                     r.entry_speed_factor,

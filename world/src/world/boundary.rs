@@ -114,7 +114,7 @@ impl World {
                     let at = e.at_m + EXIT_ENTRY_OFFSET_M;
                     if let Some(rm) = self.preset.ramp_merge {
                         if at < seg.end_m {
-                            ramps.push(super::ramps::Ramp::new(at, seg.end_m, &rm));
+                            ramps.push(super::ramps::Ramp::new(e.at_m, at, seg.end_m, &rm));
                         }
                     } else if at < seg.end_m {
                         let spacing_m = sp.for_kind(seg.kind);
@@ -144,6 +144,7 @@ impl World {
         let mut any = false;
         for k in 0..self.sinks.len() {
             let sink = self.sinks[k];
+            let mut taken = 0u32;
             let list = &self.lanes[sink.lane as usize];
             let start = list.partition_point(|&j| self.vehicles[j as usize].s_m < sink.s_m);
             for &j in &list[start..] {
@@ -162,7 +163,11 @@ impl World {
                 if p >= 1.0 || (p > 0.0 && self.rng.bernoulli(p)) {
                     self.remove[j as usize] = true;
                     any = true;
+                    taken += u32::from(p < 1.0);
                 }
+            }
+            if taken > 0 && !self.ramps.is_empty() {
+                self.exit_taken(sink.s_m, taken);
             }
         }
         if any {

@@ -7,7 +7,8 @@
 //!    gap is acceptable (it enters lane 0's list as an ordinary background vehicle);
 //! 2. the others follow their ramp leader with the IDM and treat the end of the acceleration
 //!    lane as a stopped obstacle (they wait there for a gap);
-//! 3. arrivals: one every `arrival_headway_s` (jittered) at the ramp's upstream end, if free.
+//! 3. arrivals at the ramp's upstream end, if free: one for each vehicle that left at the exit
+//!    before it (balanced, the default), or one every `arrival_headway_s` (jittered).
 
 use super::World;
 use super::model::Lead;
@@ -24,15 +25,21 @@ pub(crate) struct Ramp {
     pub end_m: f64,
     /// Upstream end of the ramp, where arrivals appear (their rear) \[m\].
     pub arrival_m: f64,
-    /// Time of the next arrival \[s\].
+    /// Position of the exit whose traffic this ramp gives back (balanced arrivals) \[m\].
+    pub exit_m: f64,
+    /// Balanced arrivals: vehicles that left at the exit and have not arrived yet.
+    pub pending: u32,
+    /// Fixed-headway arrivals: time of the next arrival \[s\].
     pub next_arrival_s: f64,
     /// Vehicles on the ramp, ascending front position.
     pub queue: Vec<Vehicle>,
 }
 
 impl Ramp {
-    pub fn new(entry_m: f64, segment_end_m: f64, p: &RampMergeParams) -> Ramp {
+    pub fn new(exit_m: f64, entry_m: f64, segment_end_m: f64, p: &RampMergeParams) -> Ramp {
         Ramp {
+            exit_m,
+            pending: 0,
             entry_m,
             end_m: (entry_m + p.acceleration_lane_m).min(segment_end_m - 1.0),
             arrival_m: entry_m - p.approach_m,
@@ -43,6 +50,14 @@ impl Ramp {
 }
 
 impl World {
+    /// Balanced arrivals: `n` vehicles left at the exit at `exit_m`; the ramp after it gets as
+    /// many.
+    pub(super) fn exit_taken(&mut self, exit_m: f64, n: u32) {
+        if let Some(r) = self.ramps.iter_mut().find(|r| r.exit_m == exit_m) {
+            r.pending += n;
+        }
+    }
+
     /// Moves the ramps by one step `dt_s` (see the module documentation).
     pub(super) fn step_ramps(&mut self, dt_s: f64) {
         let Some(p) = self.preset.ramp_merge else {
@@ -160,7 +175,11 @@ impl World {
 
     /// Step 3: an arrival when it is due and the ramp's upstream end is free.
     fn arrive(&mut self, r: &mut Ramp, p: &RampMergeParams) {
-        if self.t_s < r.next_arrival_s {
+        let due = match p.arrival_headway_s {
+            None => r.pending > 0,
+            Some(_) => self.t_s >= r.next_arrival_s,
+        };
+        if !due {
             return;
         }
         let last = r.queue.first().map(|l| (l.rear_m(), l.v_mps));
@@ -180,9 +199,13 @@ impl World {
         }
         v.v_mps = speed.min(v.max_speed_mps);
         r.queue.insert(0, v);
-        let jitter = self.params.spacing_jitter;
-        r.next_arrival_s =
-            self.t_s + p.arrival_headway_s * (1.0 + self.rng.uniform_in(-jitter, jitter));
+        match p.arrival_headway_s {
+            None => r.pending -= 1,
+            Some(h) => {
+                let jitter = self.params.spacing_jitter;
+                r.next_arrival_s = self.t_s + h * (1.0 + self.rng.uniform_in(-jitter, jitter));
+            }
+        }
     }
 
     /// Vehicles on the on-ramps (not yet merged; not in [`World::vehicles`]), in ramp order,
