@@ -218,9 +218,8 @@ fn bare(models: TrafficPreset) -> TrafficPreset {
     }
 }
 
-fn scripted_or_first(w: &World) -> Option<VehicleView> {
-    let first = w.vehicles().next();
-    first
+fn first_vehicle(w: &World) -> Option<(f64, f64)> {
+    w.vehicles().next().map(|v| (v.s_m, v.v_mps))
 }
 
 fn presets() -> multicruise_world::TrafficPresets {
@@ -353,11 +352,7 @@ fn power_limited_truck_slows_to_its_crawl_speed_on_a_4_percent_grade() {
         })
         .unwrap();
         let mut at = Vec::new();
-        loop {
-            let Some(v) = scripted_or_first(&w) else {
-                break;
-            };
-            let (s_m, v_mps) = (v.s_m, v.v_mps);
+        while let Some((s_m, v_mps)) = first_vehicle(&w) {
             if s_m > 4500.0 {
                 break;
             }

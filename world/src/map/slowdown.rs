@@ -98,7 +98,7 @@ pub(crate) fn check_slowdown(
     )?;
     c.range(&f("start_t_s"), z.start_t_s, 0.0, 1.0e6, "s")?;
     let end = z.end_t_s.unwrap_or(f64::INFINITY);
-    if !(end > z.start_t_s) {
+    if end.is_nan() || end <= z.start_t_s {
         return Err(c.invalid(
             f("end_t_s"),
             format!("end {end} s"),
