@@ -31,7 +31,7 @@ mod world;
 
 pub use ego::Ego;
 pub use geometry::BoundingBox;
-pub use map::{Map, MapError, SegmentKind, VehicleKind};
+pub use map::{Map, MapError, MapOverrideError, SegmentKind, VehicleKind};
 pub use rng::Rng;
 pub use traffic::{TrafficParams, TrafficPreset, TrafficPresets};
 pub use world::{

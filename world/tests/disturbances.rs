@@ -3,6 +3,8 @@
 //! slowdowns and stopped vehicles, merging from on-ramps into gaps. Each test also runs the
 //! same case with the model off, where the effect must be absent.
 
+mod common;
+
 use std::path::PathBuf;
 
 use multicruise_world::traffic::VehicleView;
@@ -599,4 +601,25 @@ fn ramp_vehicles_merge_only_into_gaps() {
         merged >= merged_before + 10,
         "they merge once lane 0 is free: {merged}"
     );
+}
+
+#[test]
+fn every_disturbance_model_is_deterministic_for_a_seed() {
+    // map_d (grades up to about 4 %, exits with their on-ramps) with every model on, and the
+    // incident map with a stopped car and a lane slowdown: same seed, same trajectory bits.
+    let presets = presets();
+    for (map, preset) in [
+        ("map_d.toml", "stop_and_go"),
+        ("map_c.toml", "heavy_disturbed"),
+        ("disturbed/highway_incident.toml", "heavy_disturbed"),
+    ] {
+        let m = Map::load(maps_dir().join(map)).unwrap();
+        let a = common::digest::digest_run(&m, &presets, preset, 1, 1500, true);
+        let b = common::digest::digest_run(&m, &presets, preset, 1, 1500, true);
+        let c = common::digest::digest_run(&m, &presets, preset, 2, 1500, true);
+        assert_eq!(a, b, "{map} {preset}");
+        assert_ne!(a, c, "{map} {preset}: another seed");
+    }
+    let m = Map::load(maps_dir().join("disturbed/simple_braking.toml")).unwrap();
+    assert_eq!(lead_trace(&m, 1, 200.0), lead_trace(&m, 1, 200.0));
 }
