@@ -623,3 +623,61 @@ fn every_disturbance_model_is_deterministic_for_a_seed() {
     let m = Map::load(maps_dir().join("disturbed/simple_braking.toml")).unwrap();
     assert_eq!(lead_trace(&m, 1, 200.0), lead_trace(&m, 1, 200.0));
 }
+
+#[test]
+fn on_the_graded_maps_b_and_d_power_limited_trucks_slow_down() {
+    use multicruise_world::VehicleKind;
+    use multicruise_world::map::SegmentKind;
+    use multicruise_world::traffic::TruckPowerParams;
+    let heavy = presets().get("heavy").unwrap();
+    let powered = TrafficPreset {
+        truck_power: Some(TruckPowerParams::default()),
+        ..heavy.clone()
+    };
+    // 10th percentile of the trucks' highway speeds over 120–600 s [m/s], and the steepest
+    // highway grade at a truck sample below 20 m/s.
+    let run = |map: &Map, preset: &TrafficPreset| {
+        let mut w = World::new(map, preset, 1);
+        let mut vs = Vec::new();
+        let mut k = 0u64;
+        while w.time_s() < 600.0 {
+            w.step(DT, None).unwrap();
+            k += 1;
+            if w.time_s() < 120.0 || k % 10 != 0 {
+                continue;
+            }
+            for v in w.vehicles() {
+                let road = map.road_at(v.s_m);
+                if v.kind == VehicleKind::Truck && road.kind == SegmentKind::Highway {
+                    vs.push((v.v_mps, road.grade_rad));
+                }
+            }
+        }
+        vs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        vs
+    };
+    // mean truck speed [m/s] on the climbs steeper than 2.5 % and on the rest of the highway
+    let split = |v: &[(f64, f64)]| {
+        let mean = |f: &dyn Fn(f64) -> bool| {
+            let x: Vec<f64> = v.iter().filter(|x| f(x.1)).map(|x| x.0).collect();
+            x.iter().sum::<f64>() / x.len() as f64
+        };
+        (mean(&|g| g > 0.025), mean(&|g| g <= 0.0))
+    };
+    for name in ["map_d", "map_b"] {
+        let map = Map::load(maps_dir().join(format!("{name}.toml"))).unwrap();
+        let (climb0, rest0) = split(&run(&map, &heavy));
+        let (climb, rest) = split(&run(&map, &powered));
+        eprintln!(
+            "{name}: climbs {climb0:.2} -> {climb:.2}, level/downhill {rest0:.2} -> {rest:.2}"
+        );
+        assert!(
+            climb < climb0 - 0.5,
+            "{name}: trucks on climbs > 2.5 %: {climb} m/s with the power limit, {climb0} without"
+        );
+        assert!(
+            rest > rest0 - 1.0,
+            "{name}: on level and downhill road they keep up: {rest} vs {rest0} m/s"
+        );
+    }
+}
