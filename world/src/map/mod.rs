@@ -11,14 +11,21 @@ mod load;
 pub use load::{CAR_LENGTH_M, CAR_WIDTH_M, TRUCK_LENGTH_M, TRUCK_WIDTH_M};
 mod profile;
 mod road;
+mod script;
 mod signal;
+mod slowdown;
 
 pub use error::MapError;
 pub use file::{SegmentKind, VehicleKind};
 pub use lanes::{LaneEnd, LaneInterval, NavDeadline};
 pub use profile::Profile;
 pub use road::{RoadPoint, RoadSample, SignalAhead};
+pub use script::{
+    BrakingEvent, BrakingTrigger, MapOverrideError, OscillationShape, SpeedOscillation,
+    random_offset_mps, sine_offset_mps,
+};
 pub use signal::{Signal, SignalPlan, SignalState};
+pub use slowdown::{LaneSlowdown, anticipated_cap_mps};
 
 use serde::Serialize;
 
@@ -86,6 +93,10 @@ pub struct ScriptedVehicle {
     pub length_m: f64,
     /// Width \[m\].
     pub width_m: f64,
+    /// Speed oscillation around the schedule (opt-in; `None` = the schedule alone).
+    pub oscillation: Option<SpeedOscillation>,
+    /// Braking events, in file order (each starts after the previous one is over).
+    pub braking: Vec<BrakingEvent>,
 }
 
 /// Where and how the ego starts.
@@ -121,6 +132,8 @@ pub struct Map {
     pub signals: Vec<Signal>,
     /// Scripted vehicles.
     pub scripted: Vec<ScriptedVehicle>,
+    /// Lane-specific slowdowns (opt-in; empty = none).
+    pub lane_slowdowns: Vec<LaneSlowdown>,
     /// Per lane, the stretches of the route where it exists, ordered by position.
     pub(crate) lane_intervals: Vec<Vec<LaneInterval>>,
 }

@@ -9,6 +9,8 @@
 mod boundary;
 mod model;
 mod queries;
+mod ramps;
+mod script;
 mod step;
 
 use crate::Ego;
@@ -17,6 +19,9 @@ use crate::rng::Rng;
 use crate::traffic::{TrafficParams, TrafficPreset, Vehicle, VehicleId};
 
 pub use boundary::{Sink, Source, SourceKind};
+
+/// Mixed into the seed for the driver-noise stream.
+const NOISE_STREAM: u64 = 0x6E6F_6973_655F_7331;
 
 /// Default step \[s\].
 pub const DEFAULT_STEP_S: f64 = 0.1;
@@ -61,6 +66,8 @@ pub struct WorldStats {
     pub removed: u64,
     /// Traffic lane changes begun.
     pub lane_changes: u64,
+    /// Vehicles merged from on-ramps into lane 0 (only with the preset's `ramp_merge`).
+    pub ramp_merges: u64,
 }
 
 /// The traffic world.
@@ -75,7 +82,16 @@ pub struct World {
     lanes: Vec<Vec<u32>>,
     sources: Vec<Source>,
     sinks: Vec<Sink>,
+    /// On-ramps with merging (only with the preset's `ramp_merge`).
+    ramps: Vec<ramps::Ramp>,
     rng: Rng,
+    /// The run's seed (streams of the opt-in disturbance models derive from it without touching
+    /// `rng`).
+    seed: u64,
+    /// Run-time state of each scripted vehicle of the map (by index in `map.scripted`).
+    scripts: Vec<script::ScriptRun>,
+    /// Stream of the driver noise (seeded from `seed`; drawn only when the preset has noise).
+    noise_rng: Rng,
     next_id: u32,
     ego: Option<Ego>,
     stats: WorldStats,
@@ -100,18 +116,22 @@ impl World {
         Self::with_params(map, preset, seed, TrafficParams::default())
     }
 
-    /// As [`World::new`] with explicit traffic parameters.
+    /// As [`World::new`] with explicit traffic parameters (a preset's `car_idm` replacements
+    /// are applied on top of them).
     pub fn with_params(
         map: &Map,
         preset: &TrafficPreset,
         seed: u64,
-        params: TrafficParams,
+        mut params: TrafficParams,
     ) -> World {
         let preset = if map.background_traffic {
             preset.clone()
         } else {
             TrafficPreset::none()
         };
+        if let Some(o) = preset.car_idm {
+            o.apply(&mut params);
+        }
         let lanes = vec![Vec::new(); map.max_lanes() as usize];
         let mut w = World {
             map: map.clone(),
@@ -122,7 +142,11 @@ impl World {
             lanes,
             sources: Vec::new(),
             sinks: Vec::new(),
+            ramps: Vec::new(),
             rng: Rng::seed_from_u64(seed),
+            seed,
+            scripts: Vec::new(),
+            noise_rng: Rng::seed_from_u64(seed ^ NOISE_STREAM),
             next_id: 0,
             ego: None,
             stats: WorldStats::default(),
@@ -132,6 +156,7 @@ impl World {
             remove: Vec::new(),
         };
         w.build_boundaries();
+        w.init_scripts();
         w.spawn_scripted();
         w.populate();
         w
@@ -201,6 +226,7 @@ impl World {
             desired_speed_factor: factor,
             max_speed_mps: max_speed,
             cooldown_s: 0.0,
+            noise_mps2: 0.0,
         }
     }
 
@@ -213,7 +239,7 @@ impl World {
                 scripted: Some(i),
                 s_m: sv.start_s_m,
                 prev_s_m: sv.start_s_m,
-                v_mps: sv.schedule.at(0.0),
+                v_mps: self.scripted_target_mps(i, 0.0),
                 a_mps2: 0.0,
                 lane: sv.lane,
                 lane_change: None,
@@ -227,6 +253,7 @@ impl World {
                 desired_speed_factor: 1.0,
                 max_speed_mps: f64::INFINITY,
                 cooldown_s: 0.0,
+                noise_mps2: 0.0,
             };
             self.push_vehicle(v);
         }
@@ -273,10 +300,27 @@ impl World {
                     let gap_for_speed = sp - v.length_m;
                     let v_cap = ((gap_for_speed - v.idm.min_gap_m) / v.idm.time_headway_s).max(0.0);
                     v.v_mps = self.desired_speed(&v, s).min(v_cap);
+                    if let Some(cap) = self.stop_behind_scripted_cap(&v) {
+                        v.v_mps = v.v_mps.min(cap);
+                    }
                     self.push_vehicle(v);
                 }
             }
         }
+    }
+
+    /// If the next vehicle ahead of `v` in its lane is scripted (it may be slow or stopped: a
+    /// breakdown), the highest speed [m/s] from which `v` can still stop behind it at its
+    /// comfortable deceleration: √(v_l² + 2·b·(gap − s0)). Placing background vehicles at their
+    /// spacing's speed right behind a stopped car would crash them. (Maps without scripted
+    /// vehicles in traffic never reach this, so their populations are unchanged.)
+    fn stop_behind_scripted_cap(&self, v: &Vehicle) -> Option<f64> {
+        let list = &self.lanes[v.lane as usize];
+        let p = list.partition_point(|&j| self.vehicles[j as usize].s_m <= v.s_m);
+        let l = &self.vehicles[*list.get(p)? as usize];
+        l.scripted?;
+        let gap = (l.rear_m() - v.s_m - v.idm.min_gap_m).max(0.0);
+        Some((l.v_mps * l.v_mps + 2.0 * v.idm.comfortable_decel_mps2 * gap).sqrt())
     }
 
     /// Whether no vehicle in `lane` overlaps `[lo, hi]`.
@@ -401,6 +445,7 @@ impl World {
             desired_speed_factor: spec.desired_speed_factor,
             max_speed_mps: max_speed,
             cooldown_s: 0.0,
+            noise_mps2: 0.0,
         };
         Ok(self.push_vehicle(v))
     }

@@ -2,8 +2,8 @@
 //! (lane ends, signals), IDM or scripted acceleration.
 
 use super::World;
-use crate::map::{LaneEnd, SignalState};
-use crate::traffic::{Vehicle, idm};
+use crate::map::{LaneEnd, SignalState, VehicleKind};
+use crate::traffic::{Vehicle, idm, power};
 
 /// A leader as the car-following model sees it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,9 +81,14 @@ impl World {
     pub(crate) fn follow_accel(&self, v: &Vehicle, v0: f64, lead: Option<Lead>) -> f64 {
         let a = match v.scripted {
             Some(i) => {
-                let target = self.map.scripted[i].schedule.at(self.t_s);
-                let free = ((target - v.v_mps) / self.params.scripted_speed_time_constant_s)
-                    .clamp(-v.idm.comfortable_decel_mps2, v.idm.max_accel_mps2);
+                let free = match self.scripts[i].cmd_mps2 {
+                    Some(a) => a,
+                    None => {
+                        let target = self.scripted_target_mps(i, self.t_s);
+                        ((target - v.v_mps) / self.params.scripted_speed_time_constant_s)
+                            .clamp(-v.idm.comfortable_decel_mps2, v.idm.max_accel_mps2)
+                    }
+                };
                 match lead {
                     Some(l) => free.min(idm::interaction_acceleration(
                         &v.idm,
@@ -94,18 +99,53 @@ impl World {
                     None => free,
                 }
             }
-            None => idm::acceleration(
-                &v.idm,
-                v.v_mps,
-                v0,
-                lead.map(|l| (l.gap_m, v.v_mps - l.v_mps)),
-            ),
+            None => {
+                let a = idm::acceleration(
+                    &v.idm,
+                    v.v_mps,
+                    v0,
+                    lead.map(|l| (l.gap_m, v.v_mps - l.v_mps)),
+                );
+                match self.preset.truck_power {
+                    Some(tp) if v.kind == VehicleKind::Truck => {
+                        let grade = self.map.road_at(v.s_m).grade_rad;
+                        a.min(power::max_accel_mps2(&tp, v.v_mps, grade))
+                    }
+                    _ => a,
+                }
+            }
         };
         a.max(-self.params.max_decel_mps2)
     }
 
+    /// Desired speed [m/s] of `v` in `lane`: `v0` capped by the lane slowdowns in force there or
+    /// ahead within look-ahead (`crate::map::LaneSlowdown`); `v0` itself on maps without any.
+    pub(crate) fn lane_desired_speed(&self, v: &Vehicle, v0: f64, lane: u8) -> f64 {
+        let mut v0 = v0;
+        for z in &self.map.lane_slowdowns {
+            if z.lane != lane || !z.is_active(self.t_s) || v.s_m > z.to_m {
+                continue;
+            }
+            let d = z.from_m - v.s_m;
+            if d < OBSTACLE_LOOKAHEAD_M {
+                let cap = crate::map::anticipated_cap_mps(
+                    z.speed_limit_mps,
+                    d,
+                    self.params.anticipation_decel_mps2,
+                );
+                v0 = v0.min(cap);
+            }
+        }
+        v0
+    }
+
     /// Acceleration of `v` in `lane` behind `lead`, including that lane's end and the signals.
     pub(crate) fn accel_in_lane(&self, v: &Vehicle, v0: f64, lane: u8, lead: Option<Lead>) -> f64 {
+        let v0 = if self.map.lane_slowdowns.is_empty() {
+            v0
+        } else {
+            self.lane_desired_speed(v, v0, lane)
+        };
         let mut a = self.follow_accel(v, v0, lead);
         if let Some(o) = self.lane_end_obstacle(v, lane) {
             a = a.min(self.follow_accel(v, v0, Some(o)));

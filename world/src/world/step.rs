@@ -30,6 +30,7 @@ impl World {
             self.check_ego(e)?;
         }
         self.ego = ego.copied();
+        self.update_scripts(dt_s);
         self.compute_accelerations();
         self.decide_lane_changes();
         self.integrate(dt_s);
@@ -37,6 +38,7 @@ impl World {
         self.advance_lane_changes(dt_s);
         self.apply_sinks();
         self.apply_sources();
+        self.step_ramps(dt_s);
         self.t_s += dt_s;
         self.stats.steps += 1;
         Ok(())
@@ -181,11 +183,16 @@ impl World {
 
     /// The acceleration `follower` would have behind `lead` (car-following only; the ego is
     /// modelled as a default IDM car at the speed limit).
-    fn agent_acc_behind(&self, follower: Agent, lead: Option<Lead>) -> f64 {
+    fn agent_acc_behind(&self, follower: Agent, lane: u8, lead: Option<Lead>) -> f64 {
         match follower {
             Agent::Traffic(i) => {
                 let v = &self.vehicles[i];
-                self.follow_accel(v, self.v0[i], lead)
+                let v0 = if self.map.lane_slowdowns.is_empty() {
+                    self.v0[i]
+                } else {
+                    self.lane_desired_speed(v, self.v0[i], lane)
+                };
+                self.follow_accel(v, v0, lead)
             }
             Agent::Ego => {
                 let Some(e) = self.ego else { return 0.0 };
@@ -292,6 +299,7 @@ impl World {
                 acc.new_follower_now = self.agent_acc_now(f);
                 acc.new_follower_after = acc.new_follower_now.min(self.agent_acc_behind(
                     f,
+                    target,
                     Some(Lead {
                         gap_m: gap,
                         v_mps: v.v_mps,
@@ -301,7 +309,7 @@ impl World {
             if let Some(o) = old_follower {
                 acc.old_follower_now = self.agent_acc_now(o);
                 acc.old_follower_after =
-                    self.agent_acc_behind(o, self.lead_for(old_leader, self.agent_s(o)));
+                    self.agent_acc_behind(o, lane, self.lead_for(old_leader, self.agent_s(o)));
             }
             let score = if mandatory {
                 mobil::is_safe(&p.mobil, &acc)
@@ -342,8 +350,29 @@ impl World {
 
     /// Ballistic update with the step's acceleration; speed never negative.
     fn integrate(&mut self, dt: f64) {
+        if let Some(noise) = self.preset.driver_noise {
+            self.integrate_noisy(dt, &noise);
+            return;
+        }
         for (v, &a) in self.vehicles.iter_mut().zip(&self.acc) {
             let a = if a.is_finite() { a } else { 0.0 };
+            integrate_one(v, a, dt);
+            v.cooldown_s -= dt;
+        }
+        self.stats.vehicle_updates += self.vehicles.len() as u64;
+    }
+
+    /// As [`Self::integrate`], with each background driver's noise perturbation advanced and
+    /// added to its acceleration (`crate::traffic::noise`), in id order.
+    fn integrate_noisy(&mut self, dt: f64, noise: &crate::traffic::DriverNoiseParams) {
+        let max_decel = self.params.max_decel_mps2;
+        for (v, &a) in self.vehicles.iter_mut().zip(&self.acc) {
+            let mut a = if a.is_finite() { a } else { 0.0 };
+            if v.scripted.is_none() {
+                let xi = self.noise_rng.standard_normal();
+                v.noise_mps2 = crate::traffic::noise::ou_step(noise, v.noise_mps2, dt, xi);
+                a = (a + v.noise_mps2).max(-max_decel);
+            }
             integrate_one(v, a, dt);
             v.cooldown_s -= dt;
         }
@@ -387,7 +416,7 @@ impl World {
 }
 
 /// One ballistic step for a vehicle with acceleration `a` over `dt`; stops at v = 0.
-fn integrate_one(v: &mut Vehicle, a: f64, dt: f64) {
+pub(super) fn integrate_one(v: &mut Vehicle, a: f64, dt: f64) {
     v.prev_s_m = v.s_m;
     let v_new = v.v_mps + a * dt;
     if v_new < 0.0 {
