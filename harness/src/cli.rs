@@ -5,9 +5,9 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, Parser, Subcommand};
 
-use crate::cycle::{CycleError, CycleParams, SpeedTrace, run_cycle};
+use crate::cycle::CycleError;
 use crate::fmu::locate::LocateError;
-use crate::fmu::{self, Backend, FmuError, Mapping, ModelStart, Signal};
+use crate::fmu::{self, Backend, FmuError, Mapping};
 
 /// MultiCruise vehicle-in-the-loop co-simulation harness.
 #[derive(Debug, Parser)]
@@ -104,9 +104,16 @@ pub struct RunArgs {
     /// `[lane_selection]\ncost_threshold_g = 1e9`).
     #[arg(long, value_name = "P.toml")]
     pub planner_params: Option<PathBuf>,
-    /// Output folder (created): summary.json and run.mcap.
+    /// Output folder (created, locked while the run writes): summary.json and run.mcap.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Wall-clock limit [s]; a run still going then (a hung FMU) is killed and fails with a
+    /// finished MCAP and summary. 0 = none. Default: 300 s + 60 s per km of route.
+    #[arg(long, value_name = "S")]
+    pub timeout_s: Option<f64>,
+    /// Internal: run as the supervised worker process (see harness/src/supervise).
+    #[arg(long, hide = true)]
+    pub worker: bool,
 }
 
 /// The planner protocol on the command line.
@@ -141,9 +148,16 @@ pub struct CycleArgs {
     pub trace: PathBuf,
     #[command(flatten)]
     pub fmu: FmuArgs,
-    /// Output folder (created): summary.json and trace.csv.
+    /// Output folder (created, locked while the cycle writes): summary.json and trace.csv.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Wall-clock limit [s]; a cycle still going then (a hung FMU) is killed and fails. 0 =
+    /// none. Default: 300 s + 1 s per simulated second of the trace.
+    #[arg(long, value_name = "S")]
+    pub timeout_s: Option<f64>,
+    /// Internal: run as the supervised worker process (see harness/src/supervise).
+    #[arg(long, hide = true)]
+    pub worker: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -194,6 +208,8 @@ pub enum CliError {
     Report(#[from] crate::report::ReportError),
     #[error(transparent)]
     Regress(#[from] crate::regress::RegressError),
+    #[error(transparent)]
+    Supervise(#[from] crate::supervise::SuperviseError),
     #[error("run failed ({out}/summary.json has the figures up to the failure): {error}")]
     RunFailed { out: PathBuf, error: String },
     #[error("cannot write {path}: {source}")]
@@ -241,12 +257,14 @@ fn mapping(p: Option<&Path>) -> Result<Mapping, CliError> {
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
-        Command::Run(args) => run_scenario(args),
+        Command::Run(args) if args.worker => run_scenario(args),
+        Command::Run(args) => crate::supervise::run::supervise(&args),
         Command::Suite(args) => Ok(crate::suite::main(args)?),
         Command::Report(args) => Ok(crate::report::main(args)?),
         Command::Regress(args) => Ok(crate::regress::main(args)?),
         Command::Calibrate(args) => calibrate(args),
-        Command::Cycle(args) => cycle(args),
+        Command::Cycle(args) if args.worker => crate::supervise::cycle::worker(args),
+        Command::Cycle(args) => crate::supervise::cycle::supervise(&args),
         Command::Fmu(FmuCommand::Path) => {
             println!("{}", fmu::locate::bundled_fmu()?.display());
             Ok(())
@@ -289,26 +307,11 @@ fn progress_bar(len: u64, template: &str, msg: String) -> Option<indicatif::Prog
 }
 
 fn run_scenario(args: RunArgs) -> Result<(), CliError> {
-    let presets = args.traffic_presets.clone().unwrap_or_else(|| {
-        args.map
-            .parent()
-            .unwrap_or_else(|| Path::new("."))
-            .join("traffic.toml")
-    });
-    let spec = crate::scenario::ScenarioSpec {
-        map: args.map.clone(),
-        traffic_presets: presets,
-        traffic: args.traffic.clone(),
-        protocol: args.protocol.into(),
-        seed: args.seed,
-        fmu: fmu_path(args.fmu.fmu)?,
-        fmu_map: args.fmu.fmu_map,
-        backend: args.fmu.backend,
-        fuel_table: args.fuel_table,
-        planner_params: args.planner_params,
-        cosim: crate::sim::CoSimParams::default(),
-        out: args.out.clone(),
-    };
+    crate::supervise::become_worker(&args.out).map_err(|source| CliError::Write {
+        path: args.out.clone(),
+        source,
+    })?;
+    let spec = crate::supervise::run::spec_of(&args, fmu_path(args.fmu.fmu.clone())?);
     let bar = progress_bar(
         1000,
         "{spinner} run {msg} [{bar:40}] {percent}% ({elapsed} / {eta} left)",
@@ -386,62 +389,6 @@ fn calibrate(args: CalibrateArgs) -> Result<(), CliError> {
         cal.table.accels_mps2().len(),
         args.out.display(),
         cal.saturated_points
-    );
-    Ok(())
-}
-
-fn cycle(args: CycleArgs) -> Result<(), CliError> {
-    let trace = SpeedTrace::read(&args.trace)?;
-    let path = fmu_path(args.fmu.fmu)?;
-    let mapping = mapping(args.fmu.fmu_map.as_deref())?;
-    let start = ModelStart {
-        start_time_s: trace.start_s(),
-        parameter_signals: vec![(Signal::InitialSpeed, trace.speed(trace.start_s()))],
-    };
-    let mut model = fmu::open(&path, &mapping, args.fmu.backend, &start)?;
-    let params = CycleParams::default();
-    let duration = trace.end_s() - trace.start_s();
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let bar = indicatif::ProgressBar::new((duration * 10.0).round() as u64);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} cycle {msg} [{bar:40}] {percent}% ({elapsed} / {eta} left)",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        bar.set_message(
-            args.trace
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default(),
-        );
-        bar
-    });
-    let mut progress = |t: f64| {
-        if let Some(b) = &bar {
-            b.set_position((t * 10.0).round() as u64);
-        }
-    };
-    let result = run_cycle(&mut model, &trace, &params, &mut progress);
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
-    let run = result?;
-    run.write(&args.out)?;
-    let s = &run.summary;
-    println!(
-        "{}: {:.2} mpg ({:.2} L/100 km), {:.1} g fuel over {:.0} m; speed error max {:.3} m/s, \
-         rms {:.3} m/s, {:.2} s outside the EPA band; backend {} → {}",
-        args.trace.display(),
-        s.mpg,
-        s.l_per_100km,
-        s.fuel_g,
-        s.distance_m,
-        s.max_speed_error_mps,
-        s.rms_speed_error_mps,
-        s.time_outside_tolerance_s,
-        s.backend.as_str(),
-        args.out.display()
     );
     Ok(())
 }

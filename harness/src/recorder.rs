@@ -4,6 +4,11 @@
 //! give byte-identical files. Compression is single-threaded zstd for the same reason.
 //! The file is always finished (summary and index written): explicitly by [`Recorder::finish`],
 //! or by `Drop` when a run ends early through an error or a panic that unwinds.
+//!
+//! Crash safety: a chunk ends (and is written out) whenever a message's log time enters a new
+//! simulated second, so a process killed mid-run leaves complete chunks up to the last whole
+//! second; [`crate::supervise::repair`] turns them into a finished file. The cost is one integer
+//! comparison per message and one chunk write per simulated second.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -24,6 +29,14 @@ pub enum RecordError {
     Mcap {
         path: PathBuf,
         source: mcap::McapError,
+    },
+    #[error(
+        "cannot write MCAP file {path}: {}",
+        crate::supervise::atomic::describe_io(source)
+    )]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
     },
     #[error("MCAP file {path}: cannot encode a {topic} message as JSON: {source}")]
     Encode {
@@ -46,6 +59,20 @@ pub struct Recorder {
     topics: BTreeMap<u16, String>,
     counts: BTreeMap<String, u64>,
     sequence: u32,
+    /// The simulated second (log time / 1 s) of the open chunk.
+    chunk_second: u64,
+}
+
+/// Log time [ns] per chunk at most: one simulated second.
+pub const CHUNK_PERIOD_NS: u64 = 1_000_000_000;
+
+/// The writer options of every run file (also used to rewrite a repaired one).
+pub fn write_options() -> mcap::WriteOptions {
+    mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_threads(0)
+        .profile("")
+        .library(concat!("multicruise ", env!("CARGO_PKG_VERSION")))
 }
 
 /// Simulation time in seconds as MCAP log time in nanoseconds.
@@ -56,15 +83,13 @@ pub fn log_time_ns(time_s: f64) -> u64 {
 impl Recorder {
     /// Creates (truncates) the MCAP file at `path`.
     pub fn create(path: &Path) -> Result<Self, RecordError> {
-        let file = File::create(path).map_err(|source| RecordError::Create {
-            path: path.to_owned(),
-            source,
+        let file = crate::supervise::atomic::create_output(path).map_err(|source| {
+            RecordError::Create {
+                path: path.to_owned(),
+                source,
+            }
         })?;
-        let writer = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_threads(0)
-            .profile("")
-            .library(concat!("multicruise ", env!("CARGO_PKG_VERSION")))
+        let writer = write_options()
             .create(BufWriter::new(file))
             .map_err(|source| RecordError::Mcap {
                 path: path.to_owned(),
@@ -76,6 +101,7 @@ impl Recorder {
             topics: BTreeMap::new(),
             counts: BTreeMap::new(),
             sequence: 0,
+            chunk_second: 0,
         })
     }
 
@@ -130,6 +156,12 @@ impl Recorder {
             publish_time: log_time_ns(time_s),
         };
         self.sequence = self.sequence.wrapping_add(1);
+        let second = header.log_time / CHUNK_PERIOD_NS;
+        if second != self.chunk_second {
+            self.chunk_second = second;
+            let flushed = self.writer().flush();
+            flushed.map_err(|e| self.mcap_error(e))?;
+        }
         let result = self.writer().write_to_known_channel(&header, &data);
         result.map_err(|e| self.mcap_error(e))?;
         *self.counts.entry(topic).or_insert(0) += 1;
@@ -150,6 +182,16 @@ impl Recorder {
     fn finish_in_place(&mut self) -> Result<(), RecordError> {
         if let Some(mut writer) = self.writer.take() {
             writer.finish().map_err(|e| self.mcap_error(e))?;
+            // On disk before the summary that says the run is complete.
+            let io = |source| RecordError::Io {
+                path: self.path.clone(),
+                source,
+            };
+            let file = writer
+                .into_inner()
+                .into_inner()
+                .map_err(|e| io(e.into_error()))?;
+            file.sync_all().map_err(io)?;
         }
         Ok(())
     }

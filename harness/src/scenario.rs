@@ -112,6 +112,11 @@ pub enum ScenarioError {
     },
     #[error(transparent)]
     Record(#[from] crate::recorder::RecordError),
+    #[error("{source}{}", run_error.as_ref().map_or(String::new(), |e| format!(" (the run itself had failed: {e})")))]
+    Summary {
+        source: crate::supervise::atomic::WriteError,
+        run_error: Option<String>,
+    },
 }
 
 fn read(file: &Path) -> Result<String, ScenarioError> {
@@ -206,83 +211,157 @@ fn protocol_name(p: Protocol) -> &'static str {
     }
 }
 
+impl RunSummary {
+    /// The summary of a run of `spec` that has not produced anything yet: status "failed",
+    /// every figure zero. The worker fills it in; a supervisor writes it for a worker that died.
+    pub fn new(spec: &ScenarioSpec) -> Self {
+        RunSummary {
+            map: spec
+                .map
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            map_file: spec.map.clone(),
+            traffic: spec.traffic.clone(),
+            protocol: protocol_name(spec.protocol),
+            seed: spec.seed,
+            fmu: None,
+            fuel_table: String::new(),
+            status: "failed".into(),
+            error: None,
+            fuel_g: 0.0,
+            fuel_l: 0.0,
+            fuel_rate_integral_g: 0.0,
+            fuel_g_ke_corrected: 0.0,
+            distance_m: 0.0,
+            route_length_m: 0.0,
+            travel_time_s: None,
+            l_per_100km: 0.0,
+            mpg: 0.0,
+            start_speed_mps: 0.0,
+            end_speed_mps: 0.0,
+            lane_changes: 0,
+            mandatory_lane_changes: 0,
+            aborted_lane_changes: 0,
+            min_time_between_lane_changes_s: None,
+            collisions: 0,
+            collision_events: Vec::new(),
+            min_gap_m: None,
+            min_ttc_s: None,
+            fallback_ticks: 0,
+            planner_ticks: 0,
+            sim_time_s: 0.0,
+            wall_time_s: 0.0,
+            real_time_factor: 0.0,
+            mcap: PathBuf::from("run.mcap"),
+            mcap_message_counts: Default::default(),
+        }
+    }
+}
+
+/// Summary status of a run stopped by SIGINT/SIGTERM.
+pub const STATUS_INTERRUPTED: &str = "interrupted";
+
+/// `spec` with every path made absolute against the current folder, so that nothing depends
+/// on the working directory later (FMPy changes it while loading a binary and does not change
+/// it back when the load fails).
+pub fn absolute_spec(spec: &ScenarioSpec) -> ScenarioSpec {
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_owned());
+    ScenarioSpec {
+        map: abs(&spec.map),
+        traffic_presets: abs(&spec.traffic_presets),
+        fmu: abs(&spec.fmu),
+        fmu_map: spec.fmu_map.as_deref().map(abs),
+        fuel_table: spec.fuel_table.as_deref().map(abs),
+        planner_params: spec.planner_params.as_deref().map(abs),
+        out: abs(&spec.out),
+        ..spec.clone()
+    }
+}
+
+/// Removes a previous run's `file` so that it cannot be mistaken for this run's.
+pub fn remove_stale(file: &Path) -> Result<(), ScenarioError> {
+    match std::fs::remove_file(file) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(source) => Err(ScenarioError::Write {
+            file: file.to_owned(),
+            source,
+        }),
+    }
+}
+
 /// Runs one scenario and writes its summary and MCAP into `spec.out`. Returns the summary
-/// (status "failed" on any run-time error); `Err` only when the output cannot be written.
+/// (status "failed" on any run-time error, "interrupted" after SIGINT/SIGTERM); `Err` only when
+/// the output cannot be written, and then the error also names the run's own error, if any.
+///
+/// Order: the previous summary.json is removed first; run.mcap is finished and fsynced; then
+/// summary.json is written atomically, so a summary with status "ok" implies a complete MCAP.
 pub fn run_scenario(
     spec: &ScenarioSpec,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<RunSummary, ScenarioError> {
+    let spec = &absolute_spec(spec);
     std::fs::create_dir_all(&spec.out).map_err(|source| ScenarioError::Write {
         file: spec.out.clone(),
         source,
     })?;
+    let summary_path = spec.out.join("summary.json");
+    remove_stale(&summary_path)?;
+    let beacon = crate::supervise::beacon();
+    if let Some(b) = beacon {
+        b.set(crate::supervise::beacon::Phase::Setup, 0.0);
+    }
     let wall = std::time::Instant::now();
     let mcap_path = spec.out.join("run.mcap");
     let mut rec = Recorder::create(&mcap_path)?;
-    let mut summary = RunSummary {
-        map: spec
-            .map
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-        map_file: spec.map.clone(),
-        traffic: spec.traffic.clone(),
-        protocol: protocol_name(spec.protocol),
-        seed: spec.seed,
-        fmu: None,
-        fuel_table: String::new(),
-        status: "failed".into(),
-        error: None,
-        fuel_g: 0.0,
-        fuel_l: 0.0,
-        fuel_rate_integral_g: 0.0,
-        fuel_g_ke_corrected: 0.0,
-        distance_m: 0.0,
-        route_length_m: 0.0,
-        travel_time_s: None,
-        l_per_100km: 0.0,
-        mpg: 0.0,
-        start_speed_mps: 0.0,
-        end_speed_mps: 0.0,
-        lane_changes: 0,
-        mandatory_lane_changes: 0,
-        aborted_lane_changes: 0,
-        min_time_between_lane_changes_s: None,
-        collisions: 0,
-        collision_events: Vec::new(),
-        min_gap_m: None,
-        min_ttc_s: None,
-        fallback_ticks: 0,
-        planner_ticks: 0,
-        sim_time_s: 0.0,
-        wall_time_s: 0.0,
-        real_time_factor: 0.0,
-        mcap: PathBuf::from("run.mcap"),
-        mcap_message_counts: Default::default(),
-    };
+    let mut summary = RunSummary::new(spec);
     let outcome = execute(spec, &mut rec, &mut summary, progress);
+    if let Some(b) = beacon {
+        b.set(crate::supervise::beacon::Phase::Finish, summary.sim_time_s);
+    }
     if let Err(e) = &outcome {
-        summary.status = "failed".into();
+        let interrupted = e
+            .downcast_ref::<crate::sim::RunError>()
+            .is_some_and(|r| matches!(r, crate::sim::RunError::Interrupted { .. }));
+        summary.status = if interrupted {
+            STATUS_INTERRUPTED.into()
+        } else {
+            "failed".into()
+        };
         summary.error = Some(crate::cli::error_chain(&**e));
     }
     summary.mcap_message_counts = rec.message_counts().clone();
-    rec.finish()?;
+    let finished = rec.finish();
+    if let Err(e) = &finished {
+        // The figures are still worth writing; the MCAP error becomes the run's error.
+        summary.status = "failed".into();
+        let text = crate::cli::error_chain(e);
+        summary.error = Some(match summary.error.take() {
+            Some(run) => format!("{run}; then {text}"),
+            None => text,
+        });
+    }
     summary.wall_time_s = wall.elapsed().as_secs_f64();
     summary.real_time_factor = if summary.wall_time_s > 0.0 {
         summary.sim_time_s / summary.wall_time_s
     } else {
         0.0
     };
-    write_summary(&spec.out.join("summary.json"), &summary)?;
+    write_summary(&summary_path, &summary)?;
+    finished?;
     Ok(summary)
 }
 
-/// Writes a summary as pretty JSON.
+/// Writes a summary as pretty JSON, atomically (temp + fsync + rename, mode 0644). The error
+/// names the file, the OS cause (ENOSPC, EROFS, …) and the run's own error if it had one.
 pub fn write_summary(path: &Path, s: &RunSummary) -> Result<(), ScenarioError> {
     let text = serde_json::to_string_pretty(s).expect("summary serialises");
-    std::fs::write(path, text + "\n").map_err(|source| ScenarioError::Write {
-        file: path.to_owned(),
-        source,
+    crate::supervise::atomic::write_atomic(path, (text + "\n").as_bytes()).map_err(|source| {
+        ScenarioError::Summary {
+            source,
+            run_error: s.error.clone(),
+        }
     })
 }
 
@@ -323,14 +402,29 @@ fn execute(
     if let Some(m) = vehicle_mass_kg(&archive.description) {
         cosim.ke_mass_kg = m;
     }
-    let mut model = fmu::FmuModel::instantiate(&archive, resolved, spec.backend, &start)?;
+    let beacon = crate::supervise::beacon();
+    if let Some(b) = beacon {
+        b.set(crate::supervise::beacon::Phase::Instantiate, 0.0);
+    }
+    // FMPy changes the working directory while loading the binary and leaves it changed when
+    // the load fails; every path here is absolute, and the folder is restored for the caller.
+    let cwd = std::env::current_dir().ok();
+    let model = fmu::FmuModel::instantiate(&archive, resolved, spec.backend, &start);
+    if let Some(c) = cwd {
+        let _ = std::env::set_current_dir(c);
+    }
+    let mut model = model?;
+    if let Some(b) = beacon {
+        b.set(crate::supervise::beacon::Phase::Harness, 0.0);
+    }
     summary.fmu = Some(model.identity().clone());
+    let mut guarded = crate::supervise::guard::Guarded::new(&mut model, beacon);
     let world = World::new(&map, &preset, spec.seed);
     let sim = CoSimulation {
         params: cosim.clone(),
         world,
         planner,
-        model: &mut model as &mut dyn VehicleModel,
+        model: &mut guarded as &mut dyn VehicleModel,
         pedal: PedalDriverParams::default(),
     };
     let (fig, error) = sim.run(rec, progress);

@@ -22,4 +22,6 @@ pub enum CycleError {
     Write { path: PathBuf, message: String },
     #[error(transparent)]
     Fmu(#[from] FmuError),
+    #[error("interrupted by {signal} at t = {time_s:.2} s")]
+    Interrupted { signal: String, time_s: f64 },
 }

@@ -8,5 +8,5 @@ pub mod trace;
 
 pub use driver::SpeedFollowerParams;
 pub use error::CycleError;
-pub use run::{CycleParams, CycleRun, CycleSummary, run_cycle};
+pub use run::{CycleParams, CycleRun, CycleSummary, run_cycle, run_cycle_streaming};
 pub use trace::SpeedTrace;

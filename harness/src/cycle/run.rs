@@ -82,6 +82,8 @@ pub struct SummaryFmu {
 /// `summary.json` of `multicruise cycle`.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct CycleSummary {
+    /// "ok" (a failed cycle writes a [`CycleFailure`] instead).
+    pub status: &'static str,
     /// Fuel used, g.
     pub fuel_g: f64,
     /// Fuel used, L (at `fuel_density_kg_per_l`).
@@ -132,6 +134,18 @@ pub fn run_cycle(
     params: &CycleParams,
     progress: &mut dyn FnMut(f64),
 ) -> Result<CycleRun, CycleError> {
+    run_cycle_streaming(model, trace, params, progress, &mut |_| Ok(()))
+}
+
+/// [`run_cycle`] that also hands every row to `sink` as soon as it exists (e.g. a
+/// [`TraceWriter`], so that a crash keeps the trace up to the fault).
+pub fn run_cycle_streaming(
+    model: &mut dyn VehicleModel,
+    trace: &SpeedTrace,
+    params: &CycleParams,
+    progress: &mut dyn FnMut(f64),
+    sink: &mut dyn FnMut(&CycleRow) -> Result<(), CycleError>,
+) -> Result<CycleRun, CycleError> {
     let wall = std::time::Instant::now();
     let h = params.step_s;
     let t0 = trace.start_s();
@@ -165,6 +179,7 @@ pub fn run_cycle(
 
     let mut rows = Vec::with_capacity(steps as usize + 1);
     rows.push(record(model, t0, 0.0, &[]));
+    sink(&rows[0])?;
     let mut pedal = PedalDriver::new(params.pedal);
     let mut v_prev = model.output(Signal::VehicleSpeed)?;
     for k in 0..steps {
@@ -196,7 +211,9 @@ pub fn run_cycle(
         v_prev = v;
         model.do_step(t, h)?;
         let t1 = t0 + (k + 1) as f64 * h;
-        rows.push(record(model, t1, a_cmd, &inputs));
+        let row = record(model, t1, a_cmd, &inputs);
+        sink(&row)?;
+        rows.push(row);
         progress(t1 - t0);
     }
     model.terminate()?;
@@ -273,6 +290,7 @@ fn summarize(
     let idle_fuel_rate_gps =
         (idle_time_s >= params.min_idle_time_s).then(|| idle_sum / idle_n as f64);
     CycleSummary {
+        status: "ok",
         fuel_g,
         fuel_l,
         l_per_100km: fuel_l / (distance_m / 100_000.0),
@@ -304,36 +322,147 @@ fn summarize(
 }
 
 impl CycleRun {
-    /// Writes `dir/summary.json` and `dir/trace.csv` (creating `dir`).
+    /// Writes `dir/trace.csv` and then `dir/summary.json` (creating `dir`), each atomically, so
+    /// that a summary implies a complete trace.
     pub fn write(&self, dir: &std::path::Path) -> Result<(), CycleError> {
-        let werr = |path: PathBuf, e: &dyn std::fmt::Display| CycleError::Write {
-            path,
+        let mut w = TraceWriter::create(dir, &self.signals)?;
+        for r in &self.rows {
+            w.row(r)?;
+        }
+        w.finish()?;
+        write_json_atomic(&dir.join("summary.json"), &self.summary)
+    }
+}
+
+/// `summary.json` of a cycle that did not finish.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct CycleFailure {
+    /// "failed" or "interrupted".
+    pub status: String,
+    pub error: String,
+    pub trace: PathBuf,
+    pub fmu: Option<PathBuf>,
+    pub backend: crate::fmu::Backend,
+    /// Simulated time of the last complete trace row [s] (from the trace's start).
+    pub sim_time_s: f64,
+    /// Rows of the (partial) trace.csv after the header.
+    pub trace_rows: u64,
+}
+
+/// Writes `value` as pretty JSON atomically.
+pub fn write_json_atomic<T: serde::Serialize>(
+    path: &std::path::Path,
+    value: &T,
+) -> Result<(), CycleError> {
+    let json = serde_json::to_string_pretty(value).map_err(|e| CycleError::Write {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })?;
+    crate::supervise::atomic::write_atomic(path, (json + "\n").as_bytes()).map_err(|e| {
+        CycleError::Write {
+            path: path.to_owned(),
+            message: e.to_string(),
+        }
+    })
+}
+
+/// The trace file a cycle streams its rows into before it is complete.
+pub const PARTIAL_TRACE: &str = ".trace.csv.partial";
+
+/// Streams trace.csv rows to `DIR/.trace.csv.partial`, flushed whenever a row enters a new
+/// simulated second; [`TraceWriter::finish`] moves it to `DIR/trace.csv` atomically.
+pub struct TraceWriter {
+    dir: PathBuf,
+    w: csv::Writer<std::fs::File>,
+    second: i64,
+}
+
+impl TraceWriter {
+    fn werr(&self, e: &dyn std::fmt::Display) -> CycleError {
+        CycleError::Write {
+            path: self.dir.join("trace.csv"),
+            message: e.to_string(),
+        }
+    }
+
+    /// Creates the partial file with the header row.
+    pub fn create(dir: &std::path::Path, signals: &[Signal]) -> Result<Self, CycleError> {
+        let werr = |e: &dyn std::fmt::Display| CycleError::Write {
+            path: dir.join("trace.csv"),
             message: e.to_string(),
         };
-        std::fs::create_dir_all(dir).map_err(|e| werr(dir.to_owned(), &e))?;
-        let summary_path = dir.join("summary.json");
-        let json = serde_json::to_string_pretty(&self.summary)
-            .map_err(|e| werr(summary_path.clone(), &e))?;
-        std::fs::write(&summary_path, json + "\n").map_err(|e| werr(summary_path.clone(), &e))?;
-
-        let trace_path = dir.join("trace.csv");
-        let mut w =
-            csv::Writer::from_path(&trace_path).map_err(|e| werr(trace_path.clone(), &e))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| werr(&crate::supervise::atomic::describe_io(&e)))?;
+        let file = crate::supervise::atomic::create_output(&dir.join(PARTIAL_TRACE))
+            .map_err(|e| werr(&crate::supervise::atomic::describe_io(&e)))?;
+        let mut w = csv::Writer::from_writer(file);
         let mut header = vec!["time_s", "speed_ref_mps", "accel_cmd_mps2"];
-        header.extend(self.signals.iter().map(|s| s.column()));
-        w.write_record(&header)
-            .map_err(|e| werr(trace_path.clone(), &e))?;
-        let mut buf = Vec::with_capacity(header.len());
-        for r in &self.rows {
-            buf.clear();
-            buf.push(r.time_s.to_string());
-            buf.push(r.speed_ref_mps.to_string());
-            buf.push(r.accel_cmd_mps2.to_string());
-            buf.extend(r.values.iter().map(|v| v.to_string()));
-            w.write_record(&buf)
-                .map_err(|e| werr(trace_path.clone(), &e))?;
-        }
-        w.flush().map_err(|e| werr(trace_path.clone(), &e))?;
-        Ok(())
+        header.extend(signals.iter().map(|s| s.column()));
+        w.write_record(&header).map_err(|e| werr(&e))?;
+        Ok(Self {
+            dir: dir.to_owned(),
+            w,
+            second: i64::MIN,
+        })
     }
+
+    /// Appends one row.
+    pub fn row(&mut self, r: &CycleRow) -> Result<(), CycleError> {
+        let second = r.time_s.floor() as i64;
+        if second != self.second {
+            self.second = second;
+            self.w.flush().map_err(|e| self.werr(&e))?;
+        }
+        let mut buf = Vec::with_capacity(3 + r.values.len());
+        buf.push(r.time_s.to_string());
+        buf.push(r.speed_ref_mps.to_string());
+        buf.push(r.accel_cmd_mps2.to_string());
+        buf.extend(r.values.iter().map(|v| v.to_string()));
+        self.w.write_record(&buf).map_err(|e| self.werr(&e))
+    }
+
+    /// Flushes, fsyncs and renames the file to `DIR/trace.csv`.
+    pub fn finish(mut self) -> Result<(), CycleError> {
+        self.w.flush().map_err(|e| self.werr(&e))?;
+        drop(self.w);
+        crate::supervise::atomic::persist(
+            &self.dir.join(PARTIAL_TRACE),
+            &self.dir.join("trace.csv"),
+        )
+        .map_err(|e| CycleError::Write {
+            path: self.dir.join("trace.csv"),
+            message: e.to_string(),
+        })
+    }
+}
+
+/// After a crash: cuts `DIR/.trace.csv.partial` after its last complete line and moves it to
+/// `DIR/trace.csv`. Returns the data rows kept and the time of the last one [s], or `None`
+/// when there was no partial trace.
+pub fn salvage_partial_trace(
+    dir: &std::path::Path,
+) -> Result<Option<(u64, Option<f64>)>, CycleError> {
+    let partial = dir.join(PARTIAL_TRACE);
+    let werr = |e: String| CycleError::Write {
+        path: dir.join("trace.csv"),
+        message: e,
+    };
+    let bytes = match std::fs::read(&partial) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(werr(crate::supervise::atomic::describe_io(&e))),
+    };
+    let end = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let text = String::from_utf8_lossy(&bytes[..end]);
+    let rows = text.lines().count().saturating_sub(1) as u64;
+    let last_time_s = text
+        .lines()
+        .skip(1)
+        .last()
+        .and_then(|l| l.split(',').next())
+        .and_then(|t| t.parse().ok());
+    crate::supervise::atomic::write_atomic(&dir.join("trace.csv"), &bytes[..end])
+        .map_err(|e| werr(e.to_string()))?;
+    let _ = std::fs::remove_file(&partial);
+    Ok(Some((rows, last_time_s)))
 }

@@ -48,6 +48,8 @@ pub enum RunError {
     },
     #[error("bad co-simulation parameters: {0}")]
     Params(String),
+    #[error("interrupted by {signal} at t = {time_s:.2} s")]
+    Interrupted { signal: String, time_s: f64 },
 }
 
 /// Counters and figures of a run, complete whether or not it finished.
@@ -244,6 +246,12 @@ impl CoSimulation<'_> {
 
             // 2. Planner tick: traffic to t, observation, decision.
             if k % u64::from(steps_per_tick) == 0 {
+                if let Some(sig) = crate::supervise::signals::requested() {
+                    return Err(RunError::Interrupted {
+                        signal: crate::supervise::signals::name(sig),
+                        time_s: t,
+                    });
+                }
                 if k > 0 {
                     self.world.step(p.plan_step_s, Some(&world_ego(&ego, &p)))?;
                 }

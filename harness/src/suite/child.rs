@@ -2,6 +2,13 @@
 //! crashing FMU, a panic or an abort fails that run only, and a run that hangs past the time
 //! limit is killed and fails. The child's stdout and stderr go to `runs/<id>/run.log`; the
 //! run's record is built from its summary.json and exit status.
+//!
+//! The child is a supervised `run` (see [`crate::supervise`]) with `--timeout-s` = the suite's
+//! `--run-timeout-s`, so a hung run is stopped by its own supervisor, which still writes its
+//! summary and a finished MCAP; the suite kills the child only [`KILL_MARGIN`] later. Children
+//! get SIGTERM when the suite dies (`PR_SET_PDEATHSIG`): they finish their files and stop.
+//! Before a run folder is written, orphans of a killed predecessor suite that still hold its
+//! lock are stopped ([`crate::supervise::lock::reclaim`]).
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -11,6 +18,11 @@ use std::time::{Duration, Instant};
 use super::inputs::RunInputs;
 use super::plan::PlannedRun;
 use super::results::{RunMetrics, RunRecord, StoredInputs};
+
+/// How long after the run's own time limit the suite kills a child that is still running.
+pub const KILL_MARGIN: Duration = Duration::from_secs(30);
+/// How long an orphan of a predecessor suite gets to stop after SIGTERM before SIGKILL.
+pub const ORPHAN_GRACE: Duration = Duration::from_secs(10);
 
 /// Stderr lines kept in a failed run's record.
 pub const STDERR_TAIL_LINES: usize = 10;
@@ -98,6 +110,13 @@ impl ChildCommand {
             push("--planner-params", p.as_os_str());
         }
         push("--out", out.as_os_str());
+        push(
+            "--timeout-s",
+            self.timeout
+                .map_or(0.0, |t| t.as_secs_f64())
+                .to_string()
+                .as_ref(),
+        );
         let mut all: Vec<std::ffi::OsString> = vec!["run".into()];
         all.extend(a);
         all
@@ -234,12 +253,12 @@ pub fn execute(
     let fingerprint = inputs.fingerprint();
     let mut record = base_record(run, &fingerprint);
     let started = Instant::now();
-    // A stale summary or inputs file must not be mistaken for this run's.
-    for f in ["summary.json", "suite_inputs.json"] {
-        let _ = std::fs::remove_file(dir.join(f));
-    }
     if let Err(e) = std::fs::create_dir_all(&dir) {
-        record.error = Some(format!("cannot create {}: {e}", dir.display()));
+        record.error = Some(format!(
+            "cannot create {}: {}",
+            dir.display(),
+            crate::supervise::atomic::describe_io(&e)
+        ));
         return Finished {
             record,
             wall_time_s: 0.0,
@@ -247,13 +266,37 @@ pub fn execute(
             skipped: false,
         };
     }
-    let output = Command::new(&cmd.exe)
+    match crate::supervise::lock::reclaim(&dir, ORPHAN_GRACE) {
+        Ok(stopped) if !stopped.is_empty() => eprintln!(
+            "multicruise suite: stopped orphaned processes {stopped:?} of an earlier suite still writing {}",
+            dir.display()
+        ),
+        Ok(_) => {}
+        Err(e) => {
+            record.error = Some(e.to_string());
+            return Finished {
+                record,
+                wall_time_s: 0.0,
+                summary_wall_time_s: None,
+                skipped: false,
+            };
+        }
+    }
+    // A stale summary or inputs file must not be mistaken for this run's (an orphan may have
+    // written one while it stopped).
+    for f in ["summary.json", "suite_inputs.json"] {
+        let _ = std::fs::remove_file(dir.join(f));
+    }
+    let mut command = Command::new(&cmd.exe);
+    command
         .args(cmd.args(run, &dir))
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
+        .stderr(Stdio::piped());
+    crate::supervise::worker::die_with_parent(&mut command, libc::SIGTERM, None);
+    let output = command
         .spawn()
-        .and_then(|child| wait_with_timeout(child, cmd.timeout));
+        .and_then(|child| wait_with_timeout(child, cmd.timeout.map(|t| t + KILL_MARGIN)));
     let wall_time_s = started.elapsed().as_secs_f64();
     let output = match output {
         Ok(o) => o,
@@ -269,7 +312,9 @@ pub fn execute(
     };
     let mut log = output.stdout.clone();
     log.extend_from_slice(&output.stderr);
-    let _ = std::fs::write(dir.join("run.log"), &log);
+    if let Err(e) = crate::supervise::atomic::write_atomic(&dir.join("run.log"), &log) {
+        eprintln!("multicruise suite: warning: {e}");
+    }
     let stderr = String::from_utf8_lossy(&output.stderr);
     let summary = read_summary(&dir);
     let summary_wall_time_s = summary.as_ref().and_then(|s| s.3);
@@ -306,7 +351,8 @@ pub fn execute(
         };
         let error = match &summary {
             _ if output.timed_out => format!(
-                "killed after exceeding the run time limit of {} s (--run-timeout-s)",
+                "killed {} s after exceeding the run time limit of {} s (--run-timeout-s)",
+                KILL_MARGIN.as_secs(),
                 cmd.timeout.map_or(0.0, |t| t.as_secs_f64())
             ),
             Some((_, _, Some(e), _)) => e.clone(),

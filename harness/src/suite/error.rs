@@ -12,7 +12,10 @@ pub enum SuiteError {
     },
     #[error("{path}: {message}")]
     Parse { path: PathBuf, message: String },
-    #[error("cannot write {path}: {source}")]
+    #[error(
+        "cannot write {path}: {}",
+        crate::supervise::atomic::describe_io(source)
+    )]
     Write {
         path: PathBuf,
         source: std::io::Error,
@@ -44,6 +47,10 @@ pub enum SuiteError {
         exe: PathBuf,
         source: std::io::Error,
     },
+    #[error(transparent)]
+    Lock(#[from] crate::supervise::lock::LockError),
+    #[error(transparent)]
+    AtomicWrite(#[from] crate::supervise::atomic::WriteError),
     #[error("cannot find the multicruise executable to run child processes: {0}")]
     CurrentExe(std::io::Error),
     #[error("{failed} of {total} runs failed (see {results} and runs/<id>/run.log)")]

@@ -288,6 +288,8 @@ pub fn main(args: SuiteArgs) -> Result<(), SuiteError> {
         path: args.out.join("runs"),
         source,
     })?;
+    // One suite per folder: a second one gets an error naming the holder's pid.
+    let _lock = crate::supervise::lock::FolderLock::acquire(&args.out, "suite")?;
     let inputs = SuiteInputs {
         harness_version: env!("CARGO_PKG_VERSION").into(),
         maps: maps

@@ -214,21 +214,10 @@ pub struct StoredInputs {
     pub inputs: RunInputs,
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so that a
-/// reader (or an interruption) never sees a half-written file.
+/// Writes `bytes` to `path` atomically, mode 0644 (see [`crate::supervise::atomic`]), so that
+/// a reader (or an interruption) never sees a half-written file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SuiteError> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let err = |source| SuiteError::Write {
-        path: path.to_owned(),
-        source,
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(err)?;
-    std::io::Write::write_all(&mut tmp, bytes).map_err(err)?;
-    tmp.persist(path).map_err(|e| err(e.error))?;
-    Ok(())
+    Ok(crate::supervise::atomic::write_atomic(path, bytes)?)
 }
 
 fn opt(v: Option<f64>) -> String {
