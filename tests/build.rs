@@ -27,6 +27,11 @@ const FIXTURES: &[Fixture] = &[
         source: "vehicle.c",
         defines: &["PEDAL"],
     },
+    Fixture {
+        name: "fault",
+        source: "fault/fault.c",
+        defines: &[],
+    },
 ];
 
 fn platform() -> &'static str {
@@ -90,7 +95,11 @@ fn main() {
             .compression_method(zip::CompressionMethod::Deflated)
             .last_modified_time(zip::DateTime::default());
         zip.start_file("modelDescription.xml", opts).unwrap();
-        zip.write_all(&std::fs::read(src_dir.join(format!("{}.xml", f.name))).unwrap())
+        // The model description sits beside the C source: <dir of source>/<name>.xml.
+        let xml = src_dir
+            .join(f.source)
+            .with_file_name(format!("{}.xml", f.name));
+        zip.write_all(&std::fs::read(xml).unwrap())
             .unwrap();
         zip.start_file(
             format!("binaries/{}/{}{}", platform(), f.name, dll_suffix()),

@@ -9,11 +9,16 @@
 //! - `pointmass`: a point-mass vehicle that achieves its acceleration demand (bundled-FMU
 //!   variable names, `fuel_rate_kgps` in kg/s for scale tests), with `fail_time`/`nan_time`.
 //! - `pedalmass`: the same with accelerator/brake pedal inputs and a non-linear response.
+//! - `fault`: the point-mass vehicle with injected faults (`tests/fixtures/fmu/fault/`): the
+//!   Integer parameter `fault_kind` (1 segfault, 2 abort, 3 exit(0), 4 busy hang, 5 sleep hang,
+//!   6 fmi2Error, 7 fmi2Fatal, 8 NaN, 9 +inf, 10 −inf speed, 11 negative fuel rate, 12 stuck
+//!   outputs) fires in the first doStep starting at or after `fault_time_s`; its mapping is
+//!   `tests/fixtures/fmu/fault/fault.map.toml`.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// The path of fixture FMU `name` (`dahlquist`, `pointmass`, `pedalmass`).
+/// The path of fixture FMU `name` (`dahlquist`, `pointmass`, `pedalmass`, `fault`).
 pub fn fixture(name: &str) -> PathBuf {
     let p = Path::new(env!("OUT_DIR")).join(format!("{name}.fmu"));
     assert!(p.is_file(), "fixture {name} was not built: {}", p.display());

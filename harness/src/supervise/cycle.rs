@@ -70,7 +70,11 @@ pub fn supervise(args: &CycleArgs) -> Result<(), CliError> {
         status: status.into(),
         error: error.clone(),
         trace: std::path::absolute(&args.trace).unwrap_or_else(|_| args.trace.clone()),
-        fmu: args.fmu.fmu.clone(),
+        fmu: args
+            .fmu
+            .fmu
+            .as_deref()
+            .map(|p| std::path::absolute(p).unwrap_or_else(|_| p.to_owned())),
         backend: args.fmu.backend,
         sim_time_s: at
             .map(|a| a.1)
@@ -109,7 +113,11 @@ pub fn worker(args: CycleArgs) -> Result<(), CliError> {
             status: status.into(),
             error: error.clone(),
             trace: trace_path.clone(),
-            fmu: args.fmu.fmu.clone(),
+            fmu: args
+                .fmu
+                .fmu
+                .as_deref()
+                .map(|p| std::path::absolute(p).unwrap_or_else(|_| p.to_owned())),
             backend: args.fmu.backend,
             sim_time_s,
             trace_rows: rows,
@@ -210,7 +218,7 @@ pub fn worker(args: CycleArgs) -> Result<(), CliError> {
         Ok(r) => r,
         Err(e) => {
             writer.finish()?;
-            return failed(crate::cli::error_chain(&e), last_t, rows.saturating_sub(1));
+            return failed(crate::cli::error_chain(&e), last_t, rows);
         }
     };
     writer.finish()?;
