@@ -442,9 +442,89 @@ fn fmpy_with_a_bad_binary_and_a_relative_out_names_the_binarys_error() {
         !e.contains("cannot write")
             && e.contains("bad.fmu")
             && e.contains("cannot load the FMU binary")
-            && e.contains("invalid ELF header"),
+            && e.contains("file too short"),
         "the FMU's own error must be kept: {e}"
     );
     assert!(text(&o).contains(e), "{}", text(&o));
     assert_clean(&d.path().join("out/r"));
+}
+
+fn suite_case(backend: &str) {
+    let d = tempfile::tempdir().unwrap();
+    let maps = d.path().join("maps");
+    std::fs::create_dir_all(&maps).unwrap();
+    let root = workspace_root();
+    for f in [
+        "tests/fixtures/maps/short_mixed.toml",
+        "tests/fixtures/maps/tiny.toml",
+        "maps/traffic.toml",
+    ] {
+        let src = root.join(f);
+        std::fs::copy(&src, maps.join(src.file_name().unwrap())).unwrap();
+    }
+    // tiny arrives after about 3.3 s, before the fault; short_mixed does not.
+    let map = mapping(d.path(), Fault::Segfault as i32, 5.0);
+    let fmu = fixture("fault");
+    let out = d.path().join("suite");
+    let o = multicruise(&[
+        "suite".as_ref(),
+        "--maps".as_ref(),
+        maps.as_os_str(),
+        "--traffic".as_ref(),
+        "heavy".as_ref(),
+        "--protocols".as_ref(),
+        "lane-following".as_ref(),
+        "--seeds".as_ref(),
+        "1".as_ref(),
+        "--fmu".as_ref(),
+        fmu.as_os_str(),
+        "--fmu-map".as_ref(),
+        map.as_os_str(),
+        "--backend".as_ref(),
+        backend.as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let r = json(&out.join("results.json"));
+    assert_eq!(r["complete"], true);
+    let runs = r["runs"].as_array().unwrap();
+    let failed = runs.iter().find(|x| x["map"] == "short_mixed").unwrap();
+    assert_eq!(failed["status"], "failed");
+    assert_eq!(
+        failed["error"],
+        "FMU crashed: signal 11 (SIGSEGV) in doStep at t = 5.00 s"
+    );
+    assert_eq!(failed["exit_status"], "exit code 1");
+    let ok = runs.iter().find(|x| x["map"] == "tiny").unwrap();
+    assert_eq!(
+        ok["status"], "ok",
+        "the suite carries on past the failed run: {ok}"
+    );
+    for run in runs {
+        let dir = out.join(run["dir"].as_str().unwrap());
+        assert_eq!(read_mcap(&dir.join("run.mcap"))["finished"], true);
+        let mode = std::os::unix::fs::PermissionsExt::mode(
+            &std::fs::metadata(dir.join("summary.json"))
+                .unwrap()
+                .permissions(),
+        );
+        assert_eq!(mode & 0o777, 0o644);
+    }
+    for f in ["results.json", "results.csv", "aggregates.csv"] {
+        let mode = std::os::unix::fs::PermissionsExt::mode(
+            &std::fs::metadata(out.join(f)).unwrap().permissions(),
+        );
+        assert_eq!(mode & 0o777, 0o644, "{f}");
+    }
+}
+
+#[test]
+fn suite_native_carries_on_past_a_crashed_run() {
+    suite_case("native");
+}
+
+#[test]
+fn suite_fmpy_carries_on_past_a_crashed_run() {
+    suite_case("fmpy");
 }

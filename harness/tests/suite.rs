@@ -437,14 +437,12 @@ fn a_run_past_the_time_limit_is_killed_and_recorded_as_failed() {
         .expect("short_mixed run");
     assert_eq!(slow["status"], "failed", "{slow}");
     let e = slow["error"].as_str().unwrap();
+    // The run's own supervisor stops it at the limit and writes its summary and MCAP.
     assert!(
-        e.contains("killed after exceeding the run time limit of 0.5 s"),
+        e.contains("hung: no result within the time limit of 0.5 s (--timeout-s); killed"),
         "{e}"
     );
-    assert!(
-        slow["exit_status"].as_str().unwrap().contains("signal 9"),
-        "{slow}"
-    );
+    assert_eq!(slow["exit_status"], "exit code 1", "{slow}");
     let quick = runs.iter().find(|x| x["map"] == "tiny").expect("tiny run");
     assert_eq!(quick["status"], "ok", "{quick}");
     // Killed, not waited for: the whole suite ends well before the run would have.

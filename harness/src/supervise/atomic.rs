@@ -85,10 +85,13 @@ pub fn create_output(path: &Path) -> std::io::Result<File> {
         .truncate(true)
         .mode(OUTPUT_FILE_MODE)
         .open(path)?;
-    // `mode` is filtered by the umask; set the bits explicitly so that every output is 0644.
-    f.set_permissions(std::os::unix::fs::PermissionsExt::from_mode(
-        OUTPUT_FILE_MODE,
-    ))?;
+    // `mode` is filtered by the umask; set the bits explicitly so that every output is 0644
+    // (regular files only: never a device a path happens to lead to).
+    if f.metadata()?.is_file() {
+        f.set_permissions(std::os::unix::fs::PermissionsExt::from_mode(
+            OUTPUT_FILE_MODE,
+        ))?;
+    }
     Ok(f)
 }
 
@@ -164,12 +167,19 @@ mod tests {
     }
 
     #[test]
-    fn a_full_disk_is_reported_as_enospc() {
-        // /dev/full fails every write with ENOSPC; writing through it directly shows the text.
-        let e = std::io::Error::from_raw_os_error(libc::ENOSPC);
-        assert_eq!(
-            describe_io(&e),
-            "No space left on device (ENOSPC, os error 28)"
+    fn a_full_disk_is_named_enospc_and_leaves_no_file() {
+        // The temporary file is made a link to /dev/full, where every write fails with ENOSPC
+        // (a real kernel error, as on a full disk).
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("summary.json");
+        std::os::unix::fs::symlink("/dev/full", temp_path(&p)).unwrap();
+        let e = write_atomic(&p, b"{}").unwrap_err().to_string();
+        assert!(
+            e.contains("summary.json")
+                && e.contains("No space left on device (ENOSPC, os error 28)"),
+            "{e}"
         );
+        assert!(!p.exists(), "no (0-byte) summary is left behind");
+        assert!(!temp_path(&p).exists(), "the temporary file is removed");
     }
 }

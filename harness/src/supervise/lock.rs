@@ -229,6 +229,34 @@ mod tests {
     }
 
     #[test]
+    fn reclaim_stops_an_orphan_that_still_holds_the_lock() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut lock = FolderLock::acquire(dir.path(), "run").unwrap();
+        // An "orphan": a process that inherited the lock, as a worker does, and outlives us.
+        let mut cmd = std::process::Command::new("sleep");
+        cmd.arg("600");
+        crate::supervise::worker::die_with_parent(&mut cmd, libc::SIGKILL, Some(lock.raw_fd()));
+        let mut orphan = cmd.spawn().unwrap();
+        lock.set_holders(&[(orphan.id(), "run worker")]).unwrap();
+        drop(lock);
+        let e = FolderLock::acquire(dir.path(), "run")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(&format!("pid {} run worker", orphan.id())),
+            "{e}"
+        );
+        let stopped = reclaim(dir.path(), Duration::from_secs(10)).unwrap();
+        assert_eq!(stopped, vec![orphan.id() as i32]);
+        let status = orphan.wait().unwrap();
+        assert_eq!(
+            std::os::unix::process::ExitStatusExt::signal(&status),
+            Some(libc::SIGTERM)
+        );
+        FolderLock::acquire(dir.path(), "run").expect("free after the reclaim");
+    }
+
+    #[test]
     fn reclaiming_a_free_folder_stops_nobody() {
         let dir = tempfile::tempdir().unwrap();
         drop(FolderLock::acquire(dir.path(), "run").unwrap());
