@@ -99,8 +99,7 @@ fn main() {
         let xml = src_dir
             .join(f.source)
             .with_file_name(format!("{}.xml", f.name));
-        zip.write_all(&std::fs::read(xml).unwrap())
-            .unwrap();
+        zip.write_all(&std::fs::read(xml).unwrap()).unwrap();
         zip.start_file(
             format!("binaries/{}/{}{}", platform(), f.name, dll_suffix()),
             opts,
