@@ -301,6 +301,8 @@ pub fn run_scenario(
     spec: &ScenarioSpec,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<RunSummary, ScenarioError> {
+    // The summary names the files as given; everything else uses absolute paths.
+    let mut summary = RunSummary::new(spec);
     let spec = &absolute_spec(spec);
     std::fs::create_dir_all(&spec.out).map_err(|source| ScenarioError::Write {
         file: spec.out.clone(),
@@ -315,7 +317,6 @@ pub fn run_scenario(
     let wall = std::time::Instant::now();
     let mcap_path = spec.out.join("run.mcap");
     let mut rec = Recorder::create(&mcap_path)?;
-    let mut summary = RunSummary::new(spec);
     let outcome = execute(spec, &mut rec, &mut summary, progress);
     if let Some(b) = beacon {
         b.set(crate::supervise::beacon::Phase::Finish, summary.sim_time_s);

@@ -112,13 +112,15 @@ fn descendants(pid: u32) -> Vec<u32> {
     out
 }
 
-fn interrupted_run(sig: i32, name: &str) {
+fn interrupted_run(sig: i32, name: &str, backend: &str) {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("run");
-    let mut child = spawn(&[
+    let child = spawn(&[
         "run".as_ref(),
         "--map".as_ref(),
         "maps/map_a.toml".as_ref(),
+        "--backend".as_ref(),
+        backend.as_ref(),
         "--out".as_ref(),
         out.as_os_str(),
     ]);
@@ -155,12 +157,53 @@ fn interrupted_run(sig: i32, name: &str) {
 
 #[test]
 fn sigint_ends_a_run_with_an_interrupted_summary_and_a_finished_mcap() {
-    interrupted_run(libc::SIGINT, "SIGINT");
+    interrupted_run(libc::SIGINT, "SIGINT", "native");
+}
+
+#[test]
+fn sigint_ends_an_fmpy_run_with_an_interrupted_summary_and_a_finished_mcap() {
+    interrupted_run(libc::SIGINT, "SIGINT", "fmpy");
+}
+
+#[test]
+fn sigterm_ends_a_cycle_with_an_interrupted_summary_and_the_trace_so_far() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("cycle");
+    let child = spawn(&[
+        "cycle".as_ref(),
+        "--trace".as_ref(),
+        "data/cycles/udds.csv".as_ref(),
+        "--backend".as_ref(),
+        "fmpy".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    wait_for("the worker to simulate 5 s", || {
+        beacon(&out).is_some_and(|(_, t)| t > 5.0)
+    });
+    signal(child.id(), libc::SIGTERM);
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", common::text(&o));
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["status"], "interrupted", "{s}");
+    assert!(
+        s["error"]
+            .as_str()
+            .unwrap()
+            .starts_with("interrupted by SIGTERM at t = "),
+        "{s}"
+    );
+    let rows = std::fs::read_to_string(out.join("trace.csv"))
+        .unwrap()
+        .lines()
+        .count() as u64;
+    assert_eq!(rows, 1 + s["trace_rows"].as_u64().unwrap());
+    assert!(rows > 500, "the trace up to the signal is kept");
 }
 
 #[test]
 fn sigterm_ends_a_run_with_an_interrupted_summary_and_a_finished_mcap() {
-    interrupted_run(libc::SIGTERM, "SIGTERM");
+    interrupted_run(libc::SIGTERM, "SIGTERM", "native");
 }
 
 #[test]
@@ -178,7 +221,7 @@ fn a_run_hung_in_the_fmu_is_killed_after_the_grace_period_on_sigterm() {
     .unwrap();
     let out = d.path().join("run");
     let fmu = fixture("fault");
-    let mut child = spawn(&[
+    let child = spawn(&[
         "run".as_ref(),
         "--map".as_ref(),
         "tests/fixtures/maps/tiny.toml".as_ref(),

@@ -10,7 +10,9 @@ use crate::cycle::{CycleParams, SpeedTrace};
 use crate::fmu::{self, ModelStart, Signal};
 
 fn worker_args(args: &CycleArgs, out: &Path) -> Vec<OsString> {
-    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_owned());
+    // Paths as given (the worker runs in the same folder and makes them absolute itself, but
+    // its summary names them as the user did).
+    let abs = |p: &Path| p.to_owned();
     let mut a: Vec<OsString> = vec!["cycle".into(), "--trace".into(), abs(&args.trace).into()];
     if let Some(p) = &args.fmu.fmu {
         a.extend(["--fmu".into(), abs(p).into()]);
@@ -69,7 +71,7 @@ pub fn supervise(args: &CycleArgs) -> Result<(), CliError> {
     let failure = CycleFailure {
         status: status.into(),
         error: error.clone(),
-        trace: std::path::absolute(&args.trace).unwrap_or_else(|_| args.trace.clone()),
+        trace: args.trace.clone(),
         fmu: args
             .fmu
             .fmu
@@ -102,12 +104,11 @@ pub fn worker(args: CycleArgs) -> Result<(), CliError> {
         }
     };
     set(super::beacon::Phase::Setup, 0.0);
-    let trace_path = std::path::absolute(&args.trace).unwrap_or_else(|_| args.trace.clone());
+    let trace_path = args.trace.clone();
     let failed = |error: String, sim_time_s: f64, rows: u64| -> Result<(), CliError> {
-        let status = if error.starts_with("interrupted by") {
-            crate::scenario::STATUS_INTERRUPTED
-        } else {
-            "failed"
+        let status = match super::signals::requested() {
+            Some(_) => crate::scenario::STATUS_INTERRUPTED,
+            None => "failed",
         };
         let f = CycleFailure {
             status: status.into(),

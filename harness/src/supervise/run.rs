@@ -32,7 +32,9 @@ pub fn spec_of(args: &RunArgs, fmu: std::path::PathBuf) -> ScenarioSpec {
 
 /// The worker's command line: `run` with the same options, absolute paths, `--worker`.
 fn worker_args(args: &RunArgs, out: &Path) -> Vec<OsString> {
-    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_owned());
+    // Paths as given (the worker runs in the same folder and makes them absolute itself, but
+    // its summary names them as the user did).
+    let abs = |p: &Path| p.to_owned();
     let mut a: Vec<OsString> = vec!["run".into()];
     let mut push = |k: &str, v: OsString| {
         a.push(k.into());
@@ -98,10 +100,7 @@ pub fn supervise(args: &RunArgs) -> Result<(), CliError> {
         };
     }
     let (status, error) = super::cause::describe(&end, at, timeout);
-    let mut summary = RunSummary::new(&crate::scenario::absolute_spec(&spec_of(
-        args,
-        args.fmu.fmu.clone().unwrap_or_default(),
-    )));
+    let mut summary = RunSummary::new(&spec_of(args, args.fmu.fmu.clone().unwrap_or_default()));
     summary.status = status.into();
     let mcap = dir.join("run.mcap");
     match super::repair::repair(&mcap, &error, at.map(|a| a.1).filter(|t| t.is_finite())) {
