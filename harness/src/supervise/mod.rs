@@ -33,6 +33,24 @@
 //!    "failed" (or "interrupted") and that cause. `cycle` does the same with its trace.csv,
 //!    which the worker streams to `.trace.csv.partial` (flushed every simulated second).
 //!
+//! # Outcomes (tested in harness/tests/faults.rs and interrupt.rs, both backends)
+//!
+//! | what happens in the worker | exit | summary status | cause (`error`) |
+//! |---|---|---|---|
+//! | segfault / abort() in doStep | 1 | failed | `FMU crashed: signal 11 (SIGSEGV) in doStep at t = 1.50 s` (`signal 6 (SIGABRT)`) |
+//! | exit(0) in doStep | 1 | failed | `FMU ended the process with exit code 0 in doStep at t = 1.50 s without writing results` |
+//! | endless loop or sleep in doStep | 1 | failed | `FMU hung: no result within the time limit of S s (--timeout-s); killed in doStep at t = …` |
+//! | doStep returns fmi2Error / fmi2Fatal | 1 | failed | the worker's own error: `…: fmi2DoStep failed with status Error at t = 1.5 s; FMU log: …` |
+//! | NaN / ±inf output | 1 | failed | `…: output vehicle_speed (FMU variable "vehicle_speed") is NaN at t = …` |
+//! | SIGINT/SIGTERM to the supervisor | 1 | interrupted | `interrupted by SIGINT at t = … s` |
+//! | the same while the FMU hangs | 1 | interrupted | `interrupted by SIGTERM; the worker did not stop within 5 s and was killed in doStep at t = …` |
+//! | a second writer on the folder | 1 | (none written) | `output folder DIR is in use by another multicruise process (pid N run, pid M run worker); …` |
+//!
+//! In every case but the last, run.mcap is finished and readable (an `/events` error message
+//! names the cause), `cycle`'s trace.csv holds complete rows, and `DIR/.tmp` is gone. A SIGKILL
+//! of the supervisor itself cannot be handled: its worker dies with it (no summary is written,
+//! so nothing claims success), and the next run in the folder removes the leftovers.
+//!
 //! Every summary, results and trace file is written atomically ([`atomic`]: temp + fsync +
 //! rename, mode 0644), in an order where a summary with status "ok" implies complete outputs;
 //! a write error names the OS cause (ENOSPC, EROFS, …) and never hides the run's own error.
