@@ -77,6 +77,11 @@ const FIXTURES: &[Fixture] = &[
         source: "ball.c",
         defines: ME3,
     },
+    Fixture {
+        name: "fault",
+        source: "fault/fault.c",
+        defines: &[],
+    },
 ];
 
 /// The FMI 2.0 platform folder (FMI 3.0 uses [`platform3`]).
@@ -152,8 +157,11 @@ fn main() {
             .compression_method(zip::CompressionMethod::Deflated)
             .last_modified_time(zip::DateTime::default());
         zip.start_file("modelDescription.xml", opts).unwrap();
-        zip.write_all(&std::fs::read(src_dir.join(format!("{}.xml", f.name))).unwrap())
-            .unwrap();
+        // The model description sits beside the C source: <dir of source>/<name>.xml.
+        let xml = src_dir
+            .join(f.source)
+            .with_file_name(format!("{}.xml", f.name));
+        zip.write_all(&std::fs::read(xml).unwrap()).unwrap();
         let folder = if f.fmi3() {
             platform3()
         } else {

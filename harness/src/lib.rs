@@ -30,3 +30,4 @@ pub mod scenario;
 pub mod sim;
 pub mod stats;
 pub mod suite;
+pub mod supervise;

@@ -16,6 +16,11 @@
 //!   (`t_reset`: x := x0) and step events (`halvings`).
 //! - `pointmass_me2`/`_me3`: the point mass (states v, distance, fuel mass), gears by step events.
 //! - `ball_me2`/`_me3`: a bouncing ball (state event on h = 0, restitution `e`).
+//! - `fault`: the point-mass vehicle with injected faults (`tests/fixtures/fmu/fault/`): the
+//!   Integer parameter `fault_kind` (1 segfault, 2 abort, 3 exit(0), 4 busy hang, 5 sleep hang,
+//!   6 fmi2Error, 7 fmi2Fatal, 8 NaN, 9 +inf, 10 −inf speed, 11 negative fuel rate, 12 stuck
+//!   outputs) fires in the first doStep starting at or after `fault_time_s`; its mapping is
+//!   `tests/fixtures/fmu/fault/fault.map.toml`.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

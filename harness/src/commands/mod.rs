@@ -118,6 +118,8 @@ pub enum CliError {
     Report(#[from] crate::report::ReportError),
     #[error(transparent)]
     Regress(#[from] crate::regress::RegressError),
+    #[error(transparent)]
+    Supervise(#[from] crate::supervise::SuperviseError),
     #[error("run failed ({out}/summary.json has the figures up to the failure): {error}")]
     RunFailed { out: PathBuf, error: String },
     #[error("cannot write {path}: {source}")]

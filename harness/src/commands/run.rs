@@ -1,13 +1,17 @@
 //! `multicruise run`: one scenario.
 
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
+use multicruise_planner::Protocol;
 
 use super::args::{FmuArgs, ProtocolArg};
 use super::{CliError, progress};
-use crate::scenario::{ScenarioSpec, run_scenario};
+use crate::errors::error_chain;
+use crate::scenario::{RunSummary, ScenarioSpec, run_scenario, write_summary};
+use crate::supervise;
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -36,33 +40,104 @@ pub struct RunArgs {
     /// `[lane_selection]\ncost_threshold_g = 1e9`).
     #[arg(long, value_name = "P.toml")]
     pub planner_params: Option<PathBuf>,
-    /// Output folder (created): summary.json and run.mcap.
+    /// Output folder (created, locked while the run writes): summary.json and run.mcap.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Wall-clock limit [s]; a run still going then (a hung FMU) is killed and fails with a
+    /// finished MCAP and summary. 0 = none. Default: 300 s + 60 s per km of route.
+    #[arg(long, value_name = "S")]
+    pub timeout_s: Option<f64>,
+    /// Internal: run as the supervised worker process (see harness/src/supervise).
+    #[arg(long, hide = true)]
+    pub worker: bool,
 }
 
-/// Runs `multicruise run`.
+impl RunArgs {
+    /// The scenario of these arguments with the FMU `fmu` (paths as given; the worker makes
+    /// them absolute).
+    pub fn spec(&self, fmu: PathBuf) -> ScenarioSpec {
+        let presets = self.traffic_presets.clone().unwrap_or_else(|| {
+            self.map
+                .parent()
+                .unwrap_or_else(|| Path::new("."))
+                .join("traffic.toml")
+        });
+        ScenarioSpec {
+            map: self.map.clone(),
+            traffic_presets: presets,
+            traffic: self.traffic.clone(),
+            protocol: self.protocol.into(),
+            seed: self.seed,
+            fmu,
+            fmu_map: self.fmu.fmu_map.clone(),
+            backend: self.fmu.backend,
+            fuel_table: self.fuel_table.clone(),
+            planner_params: self.planner_params.clone(),
+            cosim: crate::sim::CoSimParams::default(),
+            out: self.out.clone(),
+        }
+    }
+
+    /// The worker's command line: `run` with the same options into `out`, `--worker`. Paths
+    /// as given: the worker runs in the same folder, and its summary names them as the user did.
+    fn worker_args(&self, out: &Path) -> Vec<OsString> {
+        let mut a: Vec<OsString> = vec!["run".into()];
+        let mut push = |k: &str, v: OsString| {
+            a.push(k.into());
+            a.push(v);
+        };
+        push("--map", self.map.clone().into());
+        push("--traffic", self.traffic.clone().into());
+        if let Some(p) = &self.traffic_presets {
+            push("--traffic-presets", p.clone().into());
+        }
+        push("--protocol", Protocol::from(self.protocol).as_str().into());
+        push("--seed", self.seed.to_string().into());
+        if let Some(p) = &self.fmu.fmu {
+            push("--fmu", p.clone().into());
+        }
+        if let Some(p) = &self.fmu.fmu_map {
+            push("--fmu-map", p.clone().into());
+        }
+        push("--backend", self.fmu.backend.as_str().into());
+        if let Some(p) = &self.fuel_table {
+            push("--fuel-table", p.clone().into());
+        }
+        if let Some(p) = &self.planner_params {
+            push("--planner-params", p.clone().into());
+        }
+        push("--out", out.into());
+        a.push("--worker".into());
+        a
+    }
+
+    /// The wall-clock limit: `--timeout-s` (0 = none) or the default from the route length.
+    fn timeout_s(&self) -> Option<f64> {
+        if let Some(t) = self.timeout_s {
+            return (t > 0.0).then_some(t);
+        }
+        let p = supervise::SuperviseParams::default();
+        let km = multicruise_world::Map::load(&self.map).map_or(0.0, |m| m.length_m() / 1000.0);
+        Some(p.run_timeout_base_s + p.run_timeout_s_per_km * km)
+    }
+}
+
+/// Runs `multicruise run`: the supervisor, or with `--worker` the run itself.
 pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
-    let presets = args.traffic_presets.clone().unwrap_or_else(|| {
-        args.map
-            .parent()
-            .unwrap_or_else(|| Path::new("."))
-            .join("traffic.toml")
-    });
-    let spec = ScenarioSpec {
-        map: args.map.clone(),
-        traffic_presets: presets,
-        traffic: args.traffic.clone(),
-        protocol: args.protocol.into(),
-        seed: args.seed,
-        fmu: args.fmu.fmu_path()?,
-        fmu_map: args.fmu.fmu_map,
-        backend: args.fmu.backend,
-        fuel_table: args.fuel_table,
-        planner_params: args.planner_params,
-        cosim: crate::sim::CoSimParams::default(),
-        out: args.out.clone(),
-    };
+    if args.worker {
+        worker(args)
+    } else {
+        supervise_run(&args)
+    }
+}
+
+/// The run itself, in the supervised worker process.
+fn worker(args: RunArgs) -> Result<ExitCode, CliError> {
+    supervise::become_worker(&args.out).map_err(|source| CliError::Write {
+        path: args.out.clone(),
+        source,
+    })?;
+    let spec = args.spec(args.fmu.fmu_path()?);
     let bar = progress::permille("run", args.map.display().to_string());
     let summary = run_scenario(&spec, &mut |s, total| {
         progress::set_fraction(&bar, s, total)
@@ -90,5 +165,61 @@ pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
             out: args.out,
             error,
         }),
+    }
+}
+
+/// `multicruise run` as the supervisor (see [`crate::supervise`]): prepares the folder, runs
+/// the worker, and if the worker could not write its summary, repairs run.mcap and writes a
+/// failed summary naming the cause.
+fn supervise_run(args: &RunArgs) -> Result<ExitCode, CliError> {
+    let (dir, mut lock) = supervise::prepare(&args.out, "run")?;
+    let timeout = args.timeout_s();
+    let spec = supervise::worker_spec(&dir, args.worker_args(&dir), timeout, &lock)?;
+    let end = supervise::run_worker(&spec, &mut lock, "run")?;
+    let at = supervise::beacon::read(&dir);
+    supervise::clean_up(&dir);
+    let summary_path = dir.join("summary.json");
+    if summary_path.is_file() && !end.timed_out && !end.killed {
+        // The worker finished its files and reported (stdout, stderr) by itself.
+        return Ok(worker_exit_code(&end));
+    }
+    let (status, error) = supervise::cause::describe(&end, at, timeout);
+    let mut summary = RunSummary::new(&args.spec(args.fmu.fmu.clone().unwrap_or_default()));
+    summary.status = status.into();
+    let at_s = at.map(|a| a.1).filter(|t| t.is_finite());
+    match supervise::repair::repair(&dir.join("run.mcap"), &error, at_s) {
+        Ok(s) => {
+            summary.sim_time_s = at_s.unwrap_or(s.last_time_s);
+            if let Ok(map) = multicruise_world::Map::load(&args.map) {
+                summary.map = map.name.clone();
+                summary.route_length_m = map.length_m();
+                if let Some(st) = &s.last_ego_state {
+                    let f = |k: &str| st.get(k).and_then(serde_json::Value::as_f64);
+                    if let Some(sm) = f("s_m") {
+                        summary.distance_m = sm - map.ego_start.s_m;
+                    }
+                    summary.end_speed_mps = f("v_mps").unwrap_or(0.0);
+                }
+                summary.start_speed_mps = map.ego_start.speed_mps;
+            }
+            summary.mcap_message_counts = s.counts;
+            summary.error = Some(error.clone());
+        }
+        Err(e) => summary.error = Some(format!("{error}; {}", error_chain(&e))),
+    }
+    summary.wall_time_s = end.wall_time_s;
+    write_summary(&summary_path, &summary)?;
+    Err(CliError::RunFailed {
+        out: dir,
+        error: summary.error.unwrap_or(error),
+    })
+}
+
+/// The exit status of a worker that reported by itself (its error is already printed).
+pub fn worker_exit_code(end: &supervise::worker::WorkerEnd) -> ExitCode {
+    match end.status.code() {
+        Some(0) => ExitCode::SUCCESS,
+        Some(c) => ExitCode::from(u8::try_from(c).unwrap_or(1)),
+        None => ExitCode::FAILURE,
     }
 }

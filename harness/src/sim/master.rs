@@ -58,6 +58,8 @@ pub enum RunError {
     /// output, a wrong start): see [`super::invariants`].
     #[error(transparent)]
     Invariant(#[from] Violation),
+    #[error("interrupted by {signal} at t = {time_s:.2} s")]
+    Interrupted { signal: String, time_s: f64 },
 }
 
 /// Counters and figures of a run, complete whether or not it finished.
@@ -208,6 +210,12 @@ impl CoSimulation<'_> {
             }
             // 2. Planner tick: traffic to t, observation, decision.
             if k % steps_per_tick == 0 {
+                if let Some(sig) = crate::supervise::signals::requested() {
+                    return Err(RunError::Interrupted {
+                        signal: crate::supervise::signals::name(sig),
+                        time_s: t,
+                    });
+                }
                 accel_cmd = self.planner_tick(k, t, &ego, &mut lanes, fig, rec, ch)?;
                 traffic = TrafficSnapshot::capture(&self.world);
                 self.log_sparse(rec, ch, t, &ego, &mut logs)?;

@@ -250,6 +250,8 @@ pub fn run(args: &SuiteSpec, progress: &mut dyn SuiteProgress) -> Result<Results
         path: args.out.join("runs"),
         source,
     })?;
+    // One suite per folder: a second one gets an error naming the holder's pid.
+    let _lock = crate::supervise::lock::FolderLock::acquire(&args.out, "suite")?;
     keep_or_write_plan(&SuitePlan::new(&prepared, args.run_timeout_s), &args.out)?;
     let mut inputs = prepared.inputs;
     inputs.shard = args.shard.map(|s| s.to_string());
