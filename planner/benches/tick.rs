@@ -1,5 +1,5 @@
 //! Planner tick latency: MultiCruise on a 3-lane highway with a lead and a rear vehicle in every
-//! lane and a graded, curved road preview (the heavy-traffic case of DESIGN §8).
+//! lane and a graded, curved road preview (the heavy-traffic case of docs/design.md §8).
 //!
 //! `cargo bench -p multicruise-planner --bench tick` — criterion's statistics, then a plain
 //! sampled run printing the median, p90 and p99 of single ticks of both planners (criterion

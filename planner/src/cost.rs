@@ -1,4 +1,4 @@
-//! The cruise cost Γ of a candidate (DESIGN §5; Jan et al., DSCC 2020, as used by the paper):
+//! The cruise cost Γ of a candidate (docs/design.md §5; Jan et al., DSCC 2020, as used by the paper):
 //!
 //! ```text
 //! Γ = w_f · Σ F(v_k, a_k + g·sin θ_k)·Δt      fuel [g]

@@ -1,4 +1,4 @@
-//! Eco-Cruise for one candidate lane (DESIGN §5; Jan et al., DSCC 2020): generate the candidate
+//! Eco-Cruise for one candidate lane (docs/design.md §5; Jan et al., DSCC 2020): generate the candidate
 //! speed trajectories, keep the feasible ones, and return the cheapest, whose Γ is the lane's
 //! cruise cost and whose acceleration at the next tick is the command.
 //!

@@ -1,4 +1,4 @@
-//! Feasibility of a candidate trajectory (DESIGN §5, Eco-Cruise):
+//! Feasibility of a candidate trajectory (docs/design.md §5, Eco-Cruise):
 //!
 //! - speed `0 ≤ v ≤ v_cap(s) = min(speed limit, sqrt(a_lat,max / |κ|))` along the road preview;
 //! - acceleration `a ∈ [a_min, a_max]`, jerk `|j| ≤ j_max`;

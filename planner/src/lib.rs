@@ -7,7 +7,7 @@
 //! randomness. The only state a planner carries is its lane-change state machine, including
 //! the time of the last change.
 //!
-//! Concepts → modules, in the order of the paper's Sec. IV and DESIGN §5:
+//! Concepts → modules, in the order of the paper's Sec. IV and docs/design.md §5:
 //! [`params`] (every tunable), [`fuel_table`] (F(v, a)), [`trajectory`] (Werling candidates),
 //! [`feasibility`] (speed cap, limits, gaps, stop lines), [`cost`] (Γ), [`eco_cruise`]
 //! (best candidate per lane), [`penalty`] (P), [`space_checker`], [`lane_selection`]

@@ -152,7 +152,7 @@ pub struct CostParams {
     /// `w_p = k_p · F(v_lim, 0) / v_lim` [g/m], i.e. a metre of progress lost against driving
     /// at the cap costs `k_p` times the fuel needed to cruise it.
     ///
-    /// Why not 1 (the DESIGN's first proposal): with `k_p = 1`, Γ prices lost progress at
+    /// Why not 1 (the first proposal of docs/design.md §5): with `k_p = 1`, Γ prices lost progress at
     /// exactly the cruise fuel per metre, so for any vehicle whose fuel per metre rises with
     /// speed (every car above ~60 km/h, aerodynamics) following a slow lead is *always* cheaper
     /// than overtaking it, and the planner would sit behind a 70 km/h truck on a 112 km/h road

@@ -59,7 +59,7 @@ impl SyntheticFuelModel {
             .max(self.base_gps + self.per_joule_g * power_w + steep)
     }
 
-    /// The table on the DESIGN grid: v 0–45 m/s by 1 m/s, a −4…+3 m/s² by 0.25 m/s².
+    /// The table on the grid of docs/design.md §5: v 0–45 m/s by 1 m/s, a −4…+3 m/s² by 0.25 m/s².
     pub fn table(&self) -> FuelTable {
         let speeds = (0..=45).map(f64::from).collect();
         let accels = (0..=28).map(|i| -4.0 + 0.25 * f64::from(i)).collect();

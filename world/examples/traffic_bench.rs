@@ -1,5 +1,5 @@
 //! Traffic-alone throughput: vehicle updates per second of wall time on a straight multi-lane
-//! highway at a given density (DESIGN §8; `scripts/bench-traffic` runs it beside Eclipse SUMO).
+//! highway at a given density (docs/design.md §8; `scripts/bench-traffic` runs it beside Eclipse SUMO).
 //!
 //! ```text
 //! cargo run --release -p multicruise-world --example traffic_bench -- \
