@@ -213,6 +213,20 @@ pub enum DecisionReason {
         /// What the space checker found.
         failure: SpaceCheckFailure,
     },
+    /// Mandatory change needed but refused by the space checker: the current lane is
+    /// constrained so that the ego slows to open a gap (see [`crate::mandatory`]).
+    MandatoryYield {
+        /// Target lane.
+        target: usize,
+        /// What the space checker found.
+        failure: SpaceCheckFailure,
+        /// `D_NAV` [m].
+        distance_m: f64,
+        /// Gap to the virtual stop point before the deadline [m].
+        stop_gap_m: f64,
+        /// Speed of the target-lane vehicle the ego drops behind [m/s], `None` if none.
+        yield_to_mps: Option<f64>,
+    },
     /// A lane change is under way.
     LaneChangeInProgress {
         /// Target lane.
@@ -294,6 +308,22 @@ impl fmt::Display for DecisionReason {
             }
             MandatoryBlocked { target, failure } => {
                 write!(f, "mandatory change to lane {target} waiting: {failure:?}")
+            }
+            MandatoryYield {
+                target,
+                failure,
+                distance_m,
+                stop_gap_m,
+                yield_to_mps,
+            } => {
+                write!(
+                    f,
+                    "mandatory change to lane {target} blocked ({failure:?}), D_NAV = {distance_m:.0} m: "
+                )?;
+                if let Some(v) = yield_to_mps {
+                    write!(f, "dropping behind the target-lane vehicle at {v:.1} m/s, ")?;
+                }
+                write!(f, "stopping {stop_gap_m:.0} m ahead at the latest")
             }
             LaneChangeInProgress { target, progress } => {
                 write!(

@@ -11,7 +11,7 @@
 //! [`params`] (every tunable), [`fuel_table`] (F(v, a)), [`trajectory`] (Werling candidates),
 //! [`feasibility`] (speed cap, limits, gaps, stop lines), [`cost`] (Γ), [`eco_cruise`]
 //! (best candidate per lane), [`penalty`] (P), [`space_checker`], [`lane_selection`]
-//! (Algorithm 1), [`lane_change`] (the manoeuvre state machine), [`multicruise`] and
+//! (Algorithm 1), [`mandatory`] (a blocked mandatory change: yield, stop before the deadline), [`lane_change`] (the manoeuvre state machine), [`multicruise`] and
 //! [`baseline`] (the two protocols), [`observation`] and [`decision`] (the interface).
 
 pub mod baseline;
@@ -23,6 +23,7 @@ pub mod fuel_table;
 pub mod lane_change;
 pub mod lane_selection;
 pub mod lower_bound;
+pub mod mandatory;
 pub mod multicruise;
 pub mod observation;
 pub mod params;

@@ -34,6 +34,8 @@ pub struct PlannerParams {
     pub lane_change: LaneChangeParams,
     /// Emergency fallback when no candidate is feasible.
     pub fallback: FallbackParams,
+    /// Blocked mandatory lane changes: slow down to open a gap, stop before the deadline.
+    pub mandatory: MandatoryParams,
 }
 
 /// Horizon over which candidates are compared.
@@ -311,6 +313,37 @@ impl Default for FallbackParams {
     }
 }
 
+/// What Eco-Cruise in the current lane respects while a mandatory lane change is refused by the
+/// space checker (see `mandatory.rs`). Not in the paper, which only requires that navigation is
+/// never overturned.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct MandatoryParams {
+    /// Whether a blocked mandatory change constrains the current lane, default true. `false`
+    /// restores the earlier behaviour (the ego waits at its own speed and may pass the deadline
+    /// in a lane the route leaves, which the harness fails as a missed exit).
+    pub enabled: bool,
+    /// Distance [m] before the navigation deadline of the virtual stop point, default 10 m:
+    /// the ego stops (another `s0` before it) with its centre well inside the lane that
+    /// still exists, and a change started from standstill there crosses the lane boundary
+    /// (half of `T_lc` = 2 s at ≤ `a_max` = 2 m/s², ≤ 4 m) before the lane ends.
+    pub stop_margin_m: f64,
+    /// Deceleration [m/s²] of the virtual lead the ego follows to drop behind the vehicle that
+    /// blocks the gap, default 1.5 m/s²: half of `|a_min|` (3 m/s²), a comfortable braking that
+    /// leaves room under `a_min` for the own lane's lead and the stop point.
+    pub yield_decel_mps2: f64,
+}
+
+impl Default for MandatoryParams {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            stop_margin_m: 10.0,
+            yield_decel_mps2: 1.5,
+        }
+    }
+}
+
 /// A parameter outside its allowed range.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error("planner parameter `{field}` = {value}: {allowed}")]
@@ -542,6 +575,19 @@ impl PlannerParams {
             m.min_abort_duration_s,
             m.min_abort_duration_s > 0.0,
             "must be > 0 s",
+        )?;
+        let y = &self.mandatory;
+        check(
+            "mandatory.stop_margin_m",
+            y.stop_margin_m,
+            y.stop_margin_m >= 0.0,
+            "must be ≥ 0 m",
+        )?;
+        check(
+            "mandatory.yield_decel_mps2",
+            y.yield_decel_mps2,
+            y.yield_decel_mps2 > 0.0 && y.yield_decel_mps2 <= -l.accel_min_mps2,
+            "must be > 0 and ≤ −limits.accel_min_mps2 (m/s², positive)",
         )?;
         let b = &self.fallback;
         check(

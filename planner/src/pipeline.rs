@@ -21,6 +21,7 @@ use crate::lane_selection::{
     LaneIntent, LaneOption, discretionary_allowed, keep_right_adjustment_g, select_discretionary,
     select_mandatory,
 };
+use crate::mandatory::{MandatoryYield, mandatory_yield};
 use crate::observation::{LaneRole, Observation};
 use crate::params::{ParamsError, PlannerParams};
 use crate::penalty::lane_change_penalty_g;
@@ -88,6 +89,20 @@ impl PlannerCore {
             since,
         );
 
+        // A blocked mandatory change constrains the current lane (stop point, yield lead).
+        let yielding = match (self.machine.state(), completed) {
+            (LaneChangeState::Idle, Some(LaneChangeEvent::Completed { .. })) => None,
+            (LaneChangeState::Idle, _) => blocked_mandatory(p, obs, &ctx),
+            _ => None,
+        };
+        let current_leads = || {
+            let mut leads = ctx.lane_leads(&obs.current_lane);
+            if let Some(y) = &yielding {
+                leads.extend(y.leads());
+            }
+            leads
+        };
+
         // Eco-Cruise per evaluated lane.
         let roles: &[LaneRole] = match self.protocol {
             Protocol::MultiCruise => &[LaneRole::Right, LaneRole::Current, LaneRole::Left],
@@ -101,8 +116,12 @@ impl PlannerCore {
             let Some(lane_obs) = obs.lane(lane) else {
                 continue;
             };
-            let plan = ctx.plan(vk, &ctx.lane_leads(lane_obs));
             let current = role == LaneRole::Current;
+            let plan = if current {
+                ctx.plan(vk, &current_leads())
+            } else {
+                ctx.plan(vk, &ctx.lane_leads(lane_obs))
+            };
             let option = LaneOption {
                 lane,
                 role,
@@ -123,17 +142,7 @@ impl PlannerCore {
                 ..
             } => {
                 if self.machine.in_abort_window() {
-                    let check = match obs.lane(target) {
-                        Some(l) => check_space(
-                            &obs.ego,
-                            l,
-                            ctx.speed_limit_here_mps(),
-                            &p.following,
-                            &p.space_checker,
-                        ),
-                        None => Err(SpaceCheckFailure::NotEnterable),
-                    };
-                    match check {
+                    match check_target(p, obs, &ctx, target) {
                         Ok(()) => DecisionReason::LaneChangeInProgress { target, progress },
                         Err(failure) => {
                             events.extend(self.machine.abort(obs.time_s, failure));
@@ -156,6 +165,7 @@ impl PlannerCore {
                     obs,
                     &ctx,
                     &evaluated,
+                    yielding.as_ref(),
                     &mut events,
                 ),
             },
@@ -187,7 +197,7 @@ impl PlannerCore {
                 (ctx.plan(vk, &leads), leads)
             }
             None => {
-                let leads = ctx.lane_leads(&obs.current_lane);
+                let leads = current_leads();
                 match evaluated.iter().find(|(o, _)| o.role == LaneRole::Current) {
                     Some((_, plan)) => (*plan, leads),
                     None => (ctx.plan(vk, &leads), leads),
@@ -275,8 +285,54 @@ impl PlannerCore {
     }
 }
 
+/// The space check of a target lane (a lane not beside the ego is not enterable).
+fn check_target(
+    p: &PlannerParams,
+    obs: &Observation,
+    ctx: &CruiseContext<'_>,
+    target: usize,
+) -> Result<(), SpaceCheckFailure> {
+    match obs.lane(target) {
+        Some(l) => check_space(
+            &obs.ego,
+            l,
+            ctx.speed_limit_here_mps(),
+            &p.following,
+            &p.space_checker,
+        ),
+        None => Err(SpaceCheckFailure::NotEnterable),
+    }
+}
+
+/// While idle: the constraints of a mandatory change the space checker refuses now (`None` if
+/// no mandatory change is due, it may start, or [`crate::params::MandatoryParams`] is off).
+fn blocked_mandatory(
+    p: &PlannerParams,
+    obs: &Observation,
+    ctx: &CruiseContext<'_>,
+) -> Option<MandatoryYield> {
+    let nav = obs.navigation.as_ref()?;
+    if !p.mandatory.enabled || discretionary_allowed(Some(nav), &p.lane_selection) {
+        return None;
+    }
+    let LaneIntent::Change { target, .. } = select_mandatory(obs.ego.lane, nav) else {
+        return None;
+    };
+    let failure = check_target(p, obs, ctx, target).err()?;
+    mandatory_yield(
+        &obs.ego,
+        nav,
+        target,
+        obs.lane(target),
+        failure,
+        &p.following,
+        &p.mandatory,
+    )
+}
+
 /// Lane selection while idle: Algorithm 1 (MultiCruise) or nothing (baseline) above `D_Thr`,
 /// the mandatory branch below; then the space checker and the start.
+#[allow(clippy::too_many_arguments)]
 fn select(
     protocol: Protocol,
     p: &PlannerParams,
@@ -284,6 +340,7 @@ fn select(
     obs: &Observation,
     ctx: &CruiseContext<'_>,
     evaluated: &[(LaneOption, LanePlan)],
+    yielding: Option<&MandatoryYield>,
     events: &mut Vec<LaneChangeEvent>,
 ) -> DecisionReason {
     let intent = match obs.navigation.as_ref() {
@@ -307,25 +364,22 @@ fn select(
             target,
             mandatory,
             reason,
-        } => {
-            let check = match obs.lane(target) {
-                Some(l) => check_space(
-                    &obs.ego,
-                    l,
-                    ctx.speed_limit_here_mps(),
-                    &p.following,
-                    &p.space_checker,
-                ),
-                None => Err(SpaceCheckFailure::NotEnterable),
-            };
-            match check {
-                Ok(()) => {
-                    events.extend(machine.start(obs.time_s, obs.ego.lane, target, mandatory));
-                    reason
-                }
-                Err(failure) if mandatory => DecisionReason::MandatoryBlocked { target, failure },
-                Err(failure) => DecisionReason::SpaceCheckFailed { target, failure },
+        } => match check_target(p, obs, ctx, target) {
+            Ok(()) => {
+                events.extend(machine.start(obs.time_s, obs.ego.lane, target, mandatory));
+                reason
             }
-        }
+            Err(failure) if mandatory => match (yielding, obs.navigation.as_ref()) {
+                (Some(y), Some(nav)) => DecisionReason::MandatoryYield {
+                    target,
+                    failure,
+                    distance_m: nav.distance_m,
+                    stop_gap_m: y.stop.gap0_m,
+                    yield_to_mps: y.blocker_v_mps,
+                },
+                _ => DecisionReason::MandatoryBlocked { target, failure },
+            },
+            Err(failure) => DecisionReason::SpaceCheckFailed { target, failure },
+        },
     }
 }

@@ -7,7 +7,12 @@
 //! summaries, candidate counts) through its serde form.
 //!
 //! The golden digests were recorded from the planner before the optimisations of issue 12;
-//! an optimisation that changes any bit of any decision fails here. A deliberate change of the
+//! an optimisation that changes any bit of any decision fails here. The mandatory yield of
+//! issue 8 (`src/mandatory.rs`) deliberately changes decisions where a mandatory change is
+//! blocked: with it switched off (`mandatory.enabled = false`) every group still gives the
+//! recorded digest; with it on the groups that contain a blocked mandatory change have new
+//! digests, and `changes_start_only_at_a_blocked_mandatory_change` shows that every decision
+//! differs only from such a tick on. A deliberate change of the
 //! method must be documented in README.md and re-recorded here (print the new digests with
 //! `DECISION_DIGEST_PRINT=1 cargo test --release -p multicruise-planner --test decision_identity
 //! -- --nocapture`).
@@ -18,7 +23,7 @@ use multicruise_planner::observation::{
 };
 use multicruise_planner::testing::{ClosedLoop, ScriptedVehicle, kmh, synthetic_fuel_table};
 use multicruise_planner::{
-    Decision, LaneChangeEvent, LaneFollowing, MultiCruise, Planner, PlannerParams,
+    Decision, DecisionReason, LaneChangeEvent, LaneFollowing, MultiCruise, Planner, PlannerParams,
 };
 use serde_json::Value;
 
@@ -113,12 +118,28 @@ impl Rng {
     }
 }
 
-fn multicruise() -> MultiCruise {
-    MultiCruise::new(PlannerParams::default(), synthetic_fuel_table()).unwrap()
+/// The planner as recorded (blocked mandatory changes do not constrain the current lane) or
+/// as it is now.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    /// `mandatory.enabled = false`: must reproduce the recorded digests bit for bit.
+    Recorded,
+    /// Defaults, with the mandatory yield of `src/mandatory.rs`.
+    Current,
 }
 
-fn lane_following() -> LaneFollowing {
-    LaneFollowing::new(PlannerParams::default(), synthetic_fuel_table()).unwrap()
+fn params(mode: Mode) -> PlannerParams {
+    let mut p = PlannerParams::default();
+    p.mandatory.enabled = mode == Mode::Current;
+    p
+}
+
+fn multicruise_in(mode: Mode) -> MultiCruise {
+    MultiCruise::new(params(mode), synthetic_fuel_table()).unwrap()
+}
+
+fn lane_following_in(mode: Mode) -> LaneFollowing {
+    LaneFollowing::new(params(mode), synthetic_fuel_table()).unwrap()
 }
 
 /// Summary of a run, to show the scenarios exercise what they should.
@@ -271,9 +292,16 @@ impl<P: Planner> VariedLoop<P> {
 
     fn run(&mut self, ticks: usize, digest: &mut Digest, tally: &mut Tally) {
         for _ in 0..ticks {
-            let d = self.planner.plan(&self.observation());
+            let d = self.tick();
             digest.decision(&d);
             tally.add(&d);
+        }
+    }
+
+    /// One planner tick and its ten 10 ms integration steps.
+    fn tick(&mut self) -> Decision {
+        {
+            let d = self.planner.plan(&self.observation());
             for e in &d.events {
                 if let LaneChangeEvent::Completed { target, .. } = *e {
                     self.ego.lane = target;
@@ -310,6 +338,7 @@ impl<P: Planner> VariedLoop<P> {
                 }
                 self.time_s += dt;
             }
+            d
         }
     }
 }
@@ -449,29 +478,32 @@ fn random_observation(rng: &mut Rng, time_s: f64) -> Observation {
     o
 }
 
-fn check(name: &str, digest: Digest, tally: &Tally) {
-    eprintln!("{name}: {:#018x} {tally:?}", digest.0);
+fn check(mode: Mode, name: &str, digest: Digest, tally: &Tally) {
+    eprintln!("{mode:?} {name}: {:#018x} {tally:?}", digest.0);
     if std::env::var_os("DECISION_DIGEST_PRINT").is_some() {
-        println!("(\"{name}\", {:#018x}),", digest.0);
+        println!("{mode:?} (\"{name}\", {:#018x}),", digest.0);
         return;
     }
-    let golden = golden(name);
+    let golden = golden(mode, name);
     assert_eq!(
         digest.0, golden,
-        "{name}: decisions differ from the recorded ones ({:#018x} vs {golden:#018x})",
+        "{mode:?} {name}: decisions differ from the recorded ones ({:#018x} vs {golden:#018x})",
         digest.0
     );
 }
 
-fn golden(name: &str) -> u64 {
-    GOLDEN
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|&(_, g)| g)
-        .unwrap_or_else(|| panic!("no golden digest for {name}"))
+fn golden(mode: Mode, name: &str) -> u64 {
+    match mode {
+        Mode::Recorded => GOLDEN,
+        Mode::Current => GOLDEN_MANDATORY_YIELD,
+    }
+    .iter()
+    .find(|(n, _)| *n == name)
+    .map(|&(_, g)| g)
+    .unwrap_or_else(|| panic!("no golden digest for {name}"))
 }
 
-/// Recorded from the original planner (commit 0fb4a89).
+/// Recorded from the original planner (commit 0fb4a89); reproduced by [`Mode::Recorded`].
 const GOLDEN: &[(&str, u64)] = &[
     ("heavy", 0x7bbd0715541ed61b),
     ("simple/multicruise", 0x4c655ba91a3d0dc7),
@@ -483,8 +515,20 @@ const GOLDEN: &[(&str, u64)] = &[
     ("varied/lane_following", 0x73017e4b08e61c40),
 ];
 
-#[test]
-fn paper_scenario_closed_loops_are_unchanged() {
+/// The planner with the mandatory yield (`src/mandatory.rs`); groups without a blocked mandatory
+/// change keep the recorded digest (see `changes_start_only_at_a_blocked_mandatory_change`).
+const GOLDEN_MANDATORY_YIELD: &[(&str, u64)] = &[
+    ("heavy", 0x7bbd0715541ed61b),
+    ("simple/multicruise", 0x4c655ba91a3d0dc7),
+    ("simple/lane_following", 0xc8bea0a75efc634f),
+    ("platoon_braking_red", 0xe89d579a38e8d391),
+    ("random/fresh", 0x660d2a302aedb12f),
+    ("random/sequence", 0x7cb17aada3a9514e),
+    ("varied/multicruise", 0x8bd3731aace2c3cc),
+    ("varied/lane_following", 0xb4a1dbd158efbdee),
+];
+
+fn paper_scenario_closed_loops(mode: Mode) {
     for (name, mc) in [
         ("simple/multicruise", true),
         ("simple/lane_following", false),
@@ -496,22 +540,22 @@ fn paper_scenario_closed_loops_are_unchanged() {
             tally.add(d);
         };
         if mc {
-            let mut sim = ClosedLoop::new(multicruise(), 3, 0, limit, limit);
+            let mut sim = ClosedLoop::new(multicruise_in(mode), 3, 0, limit, limit);
             sim.vehicles
                 .push(ScriptedVehicle::constant(0, 200.0, kmh(70.0)));
             sim.run_until(80.0, |_, d| on(d));
         } else {
-            let mut sim = ClosedLoop::new(lane_following(), 3, 0, limit, limit);
+            let mut sim = ClosedLoop::new(lane_following_in(mode), 3, 0, limit, limit);
             sim.vehicles
                 .push(ScriptedVehicle::constant(0, 200.0, kmh(70.0)));
             sim.run_until(80.0, |_, d| on(d));
         }
-        check(name, digest, &tally);
+        check(mode, name, digest, &tally);
     }
     // A passing platoon, a braking lead, a red signal.
     let (mut digest, mut tally) = (Digest::new(), Tally::default());
     let limit = kmh(112.0);
-    let mut sim = ClosedLoop::new(multicruise(), 2, 0, limit, limit);
+    let mut sim = ClosedLoop::new(multicruise_in(mode), 2, 0, limit, limit);
     sim.vehicles
         .push(ScriptedVehicle::constant(0, 150.0, kmh(70.0)));
     for k in 0..3 {
@@ -525,7 +569,7 @@ fn paper_scenario_closed_loops_are_unchanged() {
         digest.decision(d);
         tally.add(d);
     });
-    let mut sim = ClosedLoop::new(lane_following(), 1, 0, 30.0, limit);
+    let mut sim = ClosedLoop::new(lane_following_in(mode), 1, 0, 30.0, limit);
     let mut lead = ScriptedVehicle::constant(0, 2.0 + 1.5 * 30.0 + 5.5, 30.0);
     lead.accel_mps2 = -3.0;
     lead.accel_from_s = 3.0;
@@ -534,7 +578,7 @@ fn paper_scenario_closed_loops_are_unchanged() {
         digest.decision(d);
         tally.add(d);
     });
-    let mut sim = ClosedLoop::new(multicruise(), 2, 1, kmh(60.0), kmh(60.0));
+    let mut sim = ClosedLoop::new(multicruise_in(mode), 2, 1, kmh(60.0), kmh(60.0));
     sim.signals.push(SignalObservation {
         stop_line_s_m: 300.0,
         state: SignalState::Red,
@@ -545,11 +589,10 @@ fn paper_scenario_closed_loops_are_unchanged() {
         digest.decision(d);
         tally.add(d);
     });
-    check("platoon_braking_red", digest, &tally);
+    check(mode, "platoon_braking_red", digest, &tally);
 }
 
-#[test]
-fn varied_closed_loops_are_unchanged() {
+fn varied_closed_loops(mode: Mode) {
     for (name, mc) in [
         ("varied/multicruise", true),
         ("varied/lane_following", false),
@@ -557,27 +600,29 @@ fn varied_closed_loops_are_unchanged() {
         let (mut digest, mut tally) = (Digest::new(), Tally::default());
         for seed in 0..24u64 {
             if mc {
-                varied_loop(multicruise(), seed).run(250, &mut digest, &mut tally);
+                varied_loop(multicruise_in(mode), seed).run(250, &mut digest, &mut tally);
             } else {
-                varied_loop(lane_following(), seed).run(250, &mut digest, &mut tally);
+                varied_loop(lane_following_in(mode), seed).run(250, &mut digest, &mut tally);
             }
         }
         assert!(tally.completed > 0 || !mc, "{tally:?}");
-        check(name, digest, &tally);
+        check(mode, name, digest, &tally);
     }
 }
 
-#[test]
-fn random_observations_are_unchanged() {
+fn random_observations(mode: Mode) {
     // Fresh planners per observation, and one planner of each kind fed the sequence in time
     // order (its state machine reacts to whatever it sees).
     let (mut fresh, mut seq) = (Digest::new(), Digest::new());
     let (mut fresh_tally, mut seq_tally) = (Tally::default(), Tally::default());
     let mut rng = Rng(0x0123_4567_89ab_cdef);
-    let (mut mc, mut lf) = (multicruise(), lane_following());
+    let (mut mc, mut lf) = (multicruise_in(mode), lane_following_in(mode));
     for k in 0..1500 {
         let obs = random_observation(&mut rng, 10.0 + 0.1 * k as f64);
-        for d in [multicruise().plan(&obs), lane_following().plan(&obs)] {
+        for d in [
+            multicruise_in(mode).plan(&obs),
+            lane_following_in(mode).plan(&obs),
+        ] {
             fresh.decision(&d);
             fresh_tally.add(&d);
         }
@@ -586,13 +631,12 @@ fn random_observations_are_unchanged() {
             seq_tally.add(&d);
         }
     }
-    check("random/fresh", fresh, &fresh_tally);
-    check("random/sequence", seq, &seq_tally);
+    check(mode, "random/fresh", fresh, &fresh_tally);
+    check(mode, "random/sequence", seq, &seq_tally);
 }
 
 /// The benchmark's heavy 3-lane observation (benches/tick.rs), over a grid of ego states.
-#[test]
-fn heavy_bench_observations_are_unchanged() {
+fn heavy_bench_observations(mode: Mode) {
     let veh = |gap_m, v_mps, a_mps2| {
         Some(VehicleObservation {
             gap_m,
@@ -628,8 +672,8 @@ fn heavy_bench_observations_are_unchanged() {
                     }
                 })
                 .collect();
-            let mut mc = multicruise();
-            let mut lf = lane_following();
+            let mut mc = multicruise_in(mode);
+            let mut lf = lane_following_in(mode);
             for t in 0..3 {
                 o.time_s = 100.0 + 0.1 * t as f64 + i as f64;
                 for d in [mc.plan(&o), lf.plan(&o)] {
@@ -639,5 +683,168 @@ fn heavy_bench_observations_are_unchanged() {
             }
         }
     }
-    check("heavy", digest, &tally);
+    check(mode, "heavy", digest, &tally);
+}
+
+#[test]
+fn paper_scenario_closed_loops_are_unchanged() {
+    paper_scenario_closed_loops(Mode::Current);
+}
+
+#[test]
+fn paper_scenario_closed_loops_with_the_mandatory_yield_off_as_recorded() {
+    paper_scenario_closed_loops(Mode::Recorded);
+}
+
+#[test]
+fn varied_closed_loops_are_unchanged() {
+    varied_closed_loops(Mode::Current);
+}
+
+#[test]
+fn varied_closed_loops_with_the_mandatory_yield_off_as_recorded() {
+    varied_closed_loops(Mode::Recorded);
+}
+
+#[test]
+fn random_observations_are_unchanged() {
+    random_observations(Mode::Current);
+}
+
+#[test]
+fn random_observations_with_the_mandatory_yield_off_as_recorded() {
+    random_observations(Mode::Recorded);
+}
+
+#[test]
+fn heavy_bench_observations_are_unchanged() {
+    heavy_bench_observations(Mode::Current);
+}
+
+#[test]
+fn heavy_bench_observations_with_the_mandatory_yield_off_as_recorded() {
+    heavy_bench_observations(Mode::Recorded);
+}
+
+/// Digest of one decision.
+fn digest_of(d: &Decision) -> u64 {
+    let mut g = Digest::new();
+    g.decision(d);
+    g.0
+}
+
+/// Whether the recorded planner waited on a blocked mandatory change in this decision (the
+/// only case `src/mandatory.rs` changes).
+fn blocked_mandatory(d: &Decision) -> bool {
+    matches!(
+        d.explanation.reason,
+        DecisionReason::MandatoryBlocked { .. }
+    )
+}
+
+/// The first tick at which two planners fed the same inputs decide differently, with the
+/// recorded planner's decision there.
+fn first_divergence<P: Planner>(
+    mut recorded: VariedLoop<P>,
+    mut current: VariedLoop<P>,
+    ticks: usize,
+) -> Option<(usize, Decision)> {
+    (0..ticks).find_map(|k| {
+        let (a, b) = (recorded.tick(), current.tick());
+        (digest_of(&a) != digest_of(&b)).then_some((k, a))
+    })
+}
+
+/// Every decision that differs from the recorded planner's differs first where the recorded
+/// planner was waiting on a blocked mandatory change; everywhere else the decisions are
+/// bit-identical (this is what makes the re-recorded digests trustworthy).
+#[test]
+fn changes_start_only_at_a_blocked_mandatory_change() {
+    use Mode::*;
+    // Single observations, fresh planners; and one planner of each kind over the sequence, up
+    // to its first divergence.
+    let mut rng = Rng(0x0123_4567_89ab_cdef);
+    let (mut fresh_differing, mut fresh_blocked) = (0, 0);
+    let (mut mc, mut lf) = (
+        [multicruise_in(Recorded), multicruise_in(Current)],
+        [lane_following_in(Recorded), lane_following_in(Current)],
+    );
+    let (mut mc_diverged, mut lf_diverged) = (None, None);
+    for k in 0..1500 {
+        let obs = random_observation(&mut rng, 10.0 + 0.1 * k as f64);
+        for (old, new) in [
+            (
+                multicruise_in(Recorded).plan(&obs),
+                multicruise_in(Current).plan(&obs),
+            ),
+            (
+                lane_following_in(Recorded).plan(&obs),
+                lane_following_in(Current).plan(&obs),
+            ),
+        ] {
+            fresh_blocked += usize::from(blocked_mandatory(&old));
+            if digest_of(&old) != digest_of(&new) {
+                assert!(
+                    blocked_mandatory(&old),
+                    "observation {k}: {:?}",
+                    old.explanation.reason
+                );
+                fresh_differing += 1;
+            }
+        }
+        if mc_diverged.is_none() {
+            let (old, new) = (mc[0].plan(&obs), mc[1].plan(&obs));
+            if digest_of(&old) != digest_of(&new) {
+                assert!(
+                    blocked_mandatory(&old),
+                    "sequence {k}: {:?}",
+                    old.explanation.reason
+                );
+                mc_diverged = Some(k);
+            }
+        }
+        if lf_diverged.is_none() {
+            let (old, new) = (lf[0].plan(&obs), lf[1].plan(&obs));
+            if digest_of(&old) != digest_of(&new) {
+                assert!(
+                    blocked_mandatory(&old),
+                    "sequence {k}: {:?}",
+                    old.explanation.reason
+                );
+                lf_diverged = Some(k);
+            }
+        }
+    }
+    eprintln!(
+        "random/fresh: {fresh_differing} of 3000 decisions differ, {fresh_blocked} blocked mandatory; \
+         random/sequence: first divergence multicruise {mc_diverged:?}, lane-following {lf_diverged:?}"
+    );
+    // Every recorded blocked-mandatory decision changes: its reason is now `mandatory_yield`.
+    assert_eq!(fresh_differing, fresh_blocked);
+    assert!(fresh_blocked > 0);
+    // The varied closed loops in lock step.
+    let mut diverged = Vec::new();
+    for seed in 0..24u64 {
+        let mc = first_divergence(
+            varied_loop(multicruise_in(Recorded), seed),
+            varied_loop(multicruise_in(Current), seed),
+            250,
+        );
+        let lf = first_divergence(
+            varied_loop(lane_following_in(Recorded), seed),
+            varied_loop(lane_following_in(Current), seed),
+            250,
+        );
+        for (name, first) in [("multicruise", mc), ("lane_following", lf)] {
+            if let Some((k, old)) = first {
+                assert!(
+                    blocked_mandatory(&old),
+                    "varied/{name} seed {seed} tick {k}: {:?}",
+                    old.explanation.reason
+                );
+                diverged.push(format!("{name} seed {seed} from tick {k}"));
+            }
+        }
+    }
+    eprintln!("varied loops that changed: {diverged:?}");
 }

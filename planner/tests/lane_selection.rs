@@ -170,6 +170,21 @@ fn below_d_thr_no_discretionary_change_but_the_mandatory_one() {
     });
     let d = multicruise().plan(&obs);
     assert_eq!(started(&d), None);
+    // Blocked: the current lane gets a stop point before the deadline; the rear car behind the
+    // ego (not alongside) passes or falls back by itself, so nothing is yielded to.
+    assert!(
+        matches!(
+            d.explanation.reason,
+            DecisionReason::MandatoryYield {
+                target: 1,
+                yield_to_mps: None,
+                ..
+            }
+        ),
+        "{:?}",
+        d.explanation.reason
+    );
+    let d = multicruise_with(|p| p.mandatory.enabled = false).plan(&obs);
     assert!(matches!(
         d.explanation.reason,
         DecisionReason::MandatoryBlocked { target: 1, .. }
