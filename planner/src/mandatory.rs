@@ -8,11 +8,13 @@
 //!    line (spacing `s0 + v²/(2·b_stop)`, see [`crate::feasibility::required_gap_m`]);
 //! 2. **drops behind the vehicle that blocks the gap** (the target lane's lead inside the box,
 //!    or a rear vehicle alongside that is not slower than the ego): a virtual lead
-//!    [`yield_lead`] at exactly the vehicle spacing `s0 + τ·v_ego` ahead, moving at
-//!    `max(v_ego, v_blocker)` and braking at `yield_decel`. It is feasible from the ego's state
-//!    (no initial gap deficit, so no hard braking and no fallback) and makes the ego slow at
-//!    about `yield_decel` until it is below the blocker's speed and the box behind the blocker
-//!    is clear; then the space checker passes, the change starts and the constraints vanish.
+//!    [`yield_lead`] at exactly the vehicle spacing `s0 + τ·v_ego` ahead that brakes at
+//!    `yield_decel` while the ego is faster than the yield speed
+//!    [`yield_speed_mps`] `= v_blocker − margin` and then moves at it. It is feasible from the
+//!    ego's state (no initial gap deficit, so no hard braking) and makes the ego slow at about
+//!    `yield_decel` to `margin` below the blocker, so that the target lane's traffic (and its
+//!    gaps) pass the ego at `margin`; once the box behind a blocker is clear the space checker
+//!    passes, the change starts and the constraints vanish.
 //!
 //! Both only exist while the change is blocked; with a free target lane nothing changes.
 //! Pure functions of the observation: no state.
@@ -68,18 +70,30 @@ pub fn blocker_speed_mps(
     }
 }
 
-/// The virtual lead the ego follows to drop behind a blocker at `blocker_v_mps`: at the vehicle
-/// spacing `s0 + τ·v_ego` ahead, at `max(v_ego, v_blocker)`, braking at `yield_decel_mps2`.
+/// Speed [m/s] the ego drops back at behind a blocker at `blocker_v_mps`:
+/// `max(v_blocker − margin, 0)`, so that the target lane's gaps pass the ego at `margin`.
+pub fn yield_speed_mps(blocker_v_mps: f64, margin_mps: f64) -> f64 {
+    (blocker_v_mps - margin_mps).max(0.0)
+}
+
+/// The virtual lead the ego follows to drop behind a blocker: at the vehicle spacing
+/// `s0 + τ·v_ego` ahead; above the yield speed `v_y` it moves at the ego's speed braking at
+/// `yield_decel_mps2`, at or below `v_y` it moves at `v_y` (the ego may not speed up past it).
 pub fn yield_lead(
     ego_v_mps: f64,
-    blocker_v_mps: f64,
+    yield_speed_mps: f64,
     yield_decel_mps2: f64,
     following: &FollowingParams,
 ) -> LeadPrediction {
+    let (v_mps, a_mps2) = if ego_v_mps > yield_speed_mps {
+        (ego_v_mps, -yield_decel_mps2)
+    } else {
+        (yield_speed_mps, 0.0)
+    };
     LeadPrediction {
         gap0_m: min_gap_m(ego_v_mps, following),
-        v_mps: ego_v_mps.max(blocker_v_mps),
-        a_mps2: -yield_decel_mps2,
+        v_mps,
+        a_mps2,
         source: LeadSource::Vehicle,
     }
 }
@@ -103,8 +117,10 @@ pub fn mandatory_yield(
         LeadSource::StopLine,
     );
     let blocker_v_mps = target_lane.and_then(|l| blocker_speed_mps(ego, l, &failure));
-    let yield_lead =
-        blocker_v_mps.map(|v_b| yield_lead(ego.v_mps, v_b, params.yield_decel_mps2, following));
+    let yield_lead = blocker_v_mps.map(|v_b| {
+        let v_y = yield_speed_mps(v_b, params.yield_speed_margin_mps);
+        yield_lead(ego.v_mps, v_y, params.yield_decel_mps2, following)
+    });
     Some(MandatoryYield {
         target,
         failure,
@@ -146,13 +162,15 @@ mod tests {
     }
 
     #[test]
-    fn yield_lead_starts_without_deficit_and_brakes() {
+    fn yield_lead_starts_without_deficit_brakes_to_the_yield_speed_then_holds_it() {
         let f = FollowingParams::default();
+        assert_eq!(yield_speed_mps(30.0, 5.0), 25.0);
+        assert_eq!(yield_speed_mps(2.0, 5.0), 0.0);
         let l = yield_lead(30.0, 25.0, 1.5, &f);
         assert_eq!(l.gap0_m, required_gap_m(&l, 30.0, &f));
-        assert_eq!(l.v_mps, 30.0);
-        assert!(l.a_mps2 < 0.0);
-        assert_eq!(yield_lead(20.0, 25.0, 1.5, &f).v_mps, 25.0);
+        assert_eq!((l.v_mps, l.a_mps2), (30.0, -1.5));
+        let l = yield_lead(20.0, 25.0, 1.5, &f);
+        assert_eq!((l.v_mps, l.a_mps2), (25.0, 0.0));
     }
 
     #[test]

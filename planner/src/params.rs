@@ -332,6 +332,11 @@ pub struct MandatoryParams {
     /// blocks the gap, default 1.5 m/s²: half of `|a_min|` (3 m/s²), a comfortable braking that
     /// leaves room under `a_min` for the own lane's lead and the stop point.
     pub yield_decel_mps2: f64,
+    /// How much slower than the blocking vehicle [m/s] the ego drops back, default 5 m/s: the
+    /// target lane's gaps then pass the ego at ≥ 5 m/s, so the ~50 m box at highway speed
+    /// (`2 s0 + τ·v` plus a car length) clears behind a blocker alongside within ~10 s, well
+    /// inside `D_Thr` = 800 m.
+    pub yield_speed_margin_mps: f64,
 }
 
 impl Default for MandatoryParams {
@@ -340,6 +345,7 @@ impl Default for MandatoryParams {
             enabled: true,
             stop_margin_m: 10.0,
             yield_decel_mps2: 1.5,
+            yield_speed_margin_mps: 5.0,
         }
     }
 }
@@ -588,6 +594,12 @@ impl PlannerParams {
             y.yield_decel_mps2,
             y.yield_decel_mps2 > 0.0 && y.yield_decel_mps2 <= -l.accel_min_mps2,
             "must be > 0 and ≤ −limits.accel_min_mps2 (m/s², positive)",
+        )?;
+        check(
+            "mandatory.yield_speed_margin_mps",
+            y.yield_speed_margin_mps,
+            y.yield_speed_margin_mps >= 0.0,
+            "must be ≥ 0 m/s",
         )?;
         let b = &self.fallback;
         check(
