@@ -4,10 +4,10 @@
 //! on past the deadline in a lane the route leaves, the ego
 //!
 //! 1. **stops before the deadline if no gap comes**: a virtual stop point
-//!    [`virtual_stop_gap_m`] `= D_NAV − stop_margin · n` in the current lane (`n` lanes still to
-//!    cross, so that the later changes have room too), treated as a red stop line (spacing `s0 + v²/(2·b_stop)`, see [`crate::feasibility::required_gap_m`]);
+//!    [`virtual_stop_gap_m`] `= D_NAV − stop_margin` in the current lane, treated as a red stop
+//!    line (spacing `s0 + v²/(2·b_stop)`, see [`crate::feasibility::required_gap_m`]);
 //! 2. **drops behind the vehicle that blocks the gap** (the target lane's lead inside the box,
-//!    or a rear vehicle in the box that is not slower than the ego): a virtual lead
+//!    or a rear vehicle alongside that is not slower than the ego): a virtual lead
 //!    [`yield_lead`] at exactly the vehicle spacing `s0 + τ·v_ego` ahead that brakes at
 //!    `yield_decel` while the ego is faster than the yield speed
 //!    [`yield_speed_mps`] `= v_blocker − margin` and then moves at it. It is feasible from the
@@ -46,16 +46,15 @@ impl MandatoryYield {
     }
 }
 
-/// Gap [m] from the ego's front bumper to the virtual stop point with `lanes_to_cross` lane
-/// changes still to do: `max(D_NAV − margin · lanes_to_cross, 0)`.
-pub fn virtual_stop_gap_m(nav_distance_m: f64, stop_margin_m: f64, lanes_to_cross: usize) -> f64 {
-    (nav_distance_m - stop_margin_m * lanes_to_cross as f64).max(0.0)
+/// Gap [m] from the ego's front bumper to the virtual stop point: `max(D_NAV − margin, 0)`.
+pub fn virtual_stop_gap_m(nav_distance_m: f64, stop_margin_m: f64) -> f64 {
+    (nav_distance_m - stop_margin_m).max(0.0)
 }
 
-/// Speed [m/s] of the target-lane vehicle to drop behind: the lead when it is inside the box;
-/// when the rear side fails, the rear vehicle if it is at least as fast as the ego (letting it
-/// pass opens the gap behind it; a slower one falls back by itself). `None`: nothing to yield
-/// to (a closed lane, a slower rear vehicle).
+/// Speed [m/s] of the target-lane vehicle to drop behind: the lead when it is inside the
+/// box, a rear vehicle alongside (negative gap) that is at least as fast as the ego when the rear
+/// side fails (a slower one falls back by itself). `None`: nothing to yield to (closed lane,
+/// a rear vehicle behind the ego, which passes or falls back on its own).
 pub fn blocker_speed_mps(
     ego: &EgoState,
     target: &LaneObservation,
@@ -66,7 +65,7 @@ pub fn blocker_speed_mps(
         SpaceCheckFailure::LeadInBox { .. } => target.lead.map(|l| l.v_mps),
         SpaceCheckFailure::RearInBox { .. } | SpaceCheckFailure::FollowerBraking { .. } => target
             .rear
-            .filter(|r| r.v_mps >= ego.v_mps)
+            .filter(|r| r.gap_m < 0.0 && r.v_mps >= ego.v_mps)
             .map(|r| r.v_mps),
     }
 }
@@ -114,11 +113,7 @@ pub fn mandatory_yield(
         return None;
     }
     let stop = LeadPrediction::stopped(
-        virtual_stop_gap_m(
-            navigation.distance_m,
-            params.stop_margin_m,
-            navigation.lane.abs_diff(ego.lane),
-        ),
+        virtual_stop_gap_m(navigation.distance_m, params.stop_margin_m),
         LeadSource::StopLine,
     );
     let blocker_v_mps = target_lane.and_then(|l| blocker_speed_mps(ego, l, &failure));
@@ -162,9 +157,8 @@ mod tests {
 
     #[test]
     fn stop_point_is_the_deadline_minus_the_margin_never_behind() {
-        assert_eq!(virtual_stop_gap_m(300.0, 10.0, 1), 290.0);
-        assert_eq!(virtual_stop_gap_m(300.0, 10.0, 2), 280.0);
-        assert_eq!(virtual_stop_gap_m(5.0, 10.0, 1), 0.0);
+        assert_eq!(virtual_stop_gap_m(300.0, 10.0), 290.0);
+        assert_eq!(virtual_stop_gap_m(5.0, 10.0), 0.0);
     }
 
     #[test]
@@ -180,7 +174,7 @@ mod tests {
     }
 
     #[test]
-    fn yields_to_the_lead_in_the_box_and_to_a_rear_not_slower_than_the_ego() {
+    fn yields_to_the_lead_in_the_box_and_to_a_fast_rear_alongside_only() {
         let lead = LaneObservation {
             lead: veh(-1.0, 28.0),
             ..LaneObservation::EMPTY
@@ -208,10 +202,6 @@ mod tests {
         );
         assert_eq!(
             blocker_speed_mps(&ego(30.0), &rear(10.0, 35.0), &rear_fail),
-            Some(35.0)
-        );
-        assert_eq!(
-            blocker_speed_mps(&ego(30.0), &rear(10.0, 25.0), &rear_fail),
             None
         );
         assert_eq!(

@@ -323,8 +323,7 @@ pub struct MandatoryParams {
     /// restores the earlier behaviour (the ego waits at its own speed and may pass the deadline
     /// in a lane the route leaves, which the harness fails as a missed exit).
     pub enabled: bool,
-    /// Distance [m] before the navigation deadline of the virtual stop point per lane change
-    /// still to do, default 10 m:
+    /// Distance [m] before the navigation deadline of the virtual stop point, default 10 m:
     /// the ego stops (another `s0` before it) with its centre well inside the lane that
     /// still exists, and a change started from standstill there crosses the lane boundary
     /// (half of `T_lc` = 2 s at ≤ `a_max` = 2 m/s², ≤ 4 m) before the lane ends.

@@ -522,10 +522,10 @@ const GOLDEN_MANDATORY_YIELD: &[(&str, u64)] = &[
     ("simple/multicruise", 0x4c655ba91a3d0dc7),
     ("simple/lane_following", 0xc8bea0a75efc634f),
     ("platoon_braking_red", 0xe89d579a38e8d391),
-    ("random/fresh", 0x9d1c36eb403d43b9),
-    ("random/sequence", 0x0020d7fb827291eb),
-    ("varied/multicruise", 0xa83c65ebc0b21fac),
-    ("varied/lane_following", 0xd721db24f9413cb0),
+    ("random/fresh", 0x660d2a302aedb12f),
+    ("random/sequence", 0x7cb17aada3a9514e),
+    ("varied/multicruise", 0x8bd3731aace2c3cc),
+    ("varied/lane_following", 0xb4a1dbd158efbdee),
 ];
 
 fn paper_scenario_closed_loops(mode: Mode) {

@@ -170,14 +170,14 @@ fn below_d_thr_no_discretionary_change_but_the_mandatory_one() {
     });
     let d = multicruise().plan(&obs);
     assert_eq!(started(&d), None);
-    // Blocked: the current lane gets a stop point before the deadline, and the ego lets the
-    // rear car (as fast as the ego) pass.
+    // Blocked: the current lane gets a stop point before the deadline; the rear car behind the
+    // ego (not alongside) passes or falls back by itself, so nothing is yielded to.
     assert!(
         matches!(
             d.explanation.reason,
             DecisionReason::MandatoryYield {
                 target: 1,
-                yield_to_mps: Some(_),
+                yield_to_mps: None,
                 ..
             }
         ),
