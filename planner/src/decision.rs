@@ -1,6 +1,7 @@
 //! What the planner returns every tick: the acceleration command, the lane-change state the
 //! harness moves the ego by, and an explanation for logging (`/ego/plan`).
 
+use crate::acc::{AccCommand, AccMode};
 use crate::cost::CostBreakdown;
 use crate::eco_cruise::{Candidate, CandidateKind};
 use crate::lane_change::{LaneChangeEvent, LaneChangeState};
@@ -9,20 +10,87 @@ use crate::space_checker::SpaceCheckFailure;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
-/// Which planner produced a decision.
+/// How a protocol chooses lanes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+pub enum LanePolicy {
+    /// Eco-Lane Selection (Algorithm 1 of the paper) on the Eco-Cruise costs of the left,
+    /// current and right lanes, mandatory changes for navigation.
+    MultiCruise,
+    /// The current lane only: mandatory changes for navigation, no discretionary ones.
+    StayInLane,
+}
+
+/// How a protocol controls speed in its lane.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SpeedControl {
+    /// Eco-Cruise: the fuel-optimal speed trajectory over the horizon, with road preview.
+    EcoCruise,
+    /// Production adaptive cruise control: constant time gap, 150 m radar, no preview, no
+    /// fuel term ([`crate::acc`]).
+    Acc,
+}
+
+/// Which planner produced a decision: a lane policy × a speed controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Protocol {
     /// Eco-Lane Selection over Eco-Cruise.
     #[serde(rename = "multicruise")]
     MultiCruise,
     /// The baseline: Eco-Cruise in the current lane, mandatory changes only.
+    #[serde(rename = "lane-following")]
     LaneFollowing,
+    /// Production ACC in the current lane, mandatory changes only.
+    #[serde(rename = "lane-following-acc")]
+    LaneFollowingAcc,
+    /// Eco-Lane Selection (on Eco-Cruise costs) with ACC speed control.
+    #[serde(rename = "multicruise-acc")]
+    MultiCruiseAcc,
 }
 
 impl Protocol {
     /// Every protocol, in the order suites and reports list them.
-    pub const ALL: [Protocol; 2] = [Protocol::MultiCruise, Protocol::LaneFollowing];
+    pub const ALL: [Protocol; 4] = [
+        Protocol::MultiCruise,
+        Protocol::LaneFollowing,
+        Protocol::LaneFollowingAcc,
+        Protocol::MultiCruiseAcc,
+    ];
+
+    /// The protocols a default suite runs: MultiCruise and its two baselines (Eco-Cruise and
+    /// ACC in the lane).
+    pub const DEFAULT_SUITE: [Protocol; 3] = [
+        Protocol::MultiCruise,
+        Protocol::LaneFollowing,
+        Protocol::LaneFollowingAcc,
+    ];
+
+    /// The protocol of a lane policy and a speed controller (the full 2 × 2).
+    pub const fn new(lanes: LanePolicy, speed: SpeedControl) -> Self {
+        match (lanes, speed) {
+            (LanePolicy::MultiCruise, SpeedControl::EcoCruise) => Protocol::MultiCruise,
+            (LanePolicy::StayInLane, SpeedControl::EcoCruise) => Protocol::LaneFollowing,
+            (LanePolicy::StayInLane, SpeedControl::Acc) => Protocol::LaneFollowingAcc,
+            (LanePolicy::MultiCruise, SpeedControl::Acc) => Protocol::MultiCruiseAcc,
+        }
+    }
+
+    /// Its lane policy.
+    pub const fn lane_policy(self) -> LanePolicy {
+        match self {
+            Protocol::MultiCruise | Protocol::MultiCruiseAcc => LanePolicy::MultiCruise,
+            Protocol::LaneFollowing | Protocol::LaneFollowingAcc => LanePolicy::StayInLane,
+        }
+    }
+
+    /// Its speed controller.
+    pub const fn speed_control(self) -> SpeedControl {
+        match self {
+            Protocol::MultiCruise | Protocol::LaneFollowing => SpeedControl::EcoCruise,
+            Protocol::LaneFollowingAcc | Protocol::MultiCruiseAcc => SpeedControl::Acc,
+        }
+    }
 
     /// The name used on the command line, in file names, `summary.json` and `results.json`
     /// (the same as its serde name).
@@ -30,6 +98,8 @@ impl Protocol {
         match self {
             Protocol::MultiCruise => "multicruise",
             Protocol::LaneFollowing => "lane-following",
+            Protocol::LaneFollowingAcc => "lane-following-acc",
+            Protocol::MultiCruiseAcc => "multicruise-acc",
         }
     }
 }
@@ -62,10 +132,13 @@ impl std::str::FromStr for Protocol {
 pub struct Decision {
     /// Time of the observation this answers [s].
     pub time_s: f64,
-    /// Longitudinal acceleration command, held until the next tick [m/s²]. Within
-    /// `[a_min, a_max]` unless `fallback`, then within `[−fallback.max_decel, a_max]`.
+    /// Longitudinal acceleration command, held until the next tick [m/s²]. Eco-Cruise: within
+    /// `[a_min, a_max]` unless `fallback`, then within `[−fallback.max_decel, a_max]`. ACC:
+    /// within `[−acc.decel_max, acc.accel_max]` unless `fallback` (an emergency), then within
+    /// `[−acc.emergency_decel, acc.accel_max]`.
     pub accel_cmd_mps2: f64,
-    /// True when no candidate was feasible and the emergency fallback (IDM braking) commanded.
+    /// True when no candidate was feasible and the emergency fallback (IDM braking) commanded,
+    /// or, under ACC, when more than its normal deceleration was needed (emergency braking).
     pub fallback: bool,
     /// Lane-change state after this tick (the harness positions the ego laterally from it).
     pub lane_change: LaneChangeState,
@@ -94,8 +167,11 @@ pub struct Explanation {
     pub speed_limit_mps: f64,
     /// Speed cap at the ego [m/s].
     pub speed_cap_mps: f64,
-    /// The candidate the command comes from (`None` under the fallback).
+    /// The candidate the command comes from (`None` under the fallback and under ACC).
     pub command_candidate: Option<CandidateSummary>,
+    /// The ACC command and what it was computed from (ACC protocols only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acc: Option<AccCommand>,
 }
 
 /// Eco-Cruise and lane-selection figures of one lane.
@@ -232,6 +308,17 @@ pub enum DecisionReason {
     },
     /// The lane-following baseline keeps its lane (no discretionary changes).
     LaneFollowing,
+    /// The lane-following ACC baseline keeps its lane; the ACC's mode, set speed and gap.
+    LaneFollowingAcc {
+        /// Which ACC term set the command.
+        mode: AccMode,
+        /// Set speed [m/s].
+        set_speed_mps: f64,
+        /// Gap to the lead in radar range [m], if any.
+        gap_m: Option<f64>,
+        /// Desired gap `s0 + τ·v` [m].
+        desired_gap_m: f64,
+    },
     /// No lane has a feasible candidate.
     NoFeasibleLane,
     /// The observation failed validation; the fallback commands.
@@ -305,6 +392,27 @@ impl fmt::Display for DecisionReason {
             LaneChangeCompleted { lane } => write!(f, "lane change to lane {lane} completed"),
             Aborting { origin } => write!(f, "aborting, returning to lane {origin}"),
             LaneFollowing => write!(f, "lane following: no discretionary changes"),
+            LaneFollowingAcc {
+                mode,
+                set_speed_mps,
+                gap_m,
+                desired_gap_m,
+            } => {
+                let mode = match mode {
+                    AccMode::SpeedControl => "speed control",
+                    AccMode::GapControl => "gap control",
+                    AccMode::DriverStop => "driver stopping for a signal",
+                };
+                write!(
+                    f,
+                    "lane following, ACC {mode}: set speed {:.1} km/h",
+                    3.6 * set_speed_mps
+                )?;
+                match gap_m {
+                    Some(g) => write!(f, ", gap {g:.1} m (desired {desired_gap_m:.1} m)"),
+                    None => write!(f, ", no lead in radar range"),
+                }
+            }
             NoFeasibleLane => write!(f, "no lane has a feasible plan"),
             InvalidObservation { message } => write!(f, "{message}"),
         }

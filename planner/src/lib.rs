@@ -2,18 +2,21 @@
 //!
 //! The MultiCruise eco-lane-selection planner (Aoki et al., "MultiCruise: Eco-Lane Selection
 //! Strategy with Eco-Cruise Control for Connected and Automated Vehicles") over an Eco-Cruise
-//! speed-trajectory generator, and the lane-following baseline. Pure: an [`Observation`] in,
-//! a [`Decision`] out; no I/O, no clock (time comes in the observation), no globals, no
-//! randomness. The only state a planner carries is its lane-change state machine, including
-//! the time of the last change.
+//! speed-trajectory generator, and the baselines: lane following with Eco-Cruise or with a
+//! production adaptive cruise control. A protocol is a lane policy × a speed controller
+//! ([`Protocol`]). Pure: an [`Observation`] in, a [`Decision`] out; no I/O, no clock (time
+//! comes in the observation), no globals, no randomness. The only state a planner carries is
+//! its lane-change state machine, including the time of the last change.
 //!
 //! Concepts → modules, in the order of the paper's Sec. IV and DESIGN §5:
 //! [`params`] (every tunable), [`fuel_table`] (F(v, a)), [`trajectory`] (Werling candidates),
 //! [`feasibility`] (speed cap, limits, gaps, stop lines), [`cost`] (Γ), [`eco_cruise`]
 //! (best candidate per lane), [`penalty`] (P), [`space_checker`], [`lane_selection`]
 //! (Algorithm 1), [`lane_change`] (the manoeuvre state machine), [`multicruise`] and
-//! [`baseline`] (the two protocols), [`observation`] and [`decision`] (the interface).
+//! [`baseline`] (the protocols: lane policy × speed control, [`acc`] the production ACC),
+//! [`observation`] and [`decision`] (the interface).
 
+pub mod acc;
 pub mod baseline;
 pub mod cost;
 pub mod decision;
@@ -34,8 +37,9 @@ pub mod trajectory;
 #[cfg(any(test, feature = "testing"))]
 pub mod testing;
 
-pub use baseline::LaneFollowing;
-pub use decision::{Decision, DecisionReason, Protocol};
+pub use acc::{AccCommand, AccMode, AccParams};
+pub use baseline::{LaneFollowing, LaneFollowingAcc, MultiCruiseAcc};
+pub use decision::{Decision, DecisionReason, LanePolicy, Protocol, SpeedControl};
 pub use fuel_table::{FuelTable, FuelTableError};
 pub use lane_change::{LaneChangeEvent, LaneChangeMachine, LaneChangeState, LateralPosition};
 pub use multicruise::MultiCruise;
@@ -66,5 +70,7 @@ pub fn build_planner(
     Ok(match protocol {
         Protocol::MultiCruise => Box::new(MultiCruise::new(params, fuel_table)?),
         Protocol::LaneFollowing => Box::new(LaneFollowing::new(params, fuel_table)?),
+        Protocol::LaneFollowingAcc => Box::new(LaneFollowingAcc::new(params, fuel_table)?),
+        Protocol::MultiCruiseAcc => Box::new(MultiCruiseAcc::new(params, fuel_table)?),
     })
 }

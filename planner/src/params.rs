@@ -34,6 +34,8 @@ pub struct PlannerParams {
     pub lane_change: LaneChangeParams,
     /// Emergency fallback when no candidate is feasible.
     pub fallback: FallbackParams,
+    /// Adaptive cruise control of the ACC protocols (validated by [`crate::acc::AccParams::validate`]).
+    pub acc: crate::acc::AccParams,
 }
 
 /// Horizon over which candidates are compared.

@@ -10,8 +10,10 @@
 //!    lanes (changing, aborting, or on the tick a change completes) — of the corridor made of
 //!    both lanes' leads; the emergency fallback if nothing is feasible.
 
+use crate::acc::{self, AccLead};
 use crate::decision::{
-    CandidateSummary, Decision, DecisionReason, Explanation, LaneEvaluation, Protocol,
+    CandidateSummary, Decision, DecisionReason, Explanation, LaneEvaluation, LanePolicy, Protocol,
+    SpeedControl,
 };
 use crate::eco_cruise::{CruiseContext, LanePlan, VelocityKeepingSet};
 use crate::feasibility::{LeadPrediction, RoadTable};
@@ -46,6 +48,7 @@ impl PlannerCore {
         table: FuelTable,
     ) -> Result<Self, ParamsError> {
         params.validate()?;
+        params.acc.validate()?;
         let machine = LaneChangeMachine::new(params.lane_change.clone());
         Ok(Self {
             protocol,
@@ -79,8 +82,18 @@ impl PlannerCore {
         events.extend(completed);
 
         let ctx = CruiseContext::with_road(p, &self.table, obs, std::mem::take(&mut self.road));
+        // Eco-Cruise per evaluated lane: for lane selection (MultiCruise) or the command
+        // (Eco-Cruise); the lane-following ACC needs neither.
+        let roles: &[LaneRole] = match (self.protocol.lane_policy(), self.protocol.speed_control())
+        {
+            (LanePolicy::MultiCruise, _) => &[LaneRole::Right, LaneRole::Current, LaneRole::Left],
+            (LanePolicy::StayInLane, SpeedControl::EcoCruise) => &[LaneRole::Current],
+            (LanePolicy::StayInLane, SpeedControl::Acc) => &[],
+        };
         let vk = &mut self.vk;
-        ctx.velocity_keeping_into(vk);
+        if !roles.is_empty() || self.protocol.speed_control() == SpeedControl::EcoCruise {
+            ctx.velocity_keeping_into(vk);
+        }
         let since = self.machine.since_last_change_s(obs.time_s);
         let penalty = lane_change_penalty_g(
             p.lane_selection.penalty_scale_g_s2_per_m,
@@ -88,11 +101,6 @@ impl PlannerCore {
             since,
         );
 
-        // Eco-Cruise per evaluated lane.
-        let roles: &[LaneRole] = match self.protocol {
-            Protocol::MultiCruise => &[LaneRole::Right, LaneRole::Current, LaneRole::Left],
-            Protocol::LaneFollowing => &[LaneRole::Current],
-        };
         let mut evaluated: Vec<(LaneOption, LanePlan)> = Vec::with_capacity(3);
         for &role in roles {
             let Some(lane) = obs.lane_index(role) else {
@@ -170,6 +178,46 @@ impl PlannerCore {
             }
             _ => None,
         };
+        if self.protocol.speed_control() == SpeedControl::Acc {
+            let lanes: &[usize] = match straddled {
+                Some((a, b)) => &[a, b],
+                None => &[obs.ego.lane],
+            };
+            let acc_cmd = acc_command(&p.acc, obs, lanes, ctx.speed_limit_here_mps());
+            let reason = match reason {
+                DecisionReason::LaneFollowing => DecisionReason::LaneFollowingAcc {
+                    mode: acc_cmd.mode,
+                    set_speed_mps: acc_cmd.set_speed_mps,
+                    gap_m: acc_cmd.lead_gap_m,
+                    desired_gap_m: acc_cmd.desired_gap_m,
+                },
+                other => other,
+            };
+            let lanes = lane_evaluations(&evaluated);
+            let chosen_lane = self.chosen_lane(obs, completed);
+            let speed_limit_mps = ctx.speed_limit_here_mps();
+            let speed_cap_mps = ctx.speed_cap_here_mps();
+            self.road = ctx.into_road();
+            return Decision {
+                time_s: obs.time_s,
+                accel_cmd_mps2: acc_cmd.accel_cmd_mps2,
+                fallback: acc_cmd.emergency,
+                lane_change: self.machine.state(),
+                events,
+                explanation: Explanation {
+                    protocol: self.protocol,
+                    lanes,
+                    chosen_lane,
+                    reason_text: reason.to_string(),
+                    reason,
+                    since_last_change_s: since,
+                    speed_limit_mps,
+                    speed_cap_mps,
+                    command_candidate: None,
+                    acc: Some(acc_cmd),
+                },
+            };
+        }
         let (plan, leads): (LanePlan, Vec<LeadPrediction>) = match straddled {
             Some((a, b)) => {
                 let mut leads: Vec<LeadPrediction> = Vec::with_capacity(3);
@@ -199,29 +247,8 @@ impl PlannerCore {
             None => (ctx.fallback_accel_mps2(&leads), true),
         };
 
-        let chosen_lane = match self.machine.state() {
-            LaneChangeState::Changing { target, .. } => target,
-            LaneChangeState::Aborting { origin, .. } => origin,
-            LaneChangeState::Idle => match completed {
-                Some(LaneChangeEvent::Completed { target, .. }) => target,
-                _ => obs.ego.lane,
-            },
-        };
-        let lanes = evaluated
-            .iter()
-            .map(|(o, plan)| LaneEvaluation {
-                lane: o.lane,
-                role: o.role,
-                enterable: o.enterable,
-                gamma: plan.best.map(|b| b.cost),
-                penalty_g: o.penalty_g,
-                keep_right_g: o.keep_right_g,
-                cost_g: o.cost_g(),
-                candidates: plan.candidates,
-                checked_candidates: plan.checked,
-                best: plan.best.as_ref().map(CandidateSummary::from),
-            })
-            .collect();
+        let chosen_lane = self.chosen_lane(obs, completed);
+        let lanes = lane_evaluations(&evaluated);
         let speed_limit_mps = ctx.speed_limit_here_mps();
         let speed_cap_mps = ctx.speed_cap_here_mps();
         self.road = ctx.into_road();
@@ -241,6 +268,7 @@ impl PlannerCore {
                 speed_limit_mps,
                 speed_cap_mps,
                 command_candidate: plan.best.as_ref().map(CandidateSummary::from),
+                acc: None,
             },
         }
     }
@@ -270,9 +298,63 @@ impl PlannerCore {
                 speed_limit_mps: f64::NAN,
                 speed_cap_mps: f64::NAN,
                 command_candidate: None,
+                acc: None,
             },
         }
     }
+
+    /// The lane the ego keeps or is heading to after this tick.
+    fn chosen_lane(&self, obs: &Observation, completed: Option<LaneChangeEvent>) -> usize {
+        match self.machine.state() {
+            LaneChangeState::Changing { target, .. } => target,
+            LaneChangeState::Aborting { origin, .. } => origin,
+            LaneChangeState::Idle => match completed {
+                Some(LaneChangeEvent::Completed { target, .. }) => target,
+                _ => obs.ego.lane,
+            },
+        }
+    }
+}
+
+/// The explanation's per-lane figures.
+fn lane_evaluations(evaluated: &[(LaneOption, LanePlan)]) -> Vec<LaneEvaluation> {
+    evaluated
+        .iter()
+        .map(|(o, plan)| LaneEvaluation {
+            lane: o.lane,
+            role: o.role,
+            enterable: o.enterable,
+            gamma: plan.best.map(|b| b.cost),
+            penalty_g: o.penalty_g,
+            keep_right_g: o.keep_right_g,
+            cost_g: o.cost_g(),
+            candidates: plan.candidates,
+            checked_candidates: plan.checked,
+            best: plan.best.as_ref().map(CandidateSummary::from),
+        })
+        .collect()
+}
+
+/// The ACC command behind the leads of `lanes` (the ego's lane, or both lanes it straddles),
+/// with the set speed `set_speed_mps` and the driver's stop line.
+fn acc_command(
+    p: &acc::AccParams,
+    obs: &Observation,
+    lanes: &[usize],
+    set_speed_mps: f64,
+) -> acc::AccCommand {
+    let leads: Vec<AccLead> = lanes
+        .iter()
+        .filter_map(|&lane| obs.lane(lane).and_then(|l| l.lead))
+        .map(|l| AccLead {
+            gap_m: l.gap_m,
+            v_mps: l.v_mps,
+            a_mps2: l.a_mps2,
+        })
+        .collect();
+    let v = obs.ego.v_mps;
+    let stop_line = acc::stop_line_distance_m(p, &obs.signals, obs.ego.s_m, v);
+    acc::command(p, v, set_speed_mps, &leads, stop_line)
 }
 
 /// Lane selection while idle: Algorithm 1 (MultiCruise) or nothing (baseline) above `D_Thr`,
@@ -290,9 +372,9 @@ fn select(
         Some(nav) if !discretionary_allowed(Some(nav), &p.lane_selection) => {
             select_mandatory(obs.ego.lane, nav)
         }
-        _ => match protocol {
-            Protocol::LaneFollowing => LaneIntent::Stay(DecisionReason::LaneFollowing),
-            Protocol::MultiCruise => {
+        _ => match protocol.lane_policy() {
+            LanePolicy::StayInLane => LaneIntent::Stay(DecisionReason::LaneFollowing),
+            LanePolicy::MultiCruise => {
                 let options: Vec<LaneOption> = evaluated.iter().map(|(o, _)| *o).collect();
                 match options.iter().find(|o| o.role == LaneRole::Current) {
                     Some(current) => select_discretionary(current, &options, &p.lane_selection),
