@@ -5,7 +5,7 @@
 //! ```text
 //! speed control  a_v   = k0 · (v_set − v)                                  (set speed)
 //! gap control    a_g   = k1 · (s − s0 − τ·v) + k2 · (v_lead − v)           (constant time gap)
-//! approach       a_app = −(v − v_lead)² / (2 · (s − (s0 + τ·v_lead)))      (closing, s beyond it)
+//! approach       a_app = −(v − v_lead)² / (2 · (s − (s0 + τ·v_lead)))      (closing, |a_app| ≥ b_on)
 //! safety         b_req = max((v − v_lead)² / (2·(s − s0)),
 //!                            v² / (2·(s − s0 + v_lead² / (2·|a_lead|))))   (lead braking)
 //! driver at red  a_r   = −v² / (2 · (d_line − m))                          (when it reaches b_on)
@@ -53,10 +53,11 @@ use serde::{Deserialize, Serialize};
 
 /// Distance [m] below which the stopping-distance terms stop shrinking their denominator, so
 /// that an overlap or an overshoot brakes hard but finitely.
-pub const MIN_STOP_DISTANCE_M: f64 = 0.1;
+pub const MIN_STOP_DISTANCE_M: f64 = 0.01;
 
-/// Speed [m/s] below which the ego counts as standing (the driver holds the brake at a red).
-pub const STANDSTILL_MPS: f64 = 0.05;
+/// Length [m] of the zone before the driver's stopping point in which it always brakes (so a
+/// stop that is nearly done is finished, and held, rather than released and re-approached).
+pub const HOLD_ZONE_M: f64 = 1.0;
 
 /// ACC and driver-model parameters. Units in the names; sources in the module docs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -74,6 +75,9 @@ pub struct AccParams {
     pub gap_gain_per_s2: f64,
     /// Speed-difference gain k2 [1/s], default 0.07 (Milanés & Shladover 2014).
     pub speed_diff_gain_per_s: f64,
+    /// Deceleration [m/s², positive] from which the approach and safety terms brake for a lead
+    /// closed in on, default 0.5 (a gentle early brake; below it the gap law acts alone).
+    pub approach_onset_decel_mps2: f64,
     /// Largest acceleration command [m/s²], default 2 (ISO 15622).
     pub accel_max_mps2: f64,
     /// Largest deceleration in normal control [m/s²], positive, default 3.5 (ISO 15622 /
@@ -101,6 +105,7 @@ impl Default for AccParams {
             speed_gain_per_s: 0.4,
             gap_gain_per_s2: 0.23,
             speed_diff_gain_per_s: 0.07,
+            approach_onset_decel_mps2: 0.5,
             accel_max_mps2: 2.0,
             decel_max_mps2: 3.5,
             emergency_decel_mps2: 8.0,
@@ -116,7 +121,7 @@ impl AccParams {
     pub fn validate(&self) -> Result<(), ParamsError> {
         let pos = "must be finite and > 0";
         let nonneg = "must be finite and ≥ 0";
-        let checks: [(&'static str, f64, bool, &'static str); 12] = [
+        let checks: [(&'static str, f64, bool, &'static str); 13] = [
             (
                 "acc.radar_range_m",
                 self.radar_range_m,
@@ -151,6 +156,12 @@ impl AccParams {
                 "acc.speed_diff_gain_per_s",
                 self.speed_diff_gain_per_s,
                 self.speed_diff_gain_per_s >= 0.0,
+                nonneg,
+            ),
+            (
+                "acc.approach_onset_decel_mps2",
+                self.approach_onset_decel_mps2,
+                self.approach_onset_decel_mps2 >= 0.0,
                 nonneg,
             ),
             (
@@ -265,17 +276,19 @@ pub fn gap_control_accel_mps2(p: &AccParams, v_mps: f64, lead: &AccLead) -> f64 
         + p.speed_diff_gain_per_s * (lead.v_mps - v_mps)
 }
 
-/// Approach: the constant deceleration [m/s², ≤ 0] that reaches the lead's speed exactly at the
-/// time-gap spacing at that speed, while closing in from beyond it; 0 otherwise (then gap
-/// control alone acts).
-pub fn approach_accel_mps2(p: &AccParams, v_mps: f64, lead: &AccLead) -> f64 {
+/// Approach: the constant deceleration [m/s², < 0] that reaches the lead's speed exactly at the
+/// time-gap spacing at that speed, while closing in from beyond it, once it needs at least
+/// `approach_onset_decel`; `None` otherwise (then gap control alone acts: a small closing
+/// speed is its regime, and an approach term active from the first mm/s of closing would cap
+/// the command at ≈ 0 and never let the ego close a large gap).
+pub fn approach_accel_mps2(p: &AccParams, v_mps: f64, lead: &AccLead) -> Option<f64> {
     let closing = v_mps - lead.v_mps;
     let room = lead.gap_m - desired_gap_m(p, lead.v_mps);
     if closing <= 0.0 || room <= 0.0 {
-        0.0
-    } else {
-        -closing * closing / (2.0 * room.max(MIN_STOP_DISTANCE_M))
+        return None;
     }
+    let decel = closing * closing / (2.0 * room);
+    (decel >= p.approach_onset_decel_mps2).then_some(-decel)
 }
 
 /// Safety: the deceleration [m/s², ≥ 0] needed to stay `s0` behind the lead — the larger of
@@ -305,6 +318,19 @@ pub fn stop_decel_mps2(p: &AccParams, v_mps: f64, line_distance_m: f64) -> f64 {
     v_mps * v_mps / (2.0 * room)
 }
 
+/// The deceleration [m/s², ≥ 0] the driver brakes with for a stop line `line_distance_m`
+/// ahead: [`stop_decel_mps2`], and at least `driver_stop_decel` once at or past the point it
+/// aims at while still rolling (to finish the stop there); 0 when standing.
+pub fn driver_brake_decel_mps2(p: &AccParams, v_mps: f64, line_distance_m: f64) -> f64 {
+    if v_mps <= 0.0 {
+        0.0
+    } else if line_distance_m - p.stop_line_margin_m <= MIN_STOP_DISTANCE_M {
+        stop_decel_mps2(p, v_mps, line_distance_m).max(p.driver_stop_decel_mps2)
+    } else {
+        stop_decel_mps2(p, v_mps, line_distance_m)
+    }
+}
+
 /// Whether the driver stops for `signal` [m ahead of the front bumper: `line_distance_m`]: red
 /// always; yellow if that needs at most `yellow_stop_decel`; never for green or a line passed.
 pub fn driver_stops_for(
@@ -327,10 +353,11 @@ pub fn driver_stops_for(
 }
 
 /// Whether the driver is braking for a stop line it stops for: once the needed deceleration
-/// reaches `driver_stop_decel`, or when standing within the margin of it (holding).
+/// reaches `driver_stop_decel`, and throughout the last [`HOLD_ZONE_M`] before the point it
+/// aims at (where it brakes to, and holds, the stop).
 pub fn driver_brakes(p: &AccParams, v_mps: f64, line_distance_m: f64) -> bool {
-    let standing_at_line = v_mps <= STANDSTILL_MPS && line_distance_m <= p.stop_line_margin_m + 1.0;
-    standing_at_line || stop_decel_mps2(p, v_mps, line_distance_m) >= p.driver_stop_decel_mps2
+    line_distance_m <= p.stop_line_margin_m + HOLD_ZONE_M
+        || stop_decel_mps2(p, v_mps, line_distance_m) >= p.driver_stop_decel_mps2
 }
 
 /// Distance [m] from the front bumper at `ego_front_s_m` to the nearest stop line the driver
@@ -365,9 +392,13 @@ pub fn command(
     for lead in leads.iter().filter(|l| l.gap_m <= p.radar_range_m) {
         let required = required_decel_mps2(p, v_mps, lead);
         needed_decel = needed_decel.max(required);
-        let a = gap_control_accel_mps2(p, v_mps, lead)
-            .min(approach_accel_mps2(p, v_mps, lead))
-            .min(-required);
+        let mut a = gap_control_accel_mps2(p, v_mps, lead);
+        if let Some(approach) = approach_accel_mps2(p, v_mps, lead) {
+            a = a.min(approach);
+        }
+        if required >= p.approach_onset_decel_mps2 {
+            a = a.min(-required);
+        }
         if constraining.is_none_or(|(best, _)| a < best) {
             constraining = Some((a, lead));
         }
@@ -381,11 +412,7 @@ pub fn command(
     let stop_line_distance_m = stop_line_m;
     if let Some(d) = stop_line_m {
         if driver_brakes(p, v_mps, d) {
-            let decel = if v_mps <= STANDSTILL_MPS {
-                0.0
-            } else {
-                stop_decel_mps2(p, v_mps, d)
-            };
+            let decel = driver_brake_decel_mps2(p, v_mps, d);
             needed_decel = needed_decel.max(decel);
             if -decel <= accel {
                 accel = -decel;
