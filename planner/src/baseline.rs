@@ -7,8 +7,9 @@
 //! - [`LaneFollowingAcc`] — what production cars ship: the same lane policy with a
 //!   constant-time-gap adaptive cruise control ([`crate::acc`]) instead of Eco-Cruise. The
 //!   comparison with [`LaneFollowing`] isolates the speed controller.
-//! - [`MultiCruiseAcc`] — the fourth cell of the 2 × 2: Eco-Lane Selection (on Eco-Cruise
-//!   costs, as MultiCruise) with the ACC commanding the speed.
+//!
+//! The fourth cell, Eco-Lane Selection with ACC speed control, is not offered (see
+//! [`Protocol::new`]); the shared tick would support it.
 
 use crate::Planner;
 use crate::decision::{Decision, Protocol};
@@ -67,10 +68,4 @@ protocol_planner!(
     /// fuel table is not used (kept for the common constructor).
     LaneFollowingAcc,
     Protocol::LaneFollowingAcc
-);
-
-protocol_planner!(
-    /// Eco-Lane Selection with ACC speed control.
-    MultiCruiseAcc,
-    Protocol::MultiCruiseAcc
 );

@@ -44,18 +44,14 @@ pub enum Protocol {
     /// Production ACC in the current lane, mandatory changes only.
     #[serde(rename = "lane-following-acc")]
     LaneFollowingAcc,
-    /// Eco-Lane Selection (on Eco-Cruise costs) with ACC speed control.
-    #[serde(rename = "multicruise-acc")]
-    MultiCruiseAcc,
 }
 
 impl Protocol {
     /// Every protocol, in the order suites and reports list them.
-    pub const ALL: [Protocol; 4] = [
+    pub const ALL: [Protocol; 3] = [
         Protocol::MultiCruise,
         Protocol::LaneFollowing,
         Protocol::LaneFollowingAcc,
-        Protocol::MultiCruiseAcc,
     ];
 
     /// The protocols a default suite runs: MultiCruise and its two baselines (Eco-Cruise and
@@ -66,20 +62,23 @@ impl Protocol {
         Protocol::LaneFollowingAcc,
     ];
 
-    /// The protocol of a lane policy and a speed controller (the full 2 × 2).
-    pub const fn new(lanes: LanePolicy, speed: SpeedControl) -> Self {
+    /// The protocol of a lane policy and a speed controller, `None` for MultiCruise × ACC:
+    /// that cell is not offered — the ACC keeps its speed while a mandatory change back to the
+    /// exit lane is blocked (it does not seek a gap), so after overtaking it missed the exit on
+    /// five of the six paper maps (A, C, D, E, F; measured with a trial wiring, not shipped).
+    pub const fn new(lanes: LanePolicy, speed: SpeedControl) -> Option<Self> {
         match (lanes, speed) {
-            (LanePolicy::MultiCruise, SpeedControl::EcoCruise) => Protocol::MultiCruise,
-            (LanePolicy::StayInLane, SpeedControl::EcoCruise) => Protocol::LaneFollowing,
-            (LanePolicy::StayInLane, SpeedControl::Acc) => Protocol::LaneFollowingAcc,
-            (LanePolicy::MultiCruise, SpeedControl::Acc) => Protocol::MultiCruiseAcc,
+            (LanePolicy::MultiCruise, SpeedControl::EcoCruise) => Some(Protocol::MultiCruise),
+            (LanePolicy::StayInLane, SpeedControl::EcoCruise) => Some(Protocol::LaneFollowing),
+            (LanePolicy::StayInLane, SpeedControl::Acc) => Some(Protocol::LaneFollowingAcc),
+            (LanePolicy::MultiCruise, SpeedControl::Acc) => None,
         }
     }
 
     /// Its lane policy.
     pub const fn lane_policy(self) -> LanePolicy {
         match self {
-            Protocol::MultiCruise | Protocol::MultiCruiseAcc => LanePolicy::MultiCruise,
+            Protocol::MultiCruise => LanePolicy::MultiCruise,
             Protocol::LaneFollowing | Protocol::LaneFollowingAcc => LanePolicy::StayInLane,
         }
     }
@@ -88,7 +87,7 @@ impl Protocol {
     pub const fn speed_control(self) -> SpeedControl {
         match self {
             Protocol::MultiCruise | Protocol::LaneFollowing => SpeedControl::EcoCruise,
-            Protocol::LaneFollowingAcc | Protocol::MultiCruiseAcc => SpeedControl::Acc,
+            Protocol::LaneFollowingAcc => SpeedControl::Acc,
         }
     }
 
@@ -99,7 +98,6 @@ impl Protocol {
             Protocol::MultiCruise => "multicruise",
             Protocol::LaneFollowing => "lane-following",
             Protocol::LaneFollowingAcc => "lane-following-acc",
-            Protocol::MultiCruiseAcc => "multicruise-acc",
         }
     }
 }

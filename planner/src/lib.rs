@@ -38,7 +38,7 @@ pub mod trajectory;
 pub mod testing;
 
 pub use acc::{AccCommand, AccMode, AccParams};
-pub use baseline::{LaneFollowing, LaneFollowingAcc, MultiCruiseAcc};
+pub use baseline::{LaneFollowing, LaneFollowingAcc};
 pub use decision::{Decision, DecisionReason, LanePolicy, Protocol, SpeedControl};
 pub use fuel_table::{FuelTable, FuelTableError};
 pub use lane_change::{LaneChangeEvent, LaneChangeMachine, LaneChangeState, LateralPosition};
@@ -71,6 +71,5 @@ pub fn build_planner(
         Protocol::MultiCruise => Box::new(MultiCruise::new(params, fuel_table)?),
         Protocol::LaneFollowing => Box::new(LaneFollowing::new(params, fuel_table)?),
         Protocol::LaneFollowingAcc => Box::new(LaneFollowingAcc::new(params, fuel_table)?),
-        Protocol::MultiCruiseAcc => Box::new(MultiCruiseAcc::new(params, fuel_table)?),
     })
 }

@@ -1,6 +1,6 @@
 //! The production-ACC baseline (`lane-following-acc`) and the protocol type: steady following,
 //! a lead braking to a stop, the paper's simple scenario, the radar range, red lights, the
-//! command limits, mandatory changes, and the 2 × 2 of lane policy × speed control.
+//! command limits, mandatory changes, and the protocol as lane policy × speed control.
 
 mod common;
 
@@ -12,8 +12,8 @@ use multicruise_planner::observation::{
 use multicruise_planner::testing::synthetic_fuel_table;
 use multicruise_planner::testing::{ClosedLoop, ScriptedVehicle, car, empty_road, kmh};
 use multicruise_planner::{
-    Decision, DecisionReason, LaneFollowingAcc, LanePolicy, MultiCruiseAcc, Planner, PlannerParams,
-    Protocol, SpeedControl, build_planner,
+    Decision, DecisionReason, LaneFollowingAcc, LanePolicy, Planner, PlannerParams, Protocol,
+    SpeedControl, build_planner,
 };
 use proptest::prelude::*;
 
@@ -283,40 +283,14 @@ fn mandatory_changes_still_happen_under_acc() {
 }
 
 #[test]
-fn multicruise_acc_overtakes_with_acc_speed_control() {
-    let limit = kmh(112.0);
-    let planner = MultiCruiseAcc::new(PlannerParams::default(), synthetic_fuel_table()).unwrap();
-    let mut sim = ClosedLoop::new(planner, 3, 0, limit, limit);
-    sim.vehicles
-        .push(ScriptedVehicle::constant(0, 200.0, kmh(70.0)));
-    let mut log = CommandLog::new();
-    while sim.ego.s_m < 1600.0 && sim.time_s() < 200.0 {
-        let d = sim.tick();
-        log.record(&d);
-        assert!(d.explanation.acc.is_some());
-        assert_eq!(d.explanation.protocol, Protocol::MultiCruiseAcc);
-    }
-    eprintln!("{:?} {log:?}", sim.metrics.completed_changes);
-    assert_eq!(sim.metrics.collisions, 0);
-    assert_eq!(log.out_of_bounds, 0);
-    assert!(!sim.metrics.completed_changes.is_empty());
-    assert!(sim.ego.s_m > sim.vehicles[0].s_m, "passed the slow lead");
-}
-
-#[test]
 fn protocol_is_lane_policy_times_speed_control() {
     let names: Vec<&str> = Protocol::ALL.iter().map(|p| p.as_str()).collect();
     assert_eq!(
         names,
-        [
-            "multicruise",
-            "lane-following",
-            "lane-following-acc",
-            "multicruise-acc"
-        ]
+        ["multicruise", "lane-following", "lane-following-acc"]
     );
     for p in Protocol::ALL {
-        assert_eq!(Protocol::new(p.lane_policy(), p.speed_control()), p);
+        assert_eq!(Protocol::new(p.lane_policy(), p.speed_control()), Some(p));
         assert_eq!(p.as_str().parse::<Protocol>().unwrap(), p);
         assert_eq!(p.to_string(), p.as_str());
         let json = serde_json::to_string(&p).unwrap();
@@ -330,6 +304,10 @@ fn protocol_is_lane_policy_times_speed_control() {
     assert_eq!(
         Protocol::LaneFollowingAcc.speed_control(),
         SpeedControl::Acc
+    );
+    assert_eq!(
+        Protocol::new(LanePolicy::MultiCruise, SpeedControl::Acc),
+        None
     );
     assert!(
         Protocol::DEFAULT_SUITE
@@ -406,7 +384,7 @@ proptest! {
     #[test]
     fn acc_commands_stay_within_limits_unless_an_emergency_is_flagged(obs in observation()) {
         let p = AccParams::default();
-        for protocol in [Protocol::LaneFollowingAcc, Protocol::MultiCruiseAcc] {
+        for protocol in Protocol::ALL.into_iter().filter(|p| p.speed_control() == SpeedControl::Acc) {
             let mut planner =
                 build_planner(protocol, PlannerParams::default(), synthetic_fuel_table()).unwrap();
             let d = planner.plan(&obs);
