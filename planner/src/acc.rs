@@ -7,8 +7,8 @@
 //! gap control    a_g   = k1 · (s − s0 − τ·v) + k2 · (v_lead − v)           (constant time gap)
 //! approach       a_app = −(v − v_lead)² / (2 · (s − (s0 + τ·v_lead)))      (closing, |a_app| ≥ b_on)
 //! safety         b_req = max((v − v_lead)² / (2·(s − s0)),
-//!                            v² / (2·(s − s0 + v_lead² / (2·|a_lead|))))   (lead braking)
-//! driver at red  a_r   = −v² / (2 · (d_line − m))                          (when it reaches b_on)
+//!                            v² / (2·(s − s0 + v_lead² / (2·|a_lead|))))   (b_req ≥ b_on)
+//! driver at red  a_r   = −v² / (2 · (d_line − m))                          (|a_r| ≥ b_stop)
 //! command        a     = clamp(min(a_v, a_g, a_app, −b_req, a_r), −b_max, a_max)
 //! ```
 //!
@@ -22,19 +22,23 @@
 //!   responses using experimental data", Transp. Res. C 48, pp. 285–300): `k0 = 0.4 /s` in
 //!   speed control, `k1 = 0.23 /s²`, `k2 = 0.07 /s` in gap control. Speed and gap control are
 //!   combined by taking the lower command (the usual mode switch of a production ACC).
-//! * **Approach**: those gains are identified for small deviations around the time gap; a lead
-//!   20 km/h slower appearing at the radar's edge would make the linear gap law coast until
-//!   about 50 m and then overshoot into the time gap. Production ACCs therefore brake early and
-//!   gently when closing in; here with the constant deceleration that reaches the lead's speed
-//!   exactly at the time-gap spacing (for a lead at constant speed).
-//! * **Radar range** 150 m (long-range ACC radars reach 150–250 m, e.g. Bosch LRR3 at
-//!   250 m, mid-range units 160 m; ISO 15622:2018 requires detection out to at least
-//!   `τ_max · v_max` — 2.2 s · 50 m/s ≈ 110 m — for full-range ACC): a lead farther away is
-//!   ignored, so is every vehicle outside the ego's lane (or the two lanes it straddles).
+//! * **Approach**: those gains are identified for small deviations around the time gap; for a
+//!   lead 42 km/h slower (the paper's simple scenario) the linear gap law alone stays positive
+//!   until the gap error falls to `k2·Δv/k1` ≈ 3.6 m, i.e. it would begin braking only ≈ 52 m
+//!   behind the lead while closing at 11.7 m/s. Production ACCs brake early and gently when
+//!   closing in; here with the constant deceleration that reaches the lead's speed exactly at
+//!   the time-gap spacing (for a lead at constant speed). It, and the safety term, act once
+//!   they need at least `b_on` = `approach_onset_decel` (0.5 m/s²): active from the first mm/s
+//!   of closing they would cap the command at ≈ 0 and never let the ego close a large gap.
+//! * **Radar range** 150 m (the figure of issue 9; ISO 15622 asks the detection range to cover
+//!   the largest time gap at the highest set speed, 2.2 s · 50 m/s = 110 m): a lead farther
+//!   away is ignored, so is every vehicle outside the ego's lane (or the two lanes it
+//!   straddles).
 //! * **Limits** (ISO 15622:2018 / ISO 22179:2009 for full-range ACC): average
 //!   acceleration ≤ 2 m/s², deceleration ≤ 3.5 m/s² at speeds above 20 m/s (5 m/s² allowed
 //!   below 5 m/s, the stricter bound is used throughout). Time gap 1.5 s (ISO 15622 allows
-//!   0.8–2.2 s; 1.5 s is a common production default and equals the planner's `τ`).
+//!   0.8–2.2 s; 1.5 s equals the planner's `τ`). Not modelled: ISO 15622's jerk limit
+//!   (the planner is stateless between ticks but for its lane-change machine).
 //! * **Emergency**: when the kinematic safety term needs more than `b_max` (a cut-in, a lead
 //!   braking hard, a red light appearing late), the command goes up to `emergency_decel` and
 //!   the decision is flagged as the fallback — what the driver or an AEB system does beyond the
