@@ -36,6 +36,8 @@ pub struct PlannerParams {
     pub fallback: FallbackParams,
     /// Blocked mandatory lane changes: slow down to open a gap, stop before the deadline.
     pub mandatory: MandatoryParams,
+    /// Adaptive cruise control of the ACC protocols (validated by [`crate::acc::AccParams::validate`]).
+    pub acc: crate::acc::AccParams,
 }
 
 /// Horizon over which candidates are compared.
