@@ -60,6 +60,9 @@ pub struct RunSummary {
     pub fuel_l: f64,
     #[serde(default)]
     pub fuel_rate_integral_g: f64,
+    /// Energy the friction brakes dissipated [J], when the FMU's `brake_force` is mapped.
+    #[serde(default)]
+    pub brake_energy_j: Option<f64>,
     pub fuel_g_ke_corrected: f64,
     pub distance_m: f64,
     #[serde(default)]
@@ -292,6 +295,7 @@ impl RunSummary {
             fuel_g: 0.0,
             fuel_l: 0.0,
             fuel_rate_integral_g: 0.0,
+            brake_energy_j: None,
             fuel_g_ke_corrected: 0.0,
             distance_m: 0.0,
             route_length_m: 0.0,
@@ -514,6 +518,7 @@ fn vehicle_mass_kg(md: &fmu::description::ModelDescription) -> Option<f64> {
 fn fill(s: &mut RunSummary, f: &RunFigures, p: &CoSimParams) {
     s.fuel_g = f.fuel_mass_g.unwrap_or(f.fuel_rate_integral_g);
     s.fuel_rate_integral_g = f.fuel_rate_integral_g;
+    s.brake_energy_j = f.brake_energy_j;
     s.fuel_l = units::fuel_volume_l(s.fuel_g, units::FUEL_DENSITY_G_PER_L);
     let d_ke_j = kinetic_energy_change_j(p.ke_mass_kg, f.start_speed_mps, f.end_speed_mps);
     s.fuel_g_ke_corrected = ke_corrected_fuel_g(s.fuel_g, d_ke_j, p.ke_fuel_g_per_j);

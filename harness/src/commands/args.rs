@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::Args;
+use clap::builder::TypedValueParser as _;
 
 use super::CliError;
 use crate::fmu::{self, Backend, FmuError, Mapping};
@@ -37,20 +38,10 @@ impl FmuArgs {
     }
 }
 
-/// The planner protocol on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum ProtocolArg {
-    Multicruise,
-    LaneFollowing,
-}
-
-impl From<ProtocolArg> for Protocol {
-    fn from(p: ProtocolArg) -> Self {
-        match p {
-            ProtocolArg::Multicruise => Protocol::MultiCruise,
-            ProtocolArg::LaneFollowing => Protocol::LaneFollowing,
-        }
-    }
+/// The planner protocols on the command line: every [`Protocol::ALL`] by its name.
+pub fn protocol_value_parser() -> impl clap::builder::TypedValueParser<Value = Protocol> {
+    clap::builder::PossibleValuesParser::new(Protocol::ALL.map(Protocol::as_str))
+        .map(|s| s.parse::<Protocol>().expect("a possible value is a protocol"))
 }
 
 /// `p`, or the bundled FMU.

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use clap::Args;
 use multicruise_planner::Protocol;
 
-use super::args::{FmuArgs, ProtocolArg};
+use super::args::{FmuArgs, protocol_value_parser};
 use super::{CliError, progress};
 use crate::errors::error_chain;
 use crate::scenario::{RunSummary, ScenarioSpec, run_scenario, write_summary};
@@ -25,9 +25,10 @@ pub struct RunArgs {
     /// Traffic presets file. Default: traffic.toml beside the map.
     #[arg(long, value_name = "T.toml")]
     pub traffic_presets: Option<PathBuf>,
-    /// Planner: multicruise (eco-lane selection) or lane-following (the baseline).
-    #[arg(long, value_enum, default_value_t = ProtocolArg::Multicruise)]
-    pub protocol: ProtocolArg,
+    /// Planner: multicruise (eco-lane selection over Eco-Cruise), lane-following (Eco-Cruise in
+    /// the current lane) or lane-following-acc (a production-style ACC in the current lane).
+    #[arg(long, value_parser = protocol_value_parser(), default_value_t = Protocol::MultiCruise)]
+    pub protocol: Protocol,
     /// Seed of every random choice of the traffic.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -66,7 +67,7 @@ impl RunArgs {
             map: self.map.clone(),
             traffic_presets: presets,
             traffic: self.traffic.clone(),
-            protocol: self.protocol.into(),
+            protocol: self.protocol,
             seed: self.seed,
             fmu,
             fmu_map: self.fmu.fmu_map.clone(),
@@ -91,7 +92,7 @@ impl RunArgs {
         if let Some(p) = &self.traffic_presets {
             push("--traffic-presets", p.clone().into());
         }
-        push("--protocol", Protocol::from(self.protocol).as_str().into());
+        push("--protocol", self.protocol.as_str().into());
         push("--seed", self.seed.to_string().into());
         if let Some(p) = &self.fmu.fmu {
             push("--fmu", p.clone().into());

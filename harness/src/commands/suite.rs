@@ -6,7 +6,8 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::CliError;
-use super::args::{FmuArgs, ProtocolArg};
+use super::args::{FmuArgs, protocol_value_parser};
+use multicruise_planner::Protocol;
 use super::progress::SuiteBar;
 use crate::suite::results::Results;
 use crate::suite::{Shard, SuiteError, SuiteSpec};
@@ -31,15 +32,17 @@ pub struct SuitePlanArgs {
         value_name = "LEVEL,…"
     )]
     pub traffic: Vec<String>,
-    /// Protocols, comma-separated.
+    /// Protocols, comma-separated: multicruise (eco-lane selection over Eco-Cruise),
+    /// lane-following (Eco-Cruise in the current lane), lane-following-acc (a production-style
+    /// ACC in the current lane). Relative fuel is MultiCruise against each baseline run.
     #[arg(
         long,
-        value_enum,
+        value_parser = protocol_value_parser(),
         value_delimiter = ',',
-        default_value = "multicruise,lane-following",
+        default_values_t = Protocol::DEFAULT_SUITE.to_vec(),
         value_name = "P,…"
     )]
-    pub protocols: Vec<ProtocolArg>,
+    pub protocols: Vec<Protocol>,
     /// Keep only runs whose id `<map>_<traffic>_<protocol>_s<seed>` matches one of these
     /// shell-style patterns (`*`, `?`), e.g. `--only 'map_a_*' 'simple_*'`.
     #[arg(long, value_name = "GLOB", num_args = 1..)]
@@ -88,7 +91,7 @@ impl SuitePlanArgs {
             seeds: self.seeds,
             jobs,
             traffic: self.traffic.clone(),
-            protocols: self.protocols.iter().map(|p| (*p).into()).collect(),
+            protocols: self.protocols.clone(),
             only: self.only.clone(),
             run_timeout_s: self.run_timeout_s,
             traffic_presets: self.traffic_presets.clone(),

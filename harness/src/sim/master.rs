@@ -75,6 +75,9 @@ pub struct RunFigures {
     pub fuel_mass_g: Option<f64>,
     /// Fuel as the harness's trapezoidal integral of `fuel_rate` [g].
     pub fuel_rate_integral_g: f64,
+    /// Energy dissipated by the friction brakes, ∫ brake_force · v dt [J] (`None` when the
+    /// FMU's `brake_force` is not mapped).
+    pub brake_energy_j: Option<f64>,
     /// Speed at the start and at the end [m/s].
     pub start_speed_mps: f64,
     pub end_speed_mps: f64,

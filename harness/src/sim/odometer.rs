@@ -1,6 +1,7 @@
 //! The ego's longitudinal state and its integrals from the FMU outputs: position, acceleration,
 //! distance and fuel (the FMU's cumulative `fuel_mass` where mapped, and always the harness's
-//! own trapezoidal integral of `fuel_rate`).
+//! own trapezoidal integral of `fuel_rate`) and, where `brake_force` is mapped, the energy the
+//! friction brakes dissipated.
 
 use crate::fmu::{FmuError, Signal, VehicleModel};
 
@@ -24,6 +25,8 @@ pub struct Odometer {
     /// The `distance` and `fuel_mass` outputs after the previous step [m], [g], when mapped.
     distance_prev_m: Option<f64>,
     fuel_mass_prev_g: Option<f64>,
+    /// Friction-brake power after the previous step [W] (`brake_force` · speed), when mapped.
+    brake_power_prev_w: Option<f64>,
 }
 
 impl Odometer {
@@ -32,7 +35,10 @@ impl Odometer {
         let has_fuel_mass = model.has(Signal::FuelMass);
         let has_distance = model.has(Signal::Distance);
         let output_if = |has: bool, s: Signal| has.then(|| model.output(s)).transpose();
+        let v0 = model.output(Signal::VehicleSpeed)?;
+        let brake_force_n = output_if(model.has(Signal::BrakeForce), Signal::BrakeForce)?;
         Ok(Self {
+            brake_power_prev_w: brake_force_n.map(|f| brake_power_w(f, v0)),
             distance_prev_m: output_if(has_distance, Signal::Distance)?,
             fuel_mass_prev_g: output_if(has_fuel_mass, Signal::FuelMass)?,
             has_distance,
@@ -45,7 +51,7 @@ impl Odometer {
             },
             fuel_rate_prev_gps: model.output(Signal::FuelRate)?,
             distance_integral_m: 0.0,
-            v_prev_mps: model.output(Signal::VehicleSpeed)?,
+            v_prev_mps: v0,
         })
     }
 
@@ -100,6 +106,11 @@ impl Odometer {
             fig.fuel_mass_g = Some(m1 - self.fuel_mass_0_g);
             fuel_mass_g = self.fuel_mass_prev_g.replace(m1).map(|m0| (m0, m1));
         }
+        if let Some(p0) = self.brake_power_prev_w {
+            let p1 = brake_power_w(model.output(Signal::BrakeForce)?, v1);
+            *fig.brake_energy_j.get_or_insert(0.0) += trapezoid(p0, p1, h_s);
+            self.brake_power_prev_w = Some(p1);
+        }
         let mut distance_m = None;
         if self.has_distance {
             let d1 = model.output(Signal::Distance)?;
@@ -115,6 +126,11 @@ impl Odometer {
             distance_m,
         })
     }
+}
+
+/// Power [W] dissipated by the friction brakes: the (positive) brake force [N] times speed.
+fn brake_power_w(brake_force_n: f64, v_mps: f64) -> f64 {
+    brake_force_n.abs() * v_mps.max(0.0)
 }
 
 /// Trapezoidal integral of a quantity going from `y0` to `y1` over `h_s`.

@@ -156,6 +156,7 @@ pub fn read_summary(dir: &Path) -> Option<(RunMetrics, String, Option<String>, O
         fallback_ticks: u("fallback_ticks")?,
         planner_ticks: u("planner_ticks")?,
         sim_time_s: f("sim_time_s")?,
+        brake_energy_j: f("brake_energy_j"),
     };
     let status = v.get("status")?.as_str()?.to_owned();
     let error = v.get("error").and_then(|e| e.as_str()).map(str::to_owned);

@@ -76,6 +76,10 @@ pub struct RunMetrics {
     pub planner_ticks: u64,
     /// Simulated time [s].
     pub sim_time_s: f64,
+    /// Energy the friction brakes dissipated [J]; `null` when the FMU's `brake_force` is not
+    /// mapped (or in results of older versions).
+    #[serde(default)]
+    pub brake_energy_j: Option<f64>,
 }
 
 /// One run of the suite (the deterministic part: no wall-clock figure).
@@ -225,7 +229,7 @@ fn opt(v: Option<f64>) -> String {
 }
 
 /// Column names of results.csv.
-pub const RUNS_CSV_HEADER: [&str; 22] = [
+pub const RUNS_CSV_HEADER: [&str; 23] = [
     "map",
     "traffic",
     "protocol",
@@ -247,6 +251,7 @@ pub const RUNS_CSV_HEADER: [&str; 22] = [
     "min_ttc_s",
     "fallback_ticks",
     "planner_ticks",
+    "brake_energy_j",
     "error",
 ];
 
@@ -280,8 +285,9 @@ fn runs_csv(runs: &[RunRecord]) -> Vec<u8> {
                 opt(m.min_ttc_s),
                 m.fallback_ticks.to_string(),
                 m.planner_ticks.to_string(),
+                opt(m.brake_energy_j),
             ]),
-            None => row.extend(std::iter::repeat_n(String::new(), 16)),
+            None => row.extend(std::iter::repeat_n(String::new(), 17)),
         }
         row.push(r.error.clone().unwrap_or_default());
         let _ = w.write_record(&row);

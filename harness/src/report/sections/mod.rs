@@ -17,6 +17,7 @@ pub fn protocol_label(p: Protocol) -> &'static str {
     match p {
         Protocol::MultiCruise => "MultiCruise",
         Protocol::LaneFollowing => "lane following (baseline)",
+        Protocol::LaneFollowingAcc => "lane following with ACC (baseline)",
     }
 }
 

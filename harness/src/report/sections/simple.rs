@@ -44,6 +44,7 @@ fn simple_runs<'a>(data: &'a SuiteData, params: &ReportParams) -> (Option<u64>, 
     runs.sort_by_key(|(_, r)| match r.protocol {
         Protocol::MultiCruise => 0,
         Protocol::LaneFollowing => 1,
+        Protocol::LaneFollowingAcc => 2,
     });
     (Some(seed), runs)
 }
