@@ -314,6 +314,7 @@ fn record(
             fallback_ticks: seed,
             planner_ticks: 100,
             sim_time_s: time,
+            brake_energy_j: None,
         }),
     }
 }

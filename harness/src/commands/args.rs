@@ -40,8 +40,10 @@ impl FmuArgs {
 
 /// The planner protocols on the command line: every [`Protocol::ALL`] by its name.
 pub fn protocol_value_parser() -> impl clap::builder::TypedValueParser<Value = Protocol> {
-    clap::builder::PossibleValuesParser::new(Protocol::ALL.map(Protocol::as_str))
-        .map(|s| s.parse::<Protocol>().expect("a possible value is a protocol"))
+    clap::builder::PossibleValuesParser::new(Protocol::ALL.map(Protocol::as_str)).map(|s| {
+        s.parse::<Protocol>()
+            .expect("a possible value is a protocol")
+    })
 }
 
 /// `p`, or the bundled FMU.

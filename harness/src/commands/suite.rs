@@ -7,10 +7,10 @@ use clap::Args;
 
 use super::CliError;
 use super::args::{FmuArgs, protocol_value_parser};
-use multicruise_planner::Protocol;
 use super::progress::SuiteBar;
 use crate::suite::results::Results;
 use crate::suite::{Shard, SuiteError, SuiteSpec};
+use multicruise_planner::Protocol;
 
 /// What a suite runs: the options `multicruise suite` and `multicruise plan` share (the runs,
 /// the files and results.json are described in [`crate::suite`]).
