@@ -78,6 +78,11 @@ const FIXTURES: &[Fixture] = &[
         defines: ME3,
     },
     Fixture {
+        name: "dahlquist_noterm",
+        source: "dahlquist.c",
+        defines: &["FIXTURE_NO_TERMINATE"],
+    },
+    Fixture {
         name: "fault",
         source: "fault/fault.c",
         defines: &[],

@@ -75,6 +75,17 @@ pub enum RuntimeError {
     #[error("{path}: cannot load the FMU binary: {message}")]
     Load { path: PathBuf, message: String },
 
+    #[error(
+        "FMU {path}: the binary {binary} lacks the FMI function {function} (required for \
+         {interface})"
+    )]
+    MissingFunction {
+        path: PathBuf,
+        binary: String,
+        function: &'static str,
+        interface: String,
+    },
+
     #[error("{path}: {call} failed with status {status} at t = {time_s} s; {log}", log = format_log(.log))]
     CallFailed {
         path: PathBuf,

@@ -33,6 +33,7 @@ pub mod mapping;
 pub mod model;
 pub mod native;
 mod native_log;
+pub mod native_symbols;
 pub mod signal;
 pub mod slave;
 pub mod units;

@@ -76,6 +76,7 @@ pub fn instantiate(
     iface: &RunnableInterface,
 ) -> Result<NativeInstance, FmuError> {
     let (dir, xml) = extract(archive)?;
+    super::native_symbols::check_binary(archive, iface, dir.path())?;
     let path = archive.path.as_path();
     let log = LogCapture::register("multicruise-native");
     let failed = |call: &str, e: fmi::Error, log: &LogCapture| {

@@ -244,6 +244,7 @@ impl FmpySlave {
     pub fn instantiate(archive: &FmuArchive, iface: &RunnableInterface) -> Result<Self, FmuError> {
         let bridge = init()?;
         let dir = archive.extract()?;
+        crate::native_symbols::check_binary(archive, iface, dir.path())?;
         static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         let name = format!(
             "fmu-runtime-fmpy-{}",
