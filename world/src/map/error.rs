@@ -1,6 +1,6 @@
 //! Errors from loading map and traffic-preset files.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Why a map or traffic-preset file could not be loaded.
 ///
@@ -30,6 +30,20 @@ pub enum MapError {
         /// The parser's description, naming the key and, for unknown keys, the expected ones.
         message: String,
     },
+    /// The file is larger than the loader accepts.
+    #[error(
+        "{file}: the file is {bytes} bytes, more than the limit of {limit_bytes} bytes ({what})"
+    )]
+    TooLarge {
+        /// The file.
+        file: PathBuf,
+        /// Its size, bytes.
+        bytes: u64,
+        /// The limit, bytes.
+        limit_bytes: u64,
+        /// What the limit is for (e.g. "a map file").
+        what: &'static str,
+    },
     /// The file parses but a value is out of range or inconsistent.
     #[error("{file}: {field}: {problem}; allowed: {allowed}")]
     Invalid {
@@ -58,6 +72,41 @@ impl MapError {
             message: err.message().trim().to_string(),
         }
     }
+}
+
+/// Reads `path` as UTF-8 text, refusing a file larger than `limit_bytes` (checked before the
+/// file is read, and again on what was read, as the file may grow in between).
+pub fn read_limited(path: &Path, limit_bytes: u64, what: &'static str) -> Result<String, MapError> {
+    let io = |source| MapError::Io {
+        file: path.to_path_buf(),
+        source,
+    };
+    let too_large = |bytes| MapError::TooLarge {
+        file: path.to_path_buf(),
+        bytes,
+        limit_bytes,
+        what,
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let declared = file.metadata().map_err(io)?.len();
+    if declared > limit_bytes {
+        return Err(too_large(declared));
+    }
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut std::io::Read::take(file, limit_bytes + 1), &mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > limit_bytes {
+        return Err(too_large(bytes.len() as u64));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        ))
+    })
 }
 
 /// 1-based (line, column) of byte offset `offset` in `text`.

@@ -20,6 +20,14 @@ pub const MAX_GRADE_PCT: f64 = 20.0;
 pub const MAX_CURVATURE_1PM: f64 = 0.1;
 /// Largest segment length accepted \[m\].
 pub const MAX_SEGMENT_LENGTH_M: f64 = 200_000.0;
+/// Largest map file accepted \[bytes\] (4 MiB; the bundled maps are under 13 kB).
+pub const MAX_MAP_FILE_BYTES: u64 = 4 << 20;
+/// Largest number of route segments accepted (the bundled maps have at most 12).
+pub const MAX_SEGMENTS: usize = 1_000;
+/// Largest number of scripted vehicles accepted.
+pub const MAX_SCRIPTED: usize = 1_000;
+/// Largest number of lane slowdowns accepted.
+pub const MAX_SLOWDOWNS: usize = 1_000;
 /// Default scripted car length \[m\] and width \[m\].
 pub const CAR_LENGTH_M: f64 = 4.5;
 /// Default car width \[m\].
@@ -33,16 +41,21 @@ impl Map {
     /// Reads and checks a map file.
     pub fn load(path: impl AsRef<Path>) -> Result<Map, MapError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| MapError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
+        let text = super::error::read_limited(path, MAX_MAP_FILE_BYTES, "a map file")?;
         Self::from_toml_str(&text, path)
     }
 
     /// Parses and checks map text; `file` is used in error messages only.
     pub fn from_toml_str(text: &str, file: impl AsRef<Path>) -> Result<Map, MapError> {
         let file: PathBuf = file.as_ref().to_path_buf();
+        if text.len() as u64 > MAX_MAP_FILE_BYTES {
+            return Err(MapError::TooLarge {
+                file,
+                bytes: text.len() as u64,
+                limit_bytes: MAX_MAP_FILE_BYTES,
+                what: "a map file",
+            });
+        }
         let raw: MapFile =
             toml::from_str(text).map_err(|e| MapError::from_toml(file.clone(), text, &e))?;
         check(raw, &Checker { file: &file })
@@ -58,6 +71,19 @@ fn check(raw: MapFile, c: &Checker<'_>) -> Result<Map, MapError> {
             "the route has no segments",
             "one or more [[segment]] tables",
         ));
+    }
+    for (field, n, max) in [
+        ("segment", raw.segment.len(), MAX_SEGMENTS),
+        ("scripted", raw.scripted.len(), MAX_SCRIPTED),
+        ("lane_slowdown", raw.lane_slowdown.len(), MAX_SLOWDOWNS),
+    ] {
+        if n > max {
+            return Err(c.invalid(
+                field,
+                format!("{n} [[{field}]] tables"),
+                format!("at most {max}"),
+            ));
+        }
     }
     let mut segments = Vec::with_capacity(raw.segment.len());
     let mut signals = Vec::new();
@@ -94,13 +120,17 @@ fn check(raw: MapFile, c: &Checker<'_>) -> Result<Map, MapError> {
     };
 
     // Ego start.
-    c.range(
-        "ego.start_s_m",
-        raw.ego.start_s_m,
-        0.0,
-        length,
-        "m (within the route)",
-    )?;
+    if !(raw.ego.start_s_m.is_finite() && raw.ego.start_s_m >= 0.0 && raw.ego.start_s_m < length) {
+        return Err(c.invalid(
+            "ego.start_s_m",
+            format!(
+                "start at {} m is not before the route end at {length} m (the run would \"arrive\" \
+                 having driven 0 m)",
+                raw.ego.start_s_m
+            ),
+            format!("0 <= start_s_m < {length} m"),
+        ));
+    }
     c.range(
         "ego.start_speed_kmh",
         raw.ego.start_speed_kmh,
@@ -125,6 +155,7 @@ fn check(raw: MapFile, c: &Checker<'_>) -> Result<Map, MapError> {
         let v = check_scripted(&map, i, sf, c)?;
         map.scripted.push(v);
     }
+    check_no_overlap_at_start(&map.scripted, c)?;
     for (i, z) in raw.lane_slowdown.iter().enumerate() {
         let z = super::slowdown::check_slowdown(&map, i, z, c)?;
         map.lane_slowdowns.push(z);
@@ -462,4 +493,37 @@ fn check_scripted(
         oscillation,
         braking,
     })
+}
+
+/// Scripted vehicles in the same lane must not overlap at t = 0: each occupies
+/// `[start_s_m - length_m, start_s_m]` (front-bumper position).
+fn check_no_overlap_at_start(v: &[ScriptedVehicle], c: &Checker<'_>) -> Result<(), MapError> {
+    let mut order: Vec<usize> = (0..v.len()).collect();
+    order.sort_by(|&a, &b| {
+        (v[a].lane, v[a].start_s_m)
+            .partial_cmp(&(v[b].lane, v[b].start_s_m))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    for w in order.windows(2) {
+        let (behind, ahead) = (&v[w[0]], &v[w[1]]);
+        if behind.lane == ahead.lane && ahead.start_s_m - ahead.length_m < behind.start_s_m {
+            let (first, second) = (w[0].min(w[1]), w[0].max(w[1]));
+            return Err(c.invalid(
+                format!("scripted[{second}].start_s_m"),
+                format!(
+                    "{} (front at {} m, length {} m) and {} (front at {} m, length {} m) \
+                     overlap in lane {} at t = 0",
+                    v[first].name,
+                    v[first].start_s_m,
+                    v[first].length_m,
+                    v[second].name,
+                    v[second].start_s_m,
+                    v[second].length_m,
+                    ahead.lane
+                ),
+                "vehicles in the same lane at least their length apart (front to front)",
+            ));
+        }
+    }
+    Ok(())
 }

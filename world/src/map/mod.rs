@@ -8,7 +8,11 @@ mod error;
 pub(crate) mod file;
 mod lanes;
 mod load;
-pub use load::{CAR_LENGTH_M, CAR_WIDTH_M, TRUCK_LENGTH_M, TRUCK_WIDTH_M};
+pub use error::read_limited;
+pub use load::{
+    CAR_LENGTH_M, CAR_WIDTH_M, MAX_MAP_FILE_BYTES, MAX_SCRIPTED, MAX_SEGMENTS, MAX_SLOWDOWNS,
+    TRUCK_LENGTH_M, TRUCK_WIDTH_M,
+};
 mod profile;
 mod road;
 mod script;

@@ -15,5 +15,7 @@ pub use mobil::MobilParams;
 pub use noise::DriverNoiseParams;
 pub use params::TrafficParams;
 pub use power::TruckPowerParams;
-pub use preset::{CarIdmOverride, Spacing, TrafficPreset, TrafficPresets, UnknownPreset};
+pub use preset::{
+    CarIdmOverride, MAX_PRESETS_FILE_BYTES, Spacing, TrafficPreset, TrafficPresets, UnknownPreset,
+};
 pub use vehicle::{LaneChange, Neighbour, Vehicle, VehicleId, VehicleView};

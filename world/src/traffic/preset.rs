@@ -135,6 +135,9 @@ struct PresetFile {
     car_idm: Option<CarIdmOverride>,
 }
 
+/// Largest traffic-presets file accepted \[bytes\] (4 MiB; maps/traffic.toml is under 4 kB).
+pub const MAX_PRESETS_FILE_BYTES: u64 = 4 << 20;
+
 /// All presets of one file, by name (ordered).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrafficPresets {
@@ -145,16 +148,22 @@ impl TrafficPresets {
     /// Reads and checks a presets file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, MapError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| MapError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
+        let text =
+            crate::map::read_limited(path, MAX_PRESETS_FILE_BYTES, "a traffic-presets file")?;
         Self::from_toml_str(&text, path)
     }
 
     /// Parses and checks presets text; `file` is used in error messages only.
     pub fn from_toml_str(text: &str, file: impl AsRef<Path>) -> Result<Self, MapError> {
         let file = file.as_ref();
+        if text.len() as u64 > MAX_PRESETS_FILE_BYTES {
+            return Err(MapError::TooLarge {
+                file: file.to_path_buf(),
+                bytes: text.len() as u64,
+                limit_bytes: MAX_PRESETS_FILE_BYTES,
+                what: "a traffic-presets file",
+            });
+        }
         let raw: PresetsFile =
             toml::from_str(text).map_err(|e| MapError::from_toml(file.to_path_buf(), text, &e))?;
         let c = crate::map::error_checker(file);
