@@ -22,6 +22,10 @@ pub enum SuiteError {
     },
     #[error("--maps {path}: no map files (*.toml other than the traffic presets) in this folder")]
     NoMaps { path: PathBuf },
+    #[error("--maps {path}: no such file or folder")]
+    MapsNotFound { path: PathBuf },
+    #[error("--run-timeout-s {value}: must be a finite number of seconds >= 0 (0 = no limit)")]
+    BadRunTimeout { value: f64 },
     #[error("--maps {path}: neither a map file nor a folder")]
     NotAMap { path: PathBuf },
     #[error(

@@ -212,10 +212,28 @@ pub trait SuiteProgress {
     fn finished(&mut self, f: &Finished);
 }
 
+/// Checks the arguments that need no file read: `run_timeout_s` finite and >= 0, and every
+/// `--maps` entry present (before anything is derived from them, e.g. the default presets
+/// file beside the first one).
+pub fn validate(spec: &SuiteSpec) -> Result<(), SuiteError> {
+    if !(spec.run_timeout_s.is_finite() && spec.run_timeout_s >= 0.0) {
+        return Err(SuiteError::BadRunTimeout {
+            value: spec.run_timeout_s,
+        });
+    }
+    if let Some(missing) = spec.maps.iter().find(|p| !p.exists()) {
+        return Err(SuiteError::MapsNotFound {
+            path: missing.clone(),
+        });
+    }
+    Ok(())
+}
+
 /// `multicruise plan`: plans the suite `spec` describes without running anything, and writes
 /// `spec.out/plan.json` with a copy of every input file under `spec.out/inputs/`
 /// ([`plan_file`]). `spec.jobs` and `spec.shard` are ignored.
 pub fn write_plan(spec: &SuiteSpec) -> Result<SuitePlan, SuiteError> {
+    validate(spec)?;
     let prepared = prepare::prepare(spec)?;
     let mut plan = SuitePlan::new(&prepared, spec.run_timeout_s);
     plan.store_inputs(&spec.out)?;
@@ -240,6 +258,7 @@ fn keep_or_write_plan(plan: &SuitePlan, out: &Path) -> Result<(), SuiteError> {
 /// command exits non-zero when `failed_runs > 0`, see [`SuiteError::RunsFailed`]).
 pub fn run(args: &SuiteSpec, progress: &mut dyn SuiteProgress) -> Result<Results, SuiteError> {
     let started = Instant::now();
+    validate(args)?;
     let jobs = match args.jobs {
         Some(0) => return Err(SuiteError::NoJobs),
         Some(n) => n,
