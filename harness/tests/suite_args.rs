@@ -24,11 +24,12 @@ fn a_non_finite_or_negative_run_timeout_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     for cmd in ["suite", "plan"] {
         for v in ["nan", "inf", "-1"] {
-            let o = suite(cmd, &[&format!("--run-timeout-s={v}")], &dir.path().join("o"));
-            assert_refused(
-                &o,
-                "must be a finite number of seconds >= 0 (0 = no limit)",
+            let o = suite(
+                cmd,
+                &[&format!("--run-timeout-s={v}")],
+                &dir.path().join("o"),
             );
+            assert_refused(&o, "must be a finite number of seconds >= 0 (0 = no limit)");
         }
     }
 }
