@@ -20,6 +20,7 @@ pub mod calibrate;
 pub mod check;
 pub mod commands;
 pub mod cycle;
+pub mod digest;
 pub mod errors;
 pub mod fmu;
 pub mod info;

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use multicruise_planner::{FuelTable, PlannerParams, Protocol, build_planner};
-use multicruise_world::{Map, SegmentKind, TrafficPresets, World};
+use multicruise_world::{Map, SegmentKind, TrafficPreset, TrafficPresets, World};
 use serde::{Deserialize, Serialize};
 
 use crate::fmu::pedal_driver::PedalDriverParams;
@@ -50,6 +50,11 @@ pub struct RunSummary {
     pub seed: u64,
     #[serde(default)]
     pub fmu: Option<FmuIdentity>,
+    /// The variable mapping used: path as given and content digest (64-bit FNV-1a, as in
+    /// results.json); `None` = the bundled FMU's mapping (harness/data/vdpt.map.toml), and in
+    /// older summaries.
+    #[serde(default)]
+    pub fmu_map: Option<MappingFile>,
     #[serde(default)]
     pub fuel_table: String,
     pub status: String,
@@ -116,6 +121,18 @@ impl RunSummary {
         self.status == "ok"
     }
 }
+
+/// A mapping file a run used: path as given and content digest.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MappingFile {
+    pub path: PathBuf,
+    /// 64-bit FNV-1a of the file's bytes ([`crate::digest::fnv1a_hex`]).
+    pub digest: String,
+}
+
+/// What the summary records as the fuel table when none is given: the bundled table, which is
+/// the sedan's (the bundled FMU's), whatever FMU the run uses.
+pub const BUNDLED_FUEL_TABLE_NAME: &str = "bundled (sedan: harness/data/fuel_table_vdpt.csv)";
 
 /// Facts of a map's route, recorded in each summary so that the report needs no map file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -211,7 +228,7 @@ pub fn load_fuel_table(path: Option<&Path>) -> Result<(FuelTable, String), Scena
                     source,
                 }
             })?;
-            Ok((t, "bundled (harness/data/fuel_table_vdpt.csv)".into()))
+            Ok((t, BUNDLED_FUEL_TABLE_NAME.into()))
         }
     }
 }
@@ -286,6 +303,7 @@ impl RunSummary {
             protocol: spec.protocol,
             seed: spec.seed,
             fmu: None,
+            fmu_map: None,
             fuel_table: String::new(),
             status: "failed".into(),
             error: None,
@@ -364,6 +382,7 @@ pub fn run_scenario(
 ) -> Result<RunSummary, ScenarioError> {
     // The summary names the files as given; everything else uses absolute paths.
     let mut summary = RunSummary::new(spec);
+    let given_fmu_map = spec.fmu_map.clone();
     let spec = &absolute_spec(spec);
     std::fs::create_dir_all(&spec.out).map_err(|source| ScenarioError::Write {
         file: spec.out.clone(),
@@ -378,7 +397,7 @@ pub fn run_scenario(
     let wall = std::time::Instant::now();
     let mcap_path = spec.out.join("run.mcap");
     let mut rec = Recorder::create(&mcap_path)?;
-    let outcome = execute(spec, &mut rec, &mut summary, progress);
+    let outcome = execute(spec, given_fmu_map, &mut rec, &mut summary, progress);
     if let Some(b) = beacon {
         b.set(crate::supervise::beacon::Phase::Finish, summary.sim_time_s);
     }
@@ -429,6 +448,7 @@ pub fn write_summary(path: &Path, s: &RunSummary) -> Result<(), ScenarioError> {
 
 fn execute(
     spec: &ScenarioSpec,
+    given_fmu_map: Option<PathBuf>,
     rec: &mut Recorder,
     summary: &mut RunSummary,
     progress: &mut dyn FnMut(f64, f64),
@@ -437,13 +457,18 @@ fn execute(
     summary.map = map.name.clone();
     summary.route_length_m = map.length_m();
     summary.route = Some(RouteFacts::of(&map));
-    let presets = TrafficPresets::load(&spec.traffic_presets)?;
-    let preset = presets
-        .get(&spec.traffic)
-        .map_err(|source| ScenarioError::Preset {
-            file: spec.traffic_presets.clone(),
-            source,
-        })?;
+    // A map without background traffic needs no presets file (the preset would be ignored).
+    let preset = if map.background_traffic {
+        let presets = TrafficPresets::load(&spec.traffic_presets)?;
+        presets
+            .get(&spec.traffic)
+            .map_err(|source| ScenarioError::Preset {
+                file: spec.traffic_presets.clone(),
+                source,
+            })?
+    } else {
+        TrafficPreset::none()
+    };
     let (table, table_name) = load_fuel_table(spec.fuel_table.as_deref())?;
     summary.fuel_table = table_name;
     let params = load_planner_params(spec.planner_params.as_deref())?;
@@ -451,7 +476,17 @@ fn execute(
     cosim.lane_change_duration_s = params.lane_change.duration_s;
     let planner = build_planner(spec.protocol, params, table)?;
     let mapping = match &spec.fmu_map {
-        Some(p) => Mapping::load(p)?,
+        Some(p) => {
+            let bytes = std::fs::read(p).map_err(|source| ScenarioError::Read {
+                file: p.clone(),
+                source,
+            })?;
+            summary.fmu_map = Some(MappingFile {
+                path: given_fmu_map.unwrap_or_else(|| p.clone()),
+                digest: crate::digest::fnv1a_hex(&bytes),
+            });
+            Mapping::load(p)?
+        }
         None => fmu::bundled_mapping(),
     };
     let start = ModelStart {

@@ -68,3 +68,35 @@ pub fn mapping(p: Option<&Path>) -> Result<Mapping, CliError> {
         None => Ok(fmu::bundled_mapping()),
     }
 }
+
+/// Whether `fmu` (given with `--fmu`) is another file than the bundled FMU, whose fuel table
+/// the bundled one is. `None` (no `--fmu`) is the bundled FMU.
+fn is_foreign_fmu(fmu: Option<&Path>) -> bool {
+    let Some(f) = fmu else { return false };
+    let Ok(bundled) = fmu::locate::bundled_fmu() else {
+        return true;
+    };
+    let canon = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_owned());
+    canon(f) != canon(&bundled)
+}
+
+/// The warning for `--fmu` without `--fuel-table`: the planner would plan the foreign vehicle
+/// with the bundled sedan's fuel table. `None` when there is nothing to warn about.
+pub fn bundled_fuel_table_warning(
+    fmu: Option<&Path>,
+    fmu_map: Option<&Path>,
+    fuel_table: Option<&Path>,
+) -> Option<String> {
+    if fuel_table.is_some() || !is_foreign_fmu(fmu) {
+        return None;
+    }
+    let f = fmu.map_or_else(String::new, |p| p.display().to_string());
+    let m = fmu_map.map_or_else(|| "M.toml".into(), |p| p.display().to_string());
+    Some(format!(
+        "multicruise: warning: --fmu {f} without --fuel-table: the planner plans this vehicle \
+         with the bundled sedan's fuel table (summary.json records fuel_table \"{}\"). \
+         Calibrate its own: `multicruise calibrate --fmu {f} --fmu-map {m} --out T.csv`, then \
+         pass `--fuel-table T.csv`.",
+        crate::scenario::BUNDLED_FUEL_TABLE_NAME
+    ))
+}

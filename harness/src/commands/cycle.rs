@@ -30,6 +30,15 @@ pub struct CycleArgs {
     /// none. Default: 300 s + 1 s per simulated second of the trace.
     #[arg(long, value_name = "S")]
     pub timeout_s: Option<f64>,
+    /// Accept a model that did not follow the trace. Without it, a cycle with more than
+    /// `--max-outside-s` seconds outside the EPA band (±2 mph within ±1 s) fails (summary.json
+    /// status "failed", exit status 1): its mpg would belong to another drive. With it, the
+    /// cycle succeeds, summary.json says `trace_followed: false` and a warning is printed.
+    #[arg(long)]
+    pub allow_trace_deviation: bool,
+    /// Largest total time outside the EPA band for the trace to count as followed [s].
+    #[arg(long, value_name = "S", default_value_t = CycleParams::default().max_time_outside_tolerance_s)]
+    pub max_outside_s: f64,
     /// Internal: run as the supervised worker process (see harness/src/supervise).
     #[arg(long, hide = true)]
     pub worker: bool,
@@ -46,7 +55,12 @@ impl CycleArgs {
         if let Some(p) = &self.fmu.fmu_map {
             a.extend(["--fmu-map".into(), p.clone().into()]);
         }
+        if self.allow_trace_deviation {
+            a.push("--allow-trace-deviation".into());
+        }
         a.extend([
+            "--max-outside-s".into(),
+            self.max_outside_s.to_string().into(),
             "--backend".into(),
             self.fmu.backend.as_str().into(),
             "--out".into(),
@@ -194,7 +208,20 @@ fn worker(args: CycleArgs) -> Result<ExitCode, CliError> {
         .filter(|s| s.direction() != crate::fmu::signal::Direction::Parameter)
         .collect();
     let mut writer = TraceWriter::create(&out, &signals)?;
-    let params = CycleParams::default();
+    if !(args.max_outside_s >= 0.0) {
+        return failed(
+            format!(
+                "--max-outside-s {}: must be a number of seconds ≥ 0",
+                args.max_outside_s
+            ),
+            0.0,
+            0,
+        );
+    }
+    let params = CycleParams {
+        max_time_outside_tolerance_s: args.max_outside_s,
+        ..CycleParams::default()
+    };
     let (t0, duration_s) = (trace.start_s(), trace.end_s() - trace.start_s());
     let name = args
         .trace
@@ -228,6 +255,13 @@ fn worker(args: CycleArgs) -> Result<ExitCode, CliError> {
         }
     };
     writer.finish()?;
+    let mut run = run;
+    if !run.summary.trace_followed && args.allow_trace_deviation {
+        run.summary.status = "ok";
+        if let Some(e) = run.summary.error.take() {
+            eprintln!("multicruise: warning: {e} — accepted by --allow-trace-deviation");
+        }
+    }
     write_json_atomic(&out.join("summary.json"), &run.summary)?;
     let s = &run.summary;
     println!(
@@ -244,5 +278,11 @@ fn worker(args: CycleArgs) -> Result<ExitCode, CliError> {
         s.backend.as_str(),
         args.out.display()
     );
-    Ok(ExitCode::SUCCESS)
+    match &s.error {
+        None => Ok(ExitCode::SUCCESS),
+        Some(error) => Err(CliError::RunFailed {
+            out: out.clone(),
+            error: error.clone(),
+        }),
+    }
 }

@@ -33,7 +33,9 @@ pub struct RunArgs {
     pub seed: u64,
     #[command(flatten)]
     pub fmu: FmuArgs,
-    /// Planner fuel table CSV (from `multicruise calibrate`). Default: the bundled table.
+    /// Planner fuel table CSV (from `multicruise calibrate`). Default: the bundled table, the
+    /// bundled sedan's; with another `--fmu` a warning says so (summary.json: fuel_table
+    /// "bundled (sedan: …)") and names the `multicruise calibrate` command that makes its own.
     #[arg(long, value_name = "F.csv")]
     pub fuel_table: Option<PathBuf>,
     /// Planner parameter overrides (TOML, any subset of the planner's parameters, e.g.
@@ -172,6 +174,13 @@ fn worker(args: RunArgs) -> Result<ExitCode, CliError> {
 /// the worker, and if the worker could not write its summary, repairs run.mcap and writes a
 /// failed summary naming the cause.
 fn supervise_run(args: &RunArgs) -> Result<ExitCode, CliError> {
+    if let Some(w) = super::args::bundled_fuel_table_warning(
+        args.fmu.fmu.as_deref(),
+        args.fmu.fmu_map.as_deref(),
+        args.fuel_table.as_deref(),
+    ) {
+        eprintln!("{w}");
+    }
     let (dir, mut lock) = supervise::prepare(&args.out, "run")?;
     let timeout = args.timeout_s();
     let spec = supervise::worker_spec(&dir, args.worker_args(&dir), timeout, &lock)?;

@@ -54,7 +54,9 @@ pub struct SuitePlanArgs {
     pub traffic_presets: Option<PathBuf>,
     #[command(flatten)]
     pub fmu: FmuArgs,
-    /// Planner fuel table CSV for every run. Default: the bundled table.
+    /// Planner fuel table CSV for every run (from `multicruise calibrate`). Default: the
+    /// bundled table, the bundled sedan's; with another `--fmu` a warning says so and names
+    /// the `multicruise calibrate` command that makes its own.
     #[arg(long, value_name = "F.csv")]
     pub fuel_table: Option<PathBuf>,
     /// Planner parameter overrides (TOML) for every run.
@@ -112,6 +114,14 @@ impl SuiteArgs {
 
 /// Runs `multicruise suite`: prints the aggregates, and fails if any run failed.
 pub fn run(args: SuiteArgs) -> Result<ExitCode, CliError> {
+    let p = &args.plan;
+    if let Some(w) = super::args::bundled_fuel_table_warning(
+        p.fmu.fmu.as_deref(),
+        p.fmu.fmu_map.as_deref(),
+        p.fuel_table.as_deref(),
+    ) {
+        eprintln!("{w}");
+    }
     let mut bar = SuiteBar::default();
     let result = crate::suite::run(&args.spec(), &mut bar);
     bar.finish();

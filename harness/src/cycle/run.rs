@@ -29,6 +29,12 @@ pub struct CycleParams {
     pub tolerance_time_s: f64,
     /// Minimum total warm-idle time for `idle_fuel_rate_gps`, s. Default 10.
     pub min_idle_time_s: f64,
+    /// Largest total time outside the EPA band for which the trace counts as followed, s.
+    /// Default 2.0: the bundled FMU is 0.00 s outside on UDDS, HWFET and US06, so 2 s leaves
+    /// room for a foreign model's rounding at the band's edge and none for a model that does
+    /// not follow (its mpg would describe another drive). A cycle over it fails
+    /// (`status: "failed"`), unless the caller accepts it (`--allow-trace-deviation`).
+    pub max_time_outside_tolerance_s: f64,
 }
 
 impl Default for CycleParams {
@@ -41,6 +47,7 @@ impl Default for CycleParams {
             tolerance_speed_mps: TWO_MPH_MPS,
             tolerance_time_s: 1.0,
             min_idle_time_s: 10.0,
+            max_time_outside_tolerance_s: 2.0,
         }
     }
 }
@@ -77,8 +84,16 @@ pub struct SummaryFmu {
 /// `summary.json` of `multicruise cycle`.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct CycleSummary {
-    /// "ok" (a failed cycle writes a [`CycleFailure`] instead).
+    /// "ok", or "failed" when the trace was not followed (`trace_followed` false and not
+    /// accepted by the caller); a cycle that did not finish writes a [`CycleFailure`] instead.
     pub status: &'static str,
+    /// Why the cycle failed (the trace not followed), or `None`.
+    pub error: Option<String>,
+    /// Whether the model followed the trace: `time_outside_tolerance_s` ≤
+    /// `max_time_outside_tolerance_s`.
+    pub trace_followed: bool,
+    /// The allowance [`CycleParams::max_time_outside_tolerance_s`], s.
+    pub max_time_outside_tolerance_s: f64,
     /// Fuel used, g.
     pub fuel_g: f64,
     /// Fuel used, L (at `fuel_density_kg_per_l`).
@@ -284,8 +299,19 @@ fn summarize(
     let idle_time_s = idle_n as f64 * h;
     let idle_fuel_rate_gps =
         (idle_time_s >= params.min_idle_time_s).then(|| idle_sum / idle_n as f64);
+    let time_outside_tolerance_s = outside as f64 * h;
+    let trace_followed = time_outside_tolerance_s <= params.max_time_outside_tolerance_s;
     CycleSummary {
-        status: "ok",
+        status: if trace_followed { "ok" } else { "failed" },
+        error: (!trace_followed).then(|| {
+            trace_not_followed_message(
+                time_outside_tolerance_s,
+                params.max_time_outside_tolerance_s,
+                max_err,
+            )
+        }),
+        trace_followed,
+        max_time_outside_tolerance_s: params.max_time_outside_tolerance_s,
         fuel_g,
         fuel_l,
         l_per_100km: units::l_per_100km(fuel_l, distance_m),
@@ -294,7 +320,7 @@ fn summarize(
         trace_distance_m: trace.distance_m(),
         max_speed_error_mps: max_err,
         rms_speed_error_mps: (sq / rows.len() as f64).sqrt(),
-        time_outside_tolerance_s: outside as f64 * h,
+        time_outside_tolerance_s,
         idle_fuel_rate_lph: idle_fuel_rate_gps
             .map(|g| units::gps_to_lph(g, params.fuel_density_g_per_l)),
         idle_fuel_rate_gps,
@@ -327,6 +353,17 @@ impl CycleRun {
         w.finish()?;
         write_json_atomic(&dir.join("summary.json"), &self.summary)
     }
+}
+
+/// The error of a cycle whose model did not follow the trace: its fuel economy belongs to
+/// another drive than the trace's.
+pub fn trace_not_followed_message(outside_s: f64, allowed_s: f64, max_err_mps: f64) -> String {
+    format!(
+        "the FMU did not follow the trace: {outside_s:.2} s outside the EPA band (±2 mph \
+         within ±1 s; allowed {allowed_s:.2} s), speed error up to {max_err_mps:.2} m/s; \
+         its fuel economy is not the cycle's (check the mapping's units and scales with \
+         `multicruise fmu info`; --allow-trace-deviation accepts it)"
+    )
 }
 
 /// `summary.json` of a cycle that did not finish.

@@ -12,15 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::error::SuiteError;
 
-/// 64-bit FNV-1a of `bytes`, as 16 hex digits.
-pub fn fnv1a_hex(bytes: &[u8]) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    format!("{h:016x}")
-}
+pub use crate::digest::fnv1a_hex;
 
 /// A file the runs read: path as given and content digest.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -40,6 +32,18 @@ impl FileDigest {
             digest: fnv1a_hex(&bytes),
         })
     }
+
+    /// A file that is not there and not needed (the default traffic presets of a suite whose
+    /// maps have no background traffic): `digest` is [`FileDigest::ABSENT`].
+    pub fn absent(path: &Path) -> Self {
+        Self {
+            path: path.to_owned(),
+            digest: Self::ABSENT.into(),
+        }
+    }
+
+    /// The digest of an absent file.
+    pub const ABSENT: &'static str = "absent";
 }
 
 /// The FMU every run uses.

@@ -62,7 +62,10 @@ pub fn find_maps(args: &[PathBuf], presets: Option<&Path>) -> Result<Vec<MapEntr
         } else if a.is_file() {
             files.push(a.clone());
         } else {
-            return Err(SuiteError::NotAMap { path: a.clone() });
+            // Name the folder a relative path was taken against (a suite run outside the
+            // repository root does not find the default `maps`).
+            let shown = std::path::absolute(a).unwrap_or_else(|_| a.clone());
+            return Err(SuiteError::NotAMap { path: shown });
         }
     }
     let mut maps: Vec<MapEntry> = Vec::new();

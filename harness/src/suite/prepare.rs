@@ -36,6 +36,43 @@ fn default_presets(maps: &[PathBuf]) -> PathBuf {
     }
 }
 
+/// The digest of the traffic presets file. A default file that is absent is fine when no map
+/// has background traffic (nothing reads it); otherwise the error names the file as an
+/// absolute path, where the default came from and the option that names another.
+fn presets_digest(
+    path: &Path,
+    given: bool,
+    maps: &[plan::MapEntry],
+    spec: &SuiteSpec,
+) -> Result<FileDigest, SuiteError> {
+    let needed = maps.iter().any(|m| m.background_traffic);
+    match std::fs::read(path) {
+        Ok(_) => FileDigest::of(path),
+        Err(e) if !given && !needed && e.kind() == std::io::ErrorKind::NotFound => {
+            Ok(FileDigest::absent(path))
+        }
+        Err(e) => {
+            let shown = std::path::absolute(path).unwrap_or_else(|_| path.to_owned());
+            let origin = if given {
+                "given by --traffic-presets".to_owned()
+            } else {
+                let first = spec
+                    .maps
+                    .first()
+                    .map_or_else(|| "maps".into(), |p| p.display().to_string());
+                format!(
+                    "the default: traffic.toml in the first --maps folder `{first}` (or beside \
+                     the first map file); name another with --traffic-presets"
+                )
+            };
+            Err(SuiteError::Parse {
+                path: shown,
+                message: format!("cannot read the traffic presets ({origin}): {e}"),
+            })
+        }
+    }
+}
+
 /// The run time limit of `spec` (`None` = no limit).
 pub fn timeout(run_timeout_s: f64) -> Option<Duration> {
     (run_timeout_s > 0.0)
@@ -50,13 +87,12 @@ pub fn prepare(spec: &SuiteSpec) -> Result<Prepared, SuiteError> {
         return Err(SuiteError::NoSeeds);
     }
     let exe = std::env::current_exe().map_err(SuiteError::CurrentExe)?;
-    let presets_path = spec
-        .traffic_presets
+    let given_presets = spec.traffic_presets.clone();
+    let presets_path = given_presets
         .clone()
         .unwrap_or_else(|| default_presets(&spec.maps));
-    let traffic_presets = FileDigest::of(&presets_path)?;
     let maps = plan::find_maps(&spec.maps, Some(&presets_path))?;
-
+    let traffic_presets = presets_digest(&presets_path, given_presets.is_some(), &maps, spec)?;
     let fmu_path = match spec.fmu.clone() {
         Some(p) => p,
         None => crate::fmu::locate::bundled_fmu().map_err(|e| SuiteError::Fmu {

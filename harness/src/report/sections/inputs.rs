@@ -73,10 +73,10 @@ fn what_was_run(data: &SuiteData, recs: &[&RunSummary]) -> Table {
     t
 }
 
-/// The FMU identities (path, model name, GUID, backend) with how many runs used each.
+/// The FMU identities (path, model name, GUID, backend, variable mapping) with how many runs used each.
 fn fmu_section(h: &mut String, recs: &[&RunSummary]) {
-    // (path, GUID, model name, backend): the order the table lists them in.
-    type Identity<'a> = (&'a Path, &'a str, &'a str, &'a str);
+    // (path, GUID, model name, backend, mapping): the order the table lists them in.
+    type Identity<'a> = (&'a Path, &'a str, &'a str, &'a str, String);
     let mut fmus: BTreeMap<Option<Identity>, usize> = BTreeMap::new();
     for r in recs {
         let id = r.fmu.as_ref().map(|f| {
@@ -86,6 +86,10 @@ fn fmu_section(h: &mut String, recs: &[&RunSummary]) {
                 f.guid.as_str(),
                 f.model_name.as_str(),
                 backend,
+                r.fmu_map.as_ref().map_or_else(
+                    || "bundled (harness/data/vdpt.map.toml)".to_owned(),
+                    |m| format!("{} (digest {})", m.path.display(), m.digest),
+                ),
             )
         });
         *fmus.entry(id).or_default() += 1;
@@ -99,21 +103,23 @@ fn fmu_section(h: &mut String, recs: &[&RunSummary]) {
         Col::text("model name"),
         Col::text("GUID"),
         Col::text("backend"),
+        Col::text("variable mapping"),
         Col::plain("runs"),
     ])
     .id("fmu");
     for (f, n) in fmus {
         t.row(match f {
-            Some((path, guid, model, backend)) => vec![
+            Some((path, guid, model, backend, mapping)) => vec![
                 Cell::code(&path.display().to_string()),
                 Cell::text(model),
                 Cell::code(guid),
                 Cell::text(backend),
+                Cell::code(&mapping),
                 Cell::count(n),
             ],
             None => vec![
                 Cell::text("none recorded (the run failed before the FMU was instantiated)")
-                    .colspan(4),
+                    .colspan(5),
                 Cell::count(n),
             ],
         });
