@@ -75,8 +75,14 @@ pub fn write_zip(dir: &Path, file_name: &str, entries: &[(&str, &[u8])]) -> Path
 
 /// The entries of the fixture FMU `name`, to rebuild variants of it.
 pub fn fixture_entries(name: &str) -> Vec<(String, Vec<u8>)> {
-    let file = std::fs::File::open(fixture(name)).expect("open fixture");
-    let mut zip = zip::ZipArchive::new(file).expect("fixture is a zip");
+    archive_entries(&fixture(name))
+}
+
+/// The entries (name, content) of the FMU archive at `path`, folders included as empty
+/// entries named `…/`.
+pub fn archive_entries(path: &Path) -> Vec<(String, Vec<u8>)> {
+    let file = std::fs::File::open(path).expect("open FMU archive");
+    let mut zip = zip::ZipArchive::new(file).expect("the FMU is a zip");
     (0..zip.len())
         .map(|i| {
             let mut e = zip.by_index(i).expect("entry");
