@@ -111,7 +111,10 @@ impl SuitePlan {
         for m in &i.maps {
             add("map", m);
         }
-        add("traffic_presets", &i.traffic_presets);
+        // An absent default presets file (no map has traffic) is nothing to copy or check.
+        if i.traffic_presets.digest != FileDigest::ABSENT {
+            add("traffic_presets", &i.traffic_presets);
+        }
         add("fmu", &i.fmu.file);
         if let Some(m) = &i.fmu.mapping {
             add("fmu_map", m);
@@ -248,6 +251,10 @@ impl SuitePlan {
 
     /// Where this machine has `file` (see the module documentation), checked by digest.
     pub fn resolve(&self, plan_dir: &Path, file: &FileDigest) -> Result<PathBuf, SuiteError> {
+        if file.digest == FileDigest::ABSENT {
+            // Not needed by any run (see `FileDigest::absent`).
+            return Ok(file.path.clone());
+        }
         let known = self
             .files
             .iter()
