@@ -208,7 +208,7 @@ fn worker(args: CycleArgs) -> Result<ExitCode, CliError> {
         .filter(|s| s.direction() != crate::fmu::signal::Direction::Parameter)
         .collect();
     let mut writer = TraceWriter::create(&out, &signals)?;
-    if !(args.max_outside_s >= 0.0) {
+    if args.max_outside_s.is_nan() || args.max_outside_s < 0.0 {
         return failed(
             format!(
                 "--max-outside-s {}: must be a number of seconds ≥ 0",
