@@ -130,6 +130,16 @@ pub struct MappingFile {
     pub digest: String,
 }
 
+impl MappingFile {
+    /// The file at `path` (as given) with its digest; `None` if it cannot be read.
+    pub fn of(path: &Path) -> Option<Self> {
+        std::fs::read(path).ok().map(|bytes| Self {
+            path: path.to_owned(),
+            digest: crate::digest::fnv1a_hex(&bytes),
+        })
+    }
+}
+
 /// What the summary records as the fuel table when none is given: the bundled table, which is
 /// the sedan's (the bundled FMU's), whatever FMU the run uses.
 pub const BUNDLED_FUEL_TABLE_NAME: &str = "bundled (sedan: harness/data/fuel_table_vdpt.csv)";

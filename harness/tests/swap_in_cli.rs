@@ -363,3 +363,50 @@ fn cycle_fails_when_the_fmu_does_not_follow_the_trace_unless_allowed() {
     assert_eq!(s["status"], "ok");
     assert_eq!(s["trace_followed"], false);
 }
+
+/// A worker that crashes (the fault FMU's segfault at t = 1 s) leaves the supervisor to write
+/// the summary: it records the mapping too.
+#[test]
+fn the_summary_of_a_crashed_run_records_the_mapping() {
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = dir.path();
+    let map =
+        std::fs::read_to_string(workspace_root().join("tests/fixtures/fmu/fault/fault.map.toml"))
+            .unwrap()
+            .replace("fault_kind = 0", "fault_kind = 1")
+            .replace("fault_time_s = 1e300", "fault_time_s = 1.0");
+    std::fs::write(cwd.join("segv.map.toml"), &map).unwrap();
+    std::fs::copy(
+        workspace_root().join("maps/simple.toml"),
+        cwd.join("simple.toml"),
+    )
+    .unwrap();
+    let fmu = multicruise_tests::fixture("fault");
+    let o = mc_in(
+        cwd,
+        &[
+            "run",
+            "--map",
+            "simple.toml",
+            "--fmu",
+            fmu.to_str().unwrap(),
+            "--fmu-map",
+            "segv.map.toml",
+            "--out",
+            "r",
+        ],
+    );
+    assert!(!o.status.success(), "{}", text(&o));
+    let s = json(&cwd.join("r/summary.json"));
+    assert_eq!(s["status"], "failed");
+    assert!(
+        s["error"].as_str().unwrap().contains("crashed"),
+        "the supervisor wrote it: {}",
+        s["error"]
+    );
+    assert_eq!(s["fmu_map"]["path"], "segv.map.toml");
+    assert_eq!(
+        s["fmu_map"]["digest"],
+        multicruise::digest::fnv1a_hex(map.as_bytes())
+    );
+}

@@ -195,6 +195,11 @@ fn supervise_run(args: &RunArgs) -> Result<ExitCode, CliError> {
     let (status, error) = supervise::cause::describe(&end, at, timeout);
     let mut summary = RunSummary::new(&args.spec(args.fmu.fmu.clone().unwrap_or_default()));
     summary.status = status.into();
+    summary.fmu_map = args
+        .fmu
+        .fmu_map
+        .as_deref()
+        .and_then(crate::scenario::MappingFile::of);
     let at_s = at.map(|a| a.1).filter(|t| t.is_finite());
     match supervise::repair::repair(&dir.join("run.mcap"), &error, at_s) {
         Ok(s) => {
