@@ -5,19 +5,14 @@
 //! exercises the concept (the old planner passes the deadline in the wrong lane).
 
 use multicruise_planner::testing::{ClosedLoop, ScriptedVehicle, kmh, synthetic_fuel_table};
-use multicruise_planner::{
-    DecisionReason, LaneFollowing, MultiCruise, Planner, PlannerParams, Protocol,
-};
+use multicruise_planner::{DecisionReason, Planner, PlannerParams, Protocol};
 
 const LIMIT_KMH: f64 = 112.0;
 
 fn planner(protocol: Protocol, enabled: bool) -> Box<dyn Planner> {
     let mut p = PlannerParams::default();
     p.mandatory.enabled = enabled;
-    match protocol {
-        Protocol::MultiCruise => Box::new(MultiCruise::new(p, synthetic_fuel_table()).unwrap()),
-        Protocol::LaneFollowing => Box::new(LaneFollowing::new(p, synthetic_fuel_table()).unwrap()),
-    }
+    multicruise_planner::build_planner(protocol, p, synthetic_fuel_table()).unwrap()
 }
 
 /// `Box<dyn Planner>` as a `Planner`, so that `ClosedLoop` takes either protocol.
