@@ -7,14 +7,14 @@
 //! t_MultiCruise − t_lane-following [s]. Only seeds where both protocols finished ok (and,
 //! for the time, both reached the end) are paired. Failed runs count in `failed_runs` only.
 
-use multicruise_planner::Protocol;
+use multicruise_planner::{LanePolicy, Protocol};
 use serde::{Deserialize, Serialize};
 
 pub use crate::stats::Spread;
 use crate::stats::relative_pct;
 use crate::stats::spread::{mean, min_present as min_opt};
 
-use super::results::RunRecord;
+use super::results::{RunMetrics, RunRecord};
 
 /// One protocol's runs of a map × traffic level (ok runs only in the means).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -51,7 +51,14 @@ pub struct Aggregate {
     pub travel_time_diff_s: Spread,
     pub multicruise: ProtocolStats,
     pub lane_following: ProtocolStats,
-    /// Over both protocols' ok runs: Σ collisions, min gap [m], min TTC [s], Σ fallback ticks.
+    /// MultiCruise against every baseline (stay-in-lane protocol) that ran, in
+    /// `Protocol::ALL` order: the relative figures above are the `lane-following` entry.
+    #[serde(default)]
+    pub versus: Vec<Versus>,
+    /// Every protocol that ran, by name.
+    #[serde(default)]
+    pub protocols: std::collections::BTreeMap<String, ProtocolStats>,
+    /// Over every protocol's ok runs: Σ collisions, min gap [m], min TTC [s], Σ fallback ticks.
     pub collisions_sum: u64,
     pub min_gap_m: Option<f64>,
     pub min_ttc_s: Option<f64>,
@@ -82,6 +89,51 @@ fn protocol_stats(runs: &[&RunRecord]) -> ProtocolStats {
     }
 }
 
+/// MultiCruise against one baseline protocol on a map × traffic level, paired by seed.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Versus {
+    /// The baseline protocol (`lane-following`, `lane-following-acc`).
+    pub baseline: String,
+    /// Seeds where both finished ok, ascending.
+    pub paired_seeds: Vec<u64>,
+    /// Relative fuel of MultiCruise against the baseline, raw fuel_g [%] (negative = saving).
+    pub rel_fuel_pct: Spread,
+    /// The same from fuel_g_ke_corrected [%].
+    pub rel_fuel_ke_pct: Spread,
+    /// t_MultiCruise − t_baseline [s].
+    pub travel_time_diff_s: Spread,
+}
+
+type OkBySeed = std::collections::BTreeMap<u64, super::results::RunMetrics>;
+
+/// The ok runs of `rs` by seed.
+fn ok_by_seed(rs: &[&RunRecord]) -> OkBySeed {
+    rs.iter()
+        .filter(|r| r.is_ok())
+        .filter_map(|r| r.metrics.clone().map(|m| (r.key.seed, m)))
+        .collect()
+}
+
+/// `candidate` against `baseline` over the seeds where both finished ok.
+fn versus(baseline: &str, candidate: &OkBySeed, base: &OkBySeed) -> Versus {
+    let pairs: Vec<_> = candidate
+        .iter()
+        .filter_map(|(s, m)| base.get(s).map(|l| (*s, m, l)))
+        .collect();
+    let spread = |f: &dyn Fn(&RunMetrics, &RunMetrics) -> Option<f64>| {
+        Spread::of(pairs.iter().filter_map(|(_, m, l)| f(m, l)).collect())
+    };
+    Versus {
+        baseline: baseline.to_owned(),
+        paired_seeds: pairs.iter().map(|p| p.0).collect(),
+        rel_fuel_pct: spread(&|m, l| relative_pct(m.fuel_g, l.fuel_g)),
+        rel_fuel_ke_pct: spread(&|m, l| {
+            relative_pct(m.fuel_g_ke_corrected, l.fuel_g_ke_corrected)
+        }),
+        travel_time_diff_s: spread(&|m, l| Some(m.travel_time_s? - l.travel_time_s?)),
+    }
+}
+
 /// Aggregates of `runs` (any order) per map × traffic level, sorted by (map, traffic).
 pub fn aggregate(runs: &[RunRecord]) -> Vec<Aggregate> {
     let mut groups: std::collections::BTreeMap<(&str, &str), Vec<&RunRecord>> = Default::default();
@@ -94,64 +146,53 @@ pub fn aggregate(runs: &[RunRecord]) -> Vec<Aggregate> {
     groups
         .into_iter()
         .map(|((map, traffic), group)| {
-            let of = |p: &str| -> Vec<&RunRecord> {
+            let of = |p: Protocol| -> Vec<&RunRecord> {
                 group
                     .iter()
                     .copied()
-                    .filter(|r| r.key.protocol == p)
+                    .filter(|r| r.key.protocol == p.as_str())
                     .collect()
             };
-            let (mc, lf) = (
-                of(Protocol::MultiCruise.as_str()),
-                of(Protocol::LaneFollowing.as_str()),
-            );
-            let ok_by_seed =
-                |rs: &[&RunRecord]| -> std::collections::BTreeMap<u64, super::results::RunMetrics> {
-                    rs.iter()
-                        .filter(|r| r.is_ok())
-                        .filter_map(|r| r.metrics.clone().map(|m| (r.key.seed, m)))
-                        .collect()
-                };
-            let (mc_ok, lf_ok) = (ok_by_seed(&mc), ok_by_seed(&lf));
-            let pairs: Vec<_> = mc_ok
-                .iter()
-                .filter_map(|(s, m)| lf_ok.get(s).map(|l| (*s, m, l)))
+            let mc_ok = ok_by_seed(&of(Protocol::MultiCruise));
+            let present: Vec<Protocol> = Protocol::ALL
+                .into_iter()
+                .filter(|p| !of(*p).is_empty())
                 .collect();
-            let mcs = protocol_stats(&mc);
-            let lfs = protocol_stats(&lf);
+            let protocols: std::collections::BTreeMap<String, ProtocolStats> = present
+                .iter()
+                .map(|p| (p.as_str().to_owned(), protocol_stats(&of(*p))))
+                .collect();
+            let against: Vec<Versus> = present
+                .iter()
+                .filter(|p| p.lane_policy() == LanePolicy::StayInLane)
+                .map(|p| versus(p.as_str(), &mc_ok, &ok_by_seed(&of(*p))))
+                .collect();
+            let lf = versus(
+                Protocol::LaneFollowing.as_str(),
+                &mc_ok,
+                &ok_by_seed(&of(Protocol::LaneFollowing)),
+            );
+            let mcs = protocol_stats(&of(Protocol::MultiCruise));
+            let lfs = protocol_stats(&of(Protocol::LaneFollowing));
+            let all = || protocols.values();
             let ok_runs = group.iter().filter(|r| r.is_ok()).count();
             Aggregate {
                 map: map.to_owned(),
                 traffic: traffic.to_owned(),
-                paired_seeds: pairs.iter().map(|p| p.0).collect(),
-                rel_fuel_pct: Spread::of(
-                    pairs
-                        .iter()
-                        .filter_map(|(_, m, l)| relative_pct(m.fuel_g, l.fuel_g))
-                        .collect(),
-                ),
-                rel_fuel_ke_pct: Spread::of(
-                    pairs
-                        .iter()
-                        .filter_map(|(_, m, l)| {
-                            relative_pct(m.fuel_g_ke_corrected, l.fuel_g_ke_corrected)
-                        })
-                        .collect(),
-                ),
-                travel_time_diff_s: Spread::of(
-                    pairs
-                        .iter()
-                        .filter_map(|(_, m, l)| Some(m.travel_time_s? - l.travel_time_s?))
-                        .collect(),
-                ),
-                collisions_sum: mcs.collisions_sum + lfs.collisions_sum,
-                min_gap_m: min_opt([mcs.min_gap_m, lfs.min_gap_m].into_iter()),
-                min_ttc_s: min_opt([mcs.min_ttc_s, lfs.min_ttc_s].into_iter()),
-                fallback_ticks_sum: mcs.fallback_ticks_sum + lfs.fallback_ticks_sum,
+                paired_seeds: lf.paired_seeds,
+                rel_fuel_pct: lf.rel_fuel_pct,
+                rel_fuel_ke_pct: lf.rel_fuel_ke_pct,
+                travel_time_diff_s: lf.travel_time_diff_s,
+                collisions_sum: all().map(|s| s.collisions_sum).sum(),
+                min_gap_m: min_opt(all().map(|s| s.min_gap_m)),
+                min_ttc_s: min_opt(all().map(|s| s.min_ttc_s)),
+                fallback_ticks_sum: all().map(|s| s.fallback_ticks_sum).sum(),
                 ok_runs,
                 failed_runs: group.len() - ok_runs,
                 multicruise: mcs,
                 lane_following: lfs,
+                versus: against,
+                protocols,
             }
         })
         .collect()
