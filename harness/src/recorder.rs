@@ -58,19 +58,119 @@ pub struct Recorder {
     writer: Option<mcap::Writer<BufWriter<File>>>,
     topics: BTreeMap<u16, String>,
     counts: BTreeMap<String, u64>,
+    /// Per channel: its period and when its next message is due (log time [ns]).
+    gates: BTreeMap<u16, Gate>,
     sequence: u32,
     /// The simulated second (log time / 1 s) of the open chunk.
     chunk_second: u64,
 }
 
+/// A channel's decimation: a message is written when its log time reaches `next_ns`, which then
+/// moves to the next multiple of `period_ns` (so samples lie on a fixed grid: 0, 0.1 s, …).
+#[derive(Debug, Clone, Copy)]
+struct Gate {
+    period_ns: u64,
+    next_ns: u64,
+    /// Significant digits of every number written (`None`: the shortest exact form).
+    float_digits: Option<u32>,
+}
+
+/// How a channel is recorded.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ChannelOptions {
+    /// A message is recorded only when its simulation time reaches the next multiple of this
+    /// period [s] (0: every message); the others are dropped.
+    pub period_s: f64,
+    /// Numbers are written rounded to this many significant digits (`None`: exact, the shortest
+    /// form that reads back as the same `f64`).
+    pub float_digits: Option<u32>,
+}
+
+/// `x` rounded to `digits` significant digits (decimal, round half to even as `format!` does).
+pub fn round_significant(x: f64, digits: u32) -> f64 {
+    if !x.is_finite() || x == 0.0 || digits == 0 {
+        return x;
+    }
+    let text = format!("{:.*e}", (digits - 1) as usize, x);
+    text.parse().unwrap_or(x)
+}
+
+/// JSON without whitespace whose numbers are rounded to a number of significant digits.
+struct RoundingFormatter {
+    digits: u32,
+}
+
+impl serde_json::ser::Formatter for RoundingFormatter {
+    fn write_f64<W: ?Sized + std::io::Write>(
+        &mut self,
+        writer: &mut W,
+        value: f64,
+    ) -> std::io::Result<()> {
+        let rounded = round_significant(value, self.digits);
+        serde_json::ser::CompactFormatter.write_f64(writer, rounded)
+    }
+
+    fn write_f32<W: ?Sized + std::io::Write>(
+        &mut self,
+        writer: &mut W,
+        value: f32,
+    ) -> std::io::Result<()> {
+        self.write_f64(writer, f64::from(value))
+    }
+}
+
+/// `message` as JSON, numbers rounded to `float_digits` significant digits if given.
+fn encode<T: Serialize>(message: &T, float_digits: Option<u32>) -> serde_json::Result<Vec<u8>> {
+    match float_digits {
+        None => serde_json::to_vec(message),
+        Some(digits) => {
+            let mut out = Vec::new();
+            let mut ser =
+                serde_json::Serializer::with_formatter(&mut out, RoundingFormatter { digits });
+            message.serialize(&mut ser)?;
+            Ok(out)
+        }
+    }
+}
+
+impl Gate {
+    fn due(&self, log_time_ns: u64) -> bool {
+        log_time_ns >= self.next_ns
+    }
+
+    fn advance(&mut self, log_time_ns: u64) {
+        self.next_ns = match self.period_ns {
+            0 => log_time_ns,
+            p => (log_time_ns / p + 1) * p,
+        };
+    }
+}
+
 /// Log time [ns] per chunk at most: one simulated second.
 pub const CHUNK_PERIOD_NS: u64 = 1_000_000_000;
 
+/// zstd level of every run file. Chosen by measurement (`harness/benches/mcap_options.rs`,
+/// figures in harness/README.md): with one chunk per simulated second, level 19 gives the smallest
+/// files at an encoding cost that stays a small share of the run's time.
+pub const ZSTD_LEVEL: u32 = 19;
+
+/// Uncompressed size [bytes] at which a chunk ends before its simulated second is over. A second of
+/// a `default` recording is far smaller, so in practice chunks end at the second boundaries;
+/// the cap bounds the memory of a `full` one.
+pub const CHUNK_SIZE_BYTES: u64 = 4 * 1024 * 1024;
+
 /// The writer options of every run file (also used to rewrite a repaired one).
 pub fn write_options() -> mcap::WriteOptions {
+    write_options_with(ZSTD_LEVEL, Some(CHUNK_SIZE_BYTES))
+}
+
+/// [`write_options`] with another zstd level and chunk size (for the benchmark that chose them).
+pub fn write_options_with(zstd_level: u32, chunk_size_bytes: Option<u64>) -> mcap::WriteOptions {
     mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
+        .compression_level(zstd_level)
         .compression_threads(0)
+        .chunk_size(chunk_size_bytes)
         .profile("")
         .library(concat!("multicruise ", env!("CARGO_PKG_VERSION")))
 }
@@ -100,6 +200,7 @@ impl Recorder {
             writer: Some(writer),
             topics: BTreeMap::new(),
             counts: BTreeMap::new(),
+            gates: BTreeMap::new(),
             sequence: 0,
             chunk_second: 0,
         })
@@ -119,12 +220,24 @@ impl Recorder {
     }
 
     /// Adds a channel on `topic` whose messages follow the JSON schema `schema_json`, named
-    /// `schema_name` (e.g. `foxglove.SceneUpdate`, which Foxglove recognises by name).
+    /// `schema_name` (e.g. `foxglove.SceneUpdate`, which Foxglove recognises by name). Every
+    /// message written to it is recorded.
     pub fn add_channel(
         &mut self,
         topic: &str,
         schema_name: &str,
         schema_json: &str,
+    ) -> Result<Channel, RecordError> {
+        self.add_channel_with(topic, schema_name, schema_json, ChannelOptions::default())
+    }
+
+    /// [`Recorder::add_channel`] recorded as `options` say (decimated, numbers rounded).
+    pub fn add_channel_with(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema_json: &str,
+        options: ChannelOptions,
     ) -> Result<Channel, RecordError> {
         let writer = self.writer();
         let schema_id = writer
@@ -133,18 +246,54 @@ impl Recorder {
         let id = schema_id.map_err(|e| self.mcap_error(e))?;
         self.topics.insert(id, topic.to_owned());
         self.counts.entry(topic.to_owned()).or_insert(0);
+        let gate = Gate {
+            period_ns: log_time_ns(options.period_s),
+            next_ns: 0,
+            float_digits: options.float_digits,
+        };
+        self.gates.insert(id, gate);
         Ok(Channel { id })
     }
 
-    /// Writes one message at simulation time `time_s`.
+    /// Writes a metadata record `name` (key → value), e.g. the recording level of the run.
+    pub fn write_metadata(
+        &mut self,
+        name: &str,
+        metadata: BTreeMap<String, String>,
+    ) -> Result<(), RecordError> {
+        let record = mcap::records::Metadata {
+            name: name.to_owned(),
+            metadata,
+        };
+        let result = self.writer().write_metadata(&record);
+        result.map_err(|e| self.mcap_error(e))
+    }
+
+    /// Whether a message on `channel` at `time_s` would be recorded (its decimation).
+    pub fn is_due(&self, channel: Channel, time_s: f64) -> bool {
+        self.gates
+            .get(&channel.id)
+            .is_none_or(|g| g.due(log_time_ns(time_s)))
+    }
+
+    /// Writes one message at simulation time `time_s`, unless the channel's decimation drops it.
     pub fn write<T: Serialize>(
         &mut self,
         channel: Channel,
         time_s: f64,
         message: &T,
     ) -> Result<(), RecordError> {
+        let mut float_digits = None;
+        if let Some(gate) = self.gates.get_mut(&channel.id) {
+            let t_ns = log_time_ns(time_s);
+            if !gate.due(t_ns) {
+                return Ok(());
+            }
+            gate.advance(t_ns);
+            float_digits = gate.float_digits;
+        }
         let topic = self.topics.get(&channel.id).cloned().unwrap_or_default();
-        let data = serde_json::to_vec(message).map_err(|source| RecordError::Encode {
+        let data = encode(message, float_digits).map_err(|source| RecordError::Encode {
             path: self.path.clone(),
             topic: topic.clone(),
             source,
@@ -168,7 +317,7 @@ impl Recorder {
         Ok(())
     }
 
-    /// Messages written so far, per topic.
+    /// Messages written so far, per topic (after decimation).
     pub fn message_counts(&self) -> &BTreeMap<String, u64> {
         &self.counts
     }
@@ -213,6 +362,33 @@ mod tests {
         assert_eq!(log_time_ns(0.0), 0);
         assert_eq!(log_time_ns(1.5), 1_500_000_000);
         assert_eq!(log_time_ns(0.01), 10_000_000);
+    }
+
+    #[test]
+    fn numbers_round_to_significant_digits() {
+        assert_eq!(round_significant(16_872.534_218_7, 7), 16_872.53);
+        assert_eq!(round_significant(-0.000_123_456_789, 3), -0.000_123);
+        assert_eq!(round_significant(0.0, 7), 0.0);
+        let json = encode(&serde_json::json!({"v": 1.0 / 3.0, "n": 7}), Some(4)).unwrap();
+        assert_eq!(String::from_utf8(json).unwrap(), r#"{"n":7,"v":0.3333}"#);
+    }
+
+    #[test]
+    fn a_decimated_channel_keeps_the_grid_and_drops_the_rest() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("run.mcap");
+        let mut rec = Recorder::create(&path).unwrap();
+        let options = ChannelOptions {
+            period_s: 0.1,
+            float_digits: None,
+        };
+        let ch = rec.add_channel_with("/x", "x", r#"{"type":"object"}"#, options).unwrap();
+        for k in 0..100 {
+            let t = k as f64 * 0.01;
+            assert_eq!(rec.is_due(ch, t), k % 10 == 0, "step {k}");
+            rec.write(ch, t, &serde_json::json!({"k": k})).unwrap();
+        }
+        assert_eq!(rec.finish().unwrap()["/x"], 10);
     }
 
     #[test]

@@ -26,7 +26,7 @@ use super::lateral::{ego_lateral, yaw_rad};
 use super::messages::*;
 use super::observe::{EgoKinematics, observe};
 use super::odometer::Odometer;
-use super::params::CoSimParams;
+use super::params::{CoSimParams, RecordRange};
 use super::safety::{Footprint, SafetyMonitor};
 use super::traffic_snapshot::TrafficSnapshot;
 use crate::fmu::pedal_driver::PedalDriverParams;
@@ -134,7 +134,7 @@ impl CoSimulation<'_> {
         progress: &mut dyn FnMut(f64, f64),
     ) -> (RunFigures, Option<RunError>) {
         let mut fig = RunFigures::default();
-        let ch = match RunChannels::add(rec) {
+        let ch = match RunChannels::add(rec, self.params.record) {
             Ok(ch) => ch,
             Err(e) => return (fig, Some(e.into())),
         };
@@ -329,12 +329,16 @@ impl CoSimulation<'_> {
         ego: &EgoKinematics,
         logs: &mut LogSchedule,
     ) -> Result<(), RunError> {
-        let p = &self.params;
-        if LogSchedule::due(&mut logs.next_traffic_s, t, p.traffic_log_period_s) {
-            self.log_traffic(rec, ch, t)?;
+        let r = self.params.record.rates();
+        if let Some(period_s) = r.traffic_period_s {
+            if LogSchedule::due(&mut logs.next_traffic_s, t, period_s) {
+                self.log_traffic(rec, ch, t, ego, r.traffic_range)?;
+            }
         }
-        if LogSchedule::due(&mut logs.next_scene_s, t, p.scene_period_s) {
-            self.log_scene(rec, ch, t, ego)?;
+        if let Some(period_s) = r.scene_period_s {
+            if LogSchedule::due(&mut logs.next_scene_s, t, period_s) {
+                self.log_scene(rec, ch, t, ego, r.scene_range)?;
+            }
         }
         Ok(())
     }
@@ -473,7 +477,16 @@ impl CoSimulation<'_> {
         Ok(())
     }
 
-    fn log_traffic(&self, rec: &mut Recorder, ch: &RunChannels, t: f64) -> Result<(), RunError> {
+    /// `/traffic`: the vehicles in `range` of the ego, at full precision.
+    fn log_traffic(
+        &self,
+        rec: &mut Recorder,
+        ch: &RunChannels,
+        t: f64,
+        ego: &EgoKinematics,
+        range: RecordRange,
+    ) -> Result<(), RunError> {
+        let p = &self.params;
         let kind_name = |k: VehicleKind| match k {
             VehicleKind::Car => "car",
             VehicleKind::Truck => "truck",
@@ -482,6 +495,7 @@ impl CoSimulation<'_> {
         let vehicles = self
             .world
             .vehicles()
+            .filter(|v| range.contains(v.s_m - ego.s_m, p.sensor_behind_m, p.sensor_ahead_m))
             .map(|v| TrafficVehicleMsg {
                 id: v.id.0,
                 kind: kind_name(v.kind),
@@ -509,6 +523,7 @@ impl CoSimulation<'_> {
         ch: &RunChannels,
         t: f64,
         ego: &EgoKinematics,
+        range: RecordRange,
     ) -> Result<(), RunError> {
         // The 3D scene: ego and nearby traffic as boxes (entities replaced every update).
         let p = &self.params;
@@ -528,17 +543,19 @@ impl CoSimulation<'_> {
             EGO_COLOR,
         )];
         let lanes_here = f64::from(self.world.road_at(ego.s_m).lanes);
+        let (behind_m, ahead_m) = range.extent_m(p.sensor_behind_m, p.sensor_ahead_m);
+        let (behind_m, ahead_m) = (behind_m.min(1000.0), ahead_m.min(1000.0));
         cubes.push(Cube {
             pose: Pose {
                 position: Vec3 {
-                    x: ego.s_m,
+                    x: round_cm(ego.s_m + 0.5 * (ahead_m - behind_m)),
                     y: 0.5 * lanes_here * w,
                     z: -0.05,
                 },
                 orientation: Quat::yaw(0.0),
             },
             size: Vec3 {
-                x: 2.0 * p.scene_range_m,
+                x: behind_m + ahead_m,
                 y: lanes_here * w,
                 z: 0.1,
             },
@@ -547,7 +564,7 @@ impl CoSimulation<'_> {
         for v in self
             .world
             .vehicles()
-            .filter(|v| (v.s_m - ego.s_m).abs() <= p.scene_range_m)
+            .filter(|v| range.contains(v.s_m - ego.s_m, p.sensor_behind_m, p.sensor_ahead_m))
         {
             let color = if v.scripted {
                 SCRIPTED_COLOR
@@ -573,7 +590,9 @@ impl CoSimulation<'_> {
                 id: "world".into(),
                 lifetime: zero,
                 frame_locked: false,
+                metadata: Vec::new(),
                 cubes,
+                unused: UnusedPrimitives::default(),
             }],
         };
         rec.write(ch.scene, t, &scene)?;

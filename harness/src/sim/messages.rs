@@ -7,7 +7,8 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::recorder::{Channel, RecordError, Recorder};
+use super::params::{RecordLevel, RecordRange};
+use crate::recorder::{Channel, ChannelOptions, RecordError, Recorder};
 
 pub const TOPIC_EGO_STATE: &str = "/ego/state";
 pub const TOPIC_EGO_PLAN: &str = "/ego/plan";
@@ -46,7 +47,7 @@ const EGO_PLAN_SCHEMA: &str = r#"{"title":"multicruise.Decision","type":"object"
 "lane_change":{"type":"object"},"events":{"type":"array"},
 "explanation":{"type":"object","properties":{"protocol":{"type":"string"},"lanes":{"type":"array","items":{"type":"object",
 "properties":{"lane":{"type":"integer"},"role":{"type":"string"},"enterable":{"type":"boolean"},"gamma":{"type":["object","null"]},
-"penalty_g":{"type":"number"},"keep_right_g":{"type":"number"},"cost_g":{"type":["number","null"]},
+"penalty_g":{"type":["number","null"],"description":"lane-change penalty P [g]; null: infinite (JSON has no infinity): no change may start at the end of the last one"},"keep_right_g":{"type":"number"},"cost_g":{"type":["number","null"]},
 "candidates":{"type":"integer"},"feasible_candidates":{"type":"integer"}}}},
 "chosen_lane":{"type":"integer"},"reason":{"type":"object"},"reason_text":{"type":"string"}}}},
 "required":["time_s","accel_cmd_mps2","fallback","lane_change","explanation"]}"#;
@@ -69,20 +70,13 @@ const EVENTS_SCHEMA: &str = r#"{"title":"multicruise.Event","type":"object","pro
 "kind":{"type":"string","enum":["start","lane_change_started","lane_change_completed","lane_change_aborted","lane_change_abort_completed","signal","fallback","collision","arrived","error"]},
 "text":{"type":"string"},"data":{"type":"object"}},"required":["time_s","kind","text"]}"#;
 
-/// A subset of Foxglove's `foxglove.SceneUpdate` JSON schema: the fields this harness writes
-/// (entities made of cubes), so that Foxglove's 3D panel shows the road and the vehicles.
-const SCENE_SCHEMA: &str = r##"{"title":"foxglove.SceneUpdate","type":"object","properties":{
-"deletions":{"type":"array","items":{"type":"object"}},
-"entities":{"type":"array","items":{"title":"foxglove.SceneEntity","type":"object","properties":{
-"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},
-"frame_id":{"type":"string"},"id":{"type":"string"},
-"lifetime":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},
-"frame_locked":{"type":"boolean"},
-"cubes":{"type":"array","items":{"title":"foxglove.CubePrimitive","type":"object","properties":{
-"pose":{"type":"object","properties":{"position":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},
-"orientation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}},
-"size":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},
-"color":{"type":"object","properties":{"r":{"type":"number"},"g":{"type":"number"},"b":{"type":"number"},"a":{"type":"number"}}}}}}}}}}}"##;
+/// Foxglove's official `foxglove.SceneUpdate` JSON schema, verbatim (npm `@foxglove/schemas`
+/// 2.1.0, MIT; source and licence in tests/fixtures/foxglove/README.md), so that the channel's
+/// embedded schema is the one Foxglove publishes.
+pub const SCENE_SCHEMA: &str = include_str!("foxglove.SceneUpdate.json");
+
+/// The name of the MCAP metadata record that states the recording (`record_level` and the rates).
+pub const RECORDING_METADATA: &str = "multicruise.recording";
 
 /// The channels of a run, added to a recorder.
 #[derive(Debug, Clone, Copy)]
@@ -96,21 +90,78 @@ pub struct RunChannels {
 }
 
 impl RunChannels {
-    /// Adds every channel of a run to `rec`.
-    pub fn add(rec: &mut Recorder) -> Result<Self, RecordError> {
+    /// Adds every channel of a run to `rec`, decimated as `level` says, and states the level
+    /// in the metadata record [`RECORDING_METADATA`].
+    pub fn add(rec: &mut Recorder, level: RecordLevel) -> Result<Self, RecordError> {
+        let r = level.rates();
+        let opts = |period_s| ChannelOptions {
+            period_s,
+            float_digits: r.float_digits,
+        };
+        rec.write_metadata(RECORDING_METADATA, recording_metadata(level))?;
         Ok(Self {
-            ego_state: rec.add_channel(
+            ego_state: rec.add_channel_with(
                 TOPIC_EGO_STATE,
                 "multicruise.EgoState",
                 EGO_STATE_SCHEMA,
+                opts(r.ego_state_period_s),
             )?,
-            ego_plan: rec.add_channel(TOPIC_EGO_PLAN, "multicruise.Decision", EGO_PLAN_SCHEMA)?,
-            ego_fmu: rec.add_channel(TOPIC_EGO_FMU, "multicruise.FmuOutputs", EGO_FMU_SCHEMA)?,
-            traffic: rec.add_channel(TOPIC_TRAFFIC, "multicruise.Traffic", TRAFFIC_SCHEMA)?,
+            ego_plan: rec.add_channel_with(
+                TOPIC_EGO_PLAN,
+                "multicruise.Decision",
+                EGO_PLAN_SCHEMA,
+                opts(r.ego_plan_period_s),
+            )?,
+            ego_fmu: rec.add_channel_with(
+                TOPIC_EGO_FMU,
+                "multicruise.FmuOutputs",
+                EGO_FMU_SCHEMA,
+                opts(r.ego_fmu_period_s),
+            )?,
+            traffic: rec.add_channel_with(
+                TOPIC_TRAFFIC,
+                "multicruise.Traffic",
+                TRAFFIC_SCHEMA,
+                opts(0.0),
+            )?,
             events: rec.add_channel(TOPIC_EVENTS, "multicruise.Event", EVENTS_SCHEMA)?,
-            scene: rec.add_channel(TOPIC_SCENE, "foxglove.SceneUpdate", SCENE_SCHEMA)?,
+            scene: rec.add_channel_with(
+                TOPIC_SCENE,
+                "foxglove.SceneUpdate",
+                SCENE_SCHEMA,
+                opts(0.0),
+            )?,
         })
     }
+}
+
+/// The metadata of [`RECORDING_METADATA`]: `record_level` and each channel's period [s]
+/// (`-`: not written).
+pub fn recording_metadata(level: RecordLevel) -> BTreeMap<String, String> {
+    let r = level.rates();
+    let period = |p: Option<f64>| p.map_or_else(|| "-".to_owned(), |p| p.to_string());
+    let range = |g: RecordRange| match g {
+        RecordRange::All => "all".to_owned(),
+        RecordRange::Within(m) => format!("within {m} m"),
+        RecordRange::Sensor => "sensor window".to_owned(),
+    };
+    [
+        ("record_level", level.as_str().to_owned()),
+        ("ego_state_period_s", period(Some(r.ego_state_period_s))),
+        ("ego_fmu_period_s", period(Some(r.ego_fmu_period_s))),
+        ("ego_plan_period_s", period(Some(r.ego_plan_period_s))),
+        ("traffic_period_s", period(r.traffic_period_s)),
+        ("traffic_range", range(r.traffic_range)),
+        ("scene_period_s", period(r.scene_period_s)),
+        ("scene_range", range(r.scene_range)),
+        (
+            "float_digits",
+            r.float_digits.map_or_else(|| "exact".to_owned(), |d| d.to_string()),
+        ),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_owned(), v))
+    .collect()
 }
 
 /// `/ego/state`.
@@ -182,6 +233,12 @@ impl FoxTime {
     }
 }
 
+/// `x` rounded to centimetres [m]: positions in the 3D scene need no more, and short numbers
+/// keep `/scene` small (the scene is a picture; `/traffic` and `/ego/state` keep full precision).
+pub fn round_cm(x: f64) -> f64 {
+    (x * 100.0).round() / 100.0
+}
+
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Vec3 {
     pub x: f64,
@@ -237,7 +294,32 @@ pub struct SceneEntity {
     pub id: String,
     pub lifetime: FoxTime,
     pub frame_locked: bool,
+    /// Key/value pairs; the official schema requires the array.
+    pub metadata: Vec<KeyValue>,
     pub cubes: Vec<Cube>,
+    /// The primitive arrays this harness does not draw, written empty because the official
+    /// schema requires every one of them.
+    #[serde(flatten)]
+    pub unused: UnusedPrimitives,
+}
+
+/// `foxglove.KeyValuePair`.
+#[derive(Debug, Clone, Serialize)]
+pub struct KeyValue {
+    pub key: String,
+    pub value: String,
+}
+
+/// The primitive arrays of a `foxglove.SceneEntity` that stay empty here.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct UnusedPrimitives {
+    pub arrows: [(); 0],
+    pub spheres: [(); 0],
+    pub cylinders: [(); 0],
+    pub lines: [(); 0],
+    pub triangles: [(); 0],
+    pub texts: [(); 0],
+    pub models: [(); 0],
 }
 
 /// `foxglove.SceneUpdate` on `/scene`.
@@ -259,8 +341,8 @@ pub fn vehicle_cube(
     Cube {
         pose: Pose {
             position: Vec3 {
-                x: front_m - 0.5 * length_m,
-                y: lateral_m,
+                x: round_cm(front_m - 0.5 * length_m),
+                y: round_cm(lateral_m),
                 z: 0.75,
             },
             orientation: Quat::yaw(yaw_rad),

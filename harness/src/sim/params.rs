@@ -4,6 +4,142 @@ use serde::{Deserialize, Serialize};
 
 use super::invariants::PlausibilityParams;
 
+/// How much of a run `run.mcap` keeps (`--record LEVEL`). Every level writes `/events` in full,
+/// and every level keeps what the report reads (`/ego/state`, `/ego/fmu`); the rates of each
+/// level are [`RecordLevel::rates`]. The FMU and the safety checks run at every step whatever
+/// the level: only what is written changes, never the run (summary.json is the same).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RecordLevel {
+    /// `/ego/state`, `/ego/fmu` and `/ego/plan` at 1 Hz, `/events`; no `/traffic`, no `/scene`.
+    /// The report's curves at 1 Hz. Numbers rounded to 7 significant digits.
+    Minimal,
+    /// `/ego/state` and `/ego/fmu` at 10 Hz (the report's curve rate), `/ego/plan` at 1 Hz,
+    /// `/events`, `/traffic` at 1 Hz and `/scene` at 2 Hz with only the vehicles in the sensor
+    /// window (`sensor_behind_m` behind to `sensor_ahead_m` ahead of the ego). Numbers rounded
+    /// to 7 significant digits (float32 precision; summary.json is computed from the exact values).
+    #[default]
+    Default,
+    /// Everything: `/ego/state` and `/ego/fmu` at every FMU step (100 Hz), `/ego/plan` at every
+    /// planner tick (10 Hz), `/traffic` at 1 Hz with every vehicle on the map, `/scene` at 10 Hz
+    /// within 300 m of the ego; numbers exact. What every run recorded before the levels.
+    Full,
+}
+
+/// Where `/traffic` and `/scene` draw their vehicles from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RecordRange {
+    /// Every vehicle on the map.
+    All,
+    /// Vehicles whose front bumper is within this distance of the ego's, either way [m].
+    Within(f64),
+    /// The sensor window: `sensor_behind_m` behind to `sensor_ahead_m` ahead of the ego.
+    Sensor,
+}
+
+impl RecordRange {
+    /// How far behind and ahead of the ego's front bumper [m] the range reaches (infinite for
+    /// `All`), given the sensor window.
+    pub fn extent_m(self, sensor_behind_m: f64, sensor_ahead_m: f64) -> (f64, f64) {
+        match self {
+            Self::All => (f64::INFINITY, f64::INFINITY),
+            Self::Within(m) => (m, m),
+            Self::Sensor => (sensor_behind_m, sensor_ahead_m),
+        }
+    }
+
+    /// Whether a vehicle `offset_m` ahead of the ego (negative: behind) [m] is in range.
+    pub fn contains(self, offset_m: f64, sensor_behind_m: f64, sensor_ahead_m: f64) -> bool {
+        let (behind, ahead) = self.extent_m(sensor_behind_m, sensor_ahead_m);
+        (-behind..=ahead).contains(&offset_m)
+    }
+}
+
+/// The periods of a [`RecordLevel`] [s]; `None`: the channel is not written.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecordRates {
+    pub ego_state_period_s: f64,
+    pub ego_fmu_period_s: f64,
+    pub ego_plan_period_s: f64,
+    pub traffic_period_s: Option<f64>,
+    pub traffic_range: RecordRange,
+    pub scene_period_s: Option<f64>,
+    pub scene_range: RecordRange,
+    /// Significant digits of the numbers of every channel but `/events` (`None`: exact).
+    pub float_digits: Option<u32>,
+}
+
+impl RecordLevel {
+    /// Every level, from the least to the most recorded.
+    pub const ALL: [RecordLevel; 3] = [Self::Minimal, Self::Default, Self::Full];
+
+    /// The name used by `--record`, summary.json and the MCAP metadata.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Minimal => "minimal",
+            Self::Default => "default",
+            Self::Full => "full",
+        }
+    }
+
+    /// Parses a `--record` value; the error names the allowed values.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|l| l.as_str() == s)
+            .ok_or_else(|| format!("unknown record level {s:?}: allowed are minimal, default, full"))
+    }
+
+    /// The rates of this level (the table of the variants' docs).
+    pub fn rates(self) -> RecordRates {
+        match self {
+            Self::Minimal => RecordRates {
+                ego_state_period_s: 1.0,
+                ego_fmu_period_s: 1.0,
+                ego_plan_period_s: 1.0,
+                traffic_period_s: None,
+                traffic_range: RecordRange::Sensor,
+                scene_period_s: None,
+                scene_range: RecordRange::Sensor,
+                float_digits: Some(7),
+            },
+            Self::Default => RecordRates {
+                ego_state_period_s: 0.1,
+                ego_fmu_period_s: 0.1,
+                ego_plan_period_s: 1.0,
+                traffic_period_s: Some(1.0),
+                traffic_range: RecordRange::Sensor,
+                scene_period_s: Some(0.5),
+                scene_range: RecordRange::Sensor,
+                float_digits: Some(7),
+            },
+            Self::Full => RecordRates {
+                ego_state_period_s: 0.0,
+                ego_fmu_period_s: 0.0,
+                ego_plan_period_s: 0.0,
+                traffic_period_s: Some(1.0),
+                traffic_range: RecordRange::All,
+                scene_period_s: Some(0.1),
+                scene_range: RecordRange::Within(300.0),
+                float_digits: None,
+            },
+        }
+    }
+}
+
+impl std::fmt::Display for RecordLevel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for RecordLevel {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::parse(s)
+    }
+}
+
 /// Co-simulation parameters. Defaults follow docs/design.md §3.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -30,13 +166,8 @@ pub struct CoSimParams {
     /// Give up (status failed) when the destination is not reached within this much simulated
     /// time per km of route [s/km], plus 120 s. Default 600 s/km (6 km/h mean speed).
     pub timeout_s_per_km: f64,
-    /// Period of `/traffic` messages (every vehicle on the map) [s]. Default 1 s: at every
-    /// tick a 20 km map with hundreds of vehicles would make the MCAP file ten times larger.
-    pub traffic_log_period_s: f64,
-    /// Period of `/scene` (`foxglove.SceneUpdate`, traffic near the ego) [s]. Default 0.1 s.
-    pub scene_period_s: f64,
-    /// Scene entities are drawn for traffic within this distance of the ego [m]. Default 300 m.
-    pub scene_range_m: f64,
+    /// What `run.mcap` records, and at which rates ([`RecordLevel`]). Default `default`.
+    pub record: RecordLevel,
     /// Vehicle mass for the kinetic-energy correction of fuel [kg]. Default 1644 kg (the
     /// bundled sedan's test weight); `run` takes the FMU's `mass` parameter when mapped.
     pub ke_mass_kg: f64,
@@ -61,9 +192,7 @@ impl Default for CoSimParams {
             ego_width_m: 1.84,
             lane_change_duration_s: 4.0,
             timeout_s_per_km: 600.0,
-            traffic_log_period_s: 1.0,
-            scene_period_s: 0.1,
-            scene_range_m: 300.0,
+            record: RecordLevel::Default,
             ke_mass_kg: 1644.0,
             ke_fuel_g_per_j: 1.0 / (43_400.0 * 0.30),
             plausibility: PlausibilityParams::default(),
