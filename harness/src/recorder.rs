@@ -149,10 +149,10 @@ impl Gate {
 /// Log time [ns] per chunk at most: one simulated second.
 pub const CHUNK_PERIOD_NS: u64 = 1_000_000_000;
 
-/// zstd level of every run file. Chosen by measurement (`harness/benches/mcap_options.rs`,
-/// figures in harness/README.md): with one chunk per simulated second, level 19 gives the smallest
-/// files at an encoding cost that stays a small share of the run's time.
-pub const ZSTD_LEVEL: u32 = 19;
+/// zstd level of every run file. Chosen by measurement (`harness/benches/mcap_levels.rs`,
+/// figures in harness/README.md): with one chunk per simulated second, level 9 is within 4 % of
+/// level 19's size at a thirtieth of its encoding time; levels below 6 are 5–10 % larger.
+pub const ZSTD_LEVEL: u32 = 9;
 
 /// Uncompressed size [bytes] at which a chunk ends before its simulated second is over. A second of
 /// a `default` recording is far smaller, so in practice chunks end at the second boundaries;
@@ -171,6 +171,9 @@ pub fn write_options_with(zstd_level: u32, chunk_size_bytes: Option<u64>) -> mca
         .compression_level(zstd_level)
         .compression_threads(0)
         .chunk_size(chunk_size_bytes)
+        // Message indexes (16 bytes per message) were a fifth of a `default` file; chunks of one
+        // simulated second are read whole anyway, and the chunk index still locates them.
+        .emit_message_indexes(false)
         .profile("")
         .library(concat!("multicruise ", env!("CARGO_PKG_VERSION")))
 }

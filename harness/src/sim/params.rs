@@ -14,10 +14,12 @@ pub enum RecordLevel {
     /// `/ego/state`, `/ego/fmu` and `/ego/plan` at 1 Hz, `/events`; no `/traffic`, no `/scene`.
     /// The report's curves at 1 Hz. Numbers rounded to 7 significant digits.
     Minimal,
-    /// `/ego/state` and `/ego/fmu` at 10 Hz (the report's curve rate), `/ego/plan` at 1 Hz,
-    /// `/events`, `/traffic` at 1 Hz and `/scene` at 2 Hz with only the vehicles in the sensor
-    /// window (`sensor_behind_m` behind to `sensor_ahead_m` ahead of the ego). Numbers rounded
-    /// to 7 significant digits (float32 precision; summary.json is computed from the exact values).
+    /// `/ego/state` and `/ego/fmu` at 5 Hz (the report's curves at 5 Hz), `/ego/plan` every 5 s,
+    /// `/events`, `/traffic` every 5 s with only the vehicles in the sensor window
+    /// (`sensor_behind_m` behind to `sensor_ahead_m` ahead of the ego), `/scene` at 2 Hz with
+    /// the vehicles within 100 m of the ego. Sized to stay under 5 MB per simulated hour in
+    /// heavy traffic (figures in harness/README.md). Numbers rounded to 6 significant digits
+    /// (0.1 m at 10 km; summary.json is computed from the exact values).
     #[default]
     Default,
     /// Everything: `/ego/state` and `/ego/fmu` at every FMU step (100 Hz), `/ego/plan` at every
@@ -104,14 +106,14 @@ impl RecordLevel {
                 float_digits: Some(7),
             },
             Self::Default => RecordRates {
-                ego_state_period_s: 0.1,
-                ego_fmu_period_s: 0.1,
-                ego_plan_period_s: 1.0,
-                traffic_period_s: Some(1.0),
+                ego_state_period_s: 0.2,
+                ego_fmu_period_s: 0.2,
+                ego_plan_period_s: 5.0,
+                traffic_period_s: Some(5.0),
                 traffic_range: RecordRange::Sensor,
                 scene_period_s: Some(0.5),
-                scene_range: RecordRange::Sensor,
-                float_digits: Some(7),
+                scene_range: RecordRange::Within(100.0),
+                float_digits: Some(6),
             },
             Self::Full => RecordRates {
                 ego_state_period_s: 0.0,
