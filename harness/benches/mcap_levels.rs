@@ -58,13 +58,22 @@ fn rewrite(src: &[u8], level: u32, chunk: Option<u64>) -> (usize, f64) {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).filter(|a| a.contains(':')).collect();
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a.contains(':'))
+        .collect();
     let runs = if args.is_empty() {
-        vec!["maps/map_a.toml:heavy".to_owned(), "maps/simple.toml:moderate".to_owned()]
+        vec![
+            "maps/map_a.toml:heavy".to_owned(),
+            "maps/simple.toml:moderate".to_owned(),
+        ]
     } else {
         args
     };
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_owned();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_owned();
     let dir = tempfile::tempdir().unwrap();
     let mut first_default: Option<(Vec<u8>, f64)> = None;
     println!("| map | traffic | level | simulated s | MCAP MB | MB per simulated h | run wall s |");
@@ -74,8 +83,11 @@ fn main() {
         for level in RecordLevel::ALL {
             let out = dir.path().join(format!("{i}-{level}"));
             let start = Instant::now();
-            let s = run_scenario(&spec(&root.join(map), traffic, level, out.clone()), &mut |_, _| {})
-                .unwrap_or_else(|e| panic!("{run}: {e}"));
+            let s = run_scenario(
+                &spec(&root.join(map), traffic, level, out.clone()),
+                &mut |_, _| {},
+            )
+            .unwrap_or_else(|e| panic!("{run}: {e}"));
             let wall_s = start.elapsed().as_secs_f64();
             let bytes = std::fs::read(out.join("run.mcap")).unwrap();
             let mb = bytes.len() as f64 / 1e6;
@@ -90,10 +102,17 @@ fn main() {
         }
     }
     let (src, sim_s) = first_default.unwrap();
-    println!("\nzstd level and chunk cap, rewriting the `default` recording of {}:", runs[0]);
+    println!(
+        "\nzstd level and chunk cap, rewriting the `default` recording of {}:",
+        runs[0]
+    );
     println!("| zstd level | chunk cap | MB per simulated h | encode s |");
     println!("|---:|---:|---:|---:|");
-    let caps = [(Some(768 * 1024), "768 KiB"), (Some(4 << 20), "4 MiB"), (None, "none")];
+    let caps = [
+        (Some(768 * 1024), "768 KiB"),
+        (Some(4 << 20), "4 MiB"),
+        (None, "none"),
+    ];
     for level in [1, 3, 6, 9, 12, 15, 19] {
         for (cap, cap_name) in if level == 19 { &caps[..] } else { &caps[1..2] } {
             let (n, secs) = rewrite(&src, level, *cap);

@@ -385,7 +385,9 @@ mod tests {
             period_s: 0.1,
             float_digits: None,
         };
-        let ch = rec.add_channel_with("/x", "x", r#"{"type":"object"}"#, options).unwrap();
+        let ch = rec
+            .add_channel_with("/x", "x", r#"{"type":"object"}"#, options)
+            .unwrap();
         for k in 0..100 {
             let t = k as f64 * 0.01;
             assert_eq!(rec.is_due(ch, t), k % 10 == 0, "step {k}");

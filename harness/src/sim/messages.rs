@@ -156,7 +156,8 @@ pub fn recording_metadata(level: RecordLevel) -> BTreeMap<String, String> {
         ("scene_range", range(r.scene_range)),
         (
             "float_digits",
-            r.float_digits.map_or_else(|| "exact".to_owned(), |d| d.to_string()),
+            r.float_digits
+                .map_or_else(|| "exact".to_owned(), |d| d.to_string()),
         ),
     ]
     .into_iter()

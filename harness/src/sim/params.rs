@@ -89,7 +89,9 @@ impl RecordLevel {
         Self::ALL
             .into_iter()
             .find(|l| l.as_str() == s)
-            .ok_or_else(|| format!("unknown record level {s:?}: allowed are minimal, default, full"))
+            .ok_or_else(|| {
+                format!("unknown record level {s:?}: allowed are minimal, default, full")
+            })
     }
 
     /// The rates of this level (the table of the variants' docs).
