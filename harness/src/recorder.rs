@@ -150,7 +150,7 @@ impl Gate {
 pub const CHUNK_PERIOD_NS: u64 = 1_000_000_000;
 
 /// zstd level of every run file. Chosen by measurement (`harness/benches/mcap_levels.rs`,
-/// figures in harness/README.md): with one chunk per simulated second, level 9 is within 4 % of
+/// figures in its doc): with one chunk per simulated second, level 9 is within 4 % of
 /// level 19's size at a thirtieth of its encoding time; levels below 6 are 5–10 % larger.
 pub const ZSTD_LEVEL: u32 = 9;
 

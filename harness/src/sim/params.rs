@@ -18,7 +18,7 @@ pub enum RecordLevel {
     /// `/events`, `/traffic` every 5 s with only the vehicles in the sensor window
     /// (`sensor_behind_m` behind to `sensor_ahead_m` ahead of the ego), `/scene` at 2 Hz with
     /// the vehicles within 100 m of the ego. Sized to stay under 5 MB per simulated hour in
-    /// heavy traffic (figures in harness/README.md). Numbers rounded to 6 significant digits
+    /// heavy traffic (figures in harness/benches/mcap_levels.rs). Numbers rounded to 6 significant digits
     /// (0.1 m at 10 km; summary.json is computed from the exact values).
     #[default]
     Default,
