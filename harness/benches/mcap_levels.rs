@@ -8,6 +8,21 @@
 //! recording of the first map with other zstd levels and chunk-size caps, keeping a chunk boundary
 //! at every simulated second as the recorder does, and prints size and encoding time side by side.
 //! Nothing is asserted: these are measurements, compared as ratios within one run.
+//!
+//! Measured 2026-12-15 on the shared 2-core machine, seed 1, multicruise protocol (file size on
+//! disk per simulated hour; the run's wall time is noisy there):
+//!
+//! | run | before (one level, zstd default) | minimal | default | full |
+//! |---|---:|---:|---:|---:|
+//! | map_a heavy (896.8 s, fails at the exit) | 184.28 MB/h (45.91 MB) | 2.10 | 4.94 | 149.63 |
+//! | simple (51.9 s) | 56.72 MB/h (0.82 MB) | 4.00 | 6.11 | 41.33 |
+//!
+//! "before" is main 0046d15's binary (`multicruise run … --out DIR`, sizes by
+//! `tests/scripts/mcap_sizes.py DIR/run.mcap`). On a 52 s run the fixed part (schemas, the
+//! official scene schema is 21 kB, and one chunk per simulated second) weighs more per hour.
+//! zstd on the default recording of map_a: level 1 5.23, 3 5.14, 6 4.97, 9 4.94, 12/15 4.93,
+//! 19 4.75 MB/h, encoding 0.06, 0.04, 0.07, 0.13, 0.20/0.16, 3.3 s; chunk caps of 768 KiB, 4 MiB
+//! or none give the same size (a simulated second of `default` is far below 768 KiB).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -150,8 +150,8 @@ impl Gate {
 pub const CHUNK_PERIOD_NS: u64 = 1_000_000_000;
 
 /// zstd level of every run file. Chosen by measurement (`harness/benches/mcap_levels.rs`,
-/// figures in its doc): with one chunk per simulated second, level 9 is within 4 % of
-/// level 19's size at a thirtieth of its encoding time; levels below 6 are 5–10 % larger.
+/// its output): with one chunk per simulated second, level 9 writes 4 % more than level 19 in
+/// a twentieth of the encoding time, and 4–6 % less than levels 1–3.
 pub const ZSTD_LEVEL: u32 = 9;
 
 /// Uncompressed size [bytes] at which a chunk ends before its simulated second is over. A second of

@@ -11,7 +11,8 @@ use super::invariants::PlausibilityParams;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum RecordLevel {
-    /// `/ego/state`, `/ego/fmu` and `/ego/plan` at 1 Hz, `/events`; no `/traffic`, no `/scene`.
+    /// `/ego/state` and `/ego/fmu` at 1 Hz, `/ego/plan` every 5 s, `/events`; no `/traffic`, no
+    /// `/scene`.
     /// The report's curves at 1 Hz. Numbers rounded to 7 significant digits.
     Minimal,
     /// `/ego/state` and `/ego/fmu` at 5 Hz (the report's curves at 5 Hz), `/ego/plan` every 5 s,
@@ -100,7 +101,7 @@ impl RecordLevel {
             Self::Minimal => RecordRates {
                 ego_state_period_s: 1.0,
                 ego_fmu_period_s: 1.0,
-                ego_plan_period_s: 1.0,
+                ego_plan_period_s: 5.0,
                 traffic_period_s: None,
                 traffic_range: RecordRange::Sensor,
                 scene_period_s: None,
