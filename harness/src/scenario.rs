@@ -68,6 +68,9 @@ pub struct RunSummary {
     /// Energy the friction brakes dissipated [J], when the FMU's `brake_force` is mapped.
     #[serde(default)]
     pub brake_energy_j: Option<f64>,
+    /// What run.mcap recorded (`--record`).
+    #[serde(default)]
+    pub record_level: crate::sim::params::RecordLevel,
     pub fuel_g_ke_corrected: f64,
     pub distance_m: f64,
     #[serde(default)]
@@ -324,6 +327,7 @@ impl RunSummary {
             fuel_l: 0.0,
             fuel_rate_integral_g: 0.0,
             brake_energy_j: None,
+            record_level: spec.cosim.record,
             fuel_g_ke_corrected: 0.0,
             distance_m: 0.0,
             route_length_m: 0.0,

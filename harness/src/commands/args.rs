@@ -7,6 +7,7 @@ use clap::builder::TypedValueParser as _;
 
 use super::CliError;
 use crate::fmu::{self, Backend, FmuError, Mapping};
+use crate::sim::params::RecordLevel;
 use multicruise_planner::Protocol;
 
 /// FMU selection shared by the commands.
@@ -43,6 +44,14 @@ pub fn protocol_value_parser() -> impl clap::builder::TypedValueParser<Value = P
     clap::builder::PossibleValuesParser::new(Protocol::ALL.map(Protocol::as_str)).map(|s| {
         s.parse::<Protocol>()
             .expect("a possible value is a protocol")
+    })
+}
+
+/// The recording levels on the command line, by name.
+pub fn record_value_parser() -> impl clap::builder::TypedValueParser<Value = RecordLevel> {
+    clap::builder::PossibleValuesParser::new(RecordLevel::ALL.map(RecordLevel::as_str)).map(|s| {
+        s.parse::<RecordLevel>()
+            .expect("a possible value is a level")
     })
 }
 

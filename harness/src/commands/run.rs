@@ -7,10 +7,11 @@ use std::process::ExitCode;
 use clap::Args;
 use multicruise_planner::Protocol;
 
-use super::args::{FmuArgs, protocol_value_parser};
+use super::args::{FmuArgs, protocol_value_parser, record_value_parser};
 use super::{CliError, progress};
 use crate::errors::error_chain;
 use crate::scenario::{RunSummary, ScenarioSpec, run_scenario, write_summary};
+use crate::sim::params::RecordLevel;
 use crate::supervise;
 
 #[derive(Debug, Args)]
@@ -50,6 +51,13 @@ pub struct RunArgs {
     /// finished MCAP and summary. 0 = none. Default: 300 s + 60 s per km of route.
     #[arg(long, value_name = "S")]
     pub timeout_s: Option<f64>,
+    /// What run.mcap records: minimal (ego state and FMU outputs at 1 Hz, plan every 5 s,
+    /// events; no traffic or scene), default (ego at 5 Hz, plan and traffic near the ego every
+    /// 5 s, 3D scene within 100 m at 2 Hz; under 5 MB per simulated hour on map A), full (every
+    /// FMU step, every planner tick, all traffic at 1 Hz, scene at 10 Hz). summary.json is the
+    /// same at every level.
+    #[arg(long, value_name = "LEVEL", default_value_t = RecordLevel::Default, value_parser = record_value_parser())]
+    pub record: RecordLevel,
     /// Internal: run as the supervised worker process (see harness/src/supervise).
     #[arg(long, hide = true)]
     pub worker: bool,
@@ -76,7 +84,10 @@ impl RunArgs {
             backend: self.fmu.backend,
             fuel_table: self.fuel_table.clone(),
             planner_params: self.planner_params.clone(),
-            cosim: crate::sim::CoSimParams::default(),
+            cosim: crate::sim::CoSimParams {
+                record: self.record,
+                ..Default::default()
+            },
             out: self.out.clone(),
         }
     }
@@ -110,6 +121,7 @@ impl RunArgs {
             push("--planner-params", p.clone().into());
         }
         push("--out", out.into());
+        push("--record", self.record.as_str().into());
         a.push("--worker".into());
         a
     }

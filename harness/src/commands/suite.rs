@@ -6,8 +6,9 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::CliError;
-use super::args::{FmuArgs, protocol_value_parser};
+use super::args::{FmuArgs, protocol_value_parser, record_value_parser};
 use super::progress::SuiteBar;
+use crate::sim::params::RecordLevel;
 use crate::suite::results::Results;
 use crate::suite::{Shard, SuiteError, SuiteSpec};
 use multicruise_planner::Protocol;
@@ -65,6 +66,9 @@ pub struct SuitePlanArgs {
     /// Planner parameter overrides (TOML) for every run.
     #[arg(long, value_name = "P.toml")]
     pub planner_params: Option<PathBuf>,
+    /// What each run.mcap records: minimal, default or full (see `multicruise run --help`).
+    #[arg(long, value_name = "LEVEL", default_value_t = RecordLevel::Default, value_parser = record_value_parser())]
+    pub record: RecordLevel,
 }
 
 /// Command-line arguments of `multicruise suite`.
@@ -104,6 +108,7 @@ impl SuitePlanArgs {
             planner_params: self.planner_params.clone(),
             shard,
             out: out.to_owned(),
+            record: self.record,
         }
     }
 }

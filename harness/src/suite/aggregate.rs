@@ -127,9 +127,7 @@ fn versus(baseline: &str, candidate: &OkBySeed, base: &OkBySeed) -> Versus {
         baseline: baseline.to_owned(),
         paired_seeds: pairs.iter().map(|p| p.0).collect(),
         rel_fuel_pct: spread(&|m, l| relative_pct(m.fuel_g, l.fuel_g)),
-        rel_fuel_ke_pct: spread(&|m, l| {
-            relative_pct(m.fuel_g_ke_corrected, l.fuel_g_ke_corrected)
-        }),
+        rel_fuel_ke_pct: spread(&|m, l| relative_pct(m.fuel_g_ke_corrected, l.fuel_g_ke_corrected)),
         travel_time_diff_s: spread(&|m, l| Some(m.travel_time_s? - l.travel_time_s?)),
     }
 }

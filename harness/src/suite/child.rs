@@ -39,6 +39,8 @@ pub struct ChildCommand {
     pub planner_params: Option<PathBuf>,
     /// Wall-clock limit of one run; past it the child is killed and the run fails.
     pub timeout: Option<Duration>,
+    /// What each run records (`--record`).
+    pub record: crate::sim::params::RecordLevel,
 }
 
 /// What a finished (or killed) child left: exit status, its output, and whether it was killed
@@ -110,6 +112,7 @@ impl ChildCommand {
             push("--planner-params", p.as_os_str());
         }
         push("--out", out.as_os_str());
+        push("--record", std::ffi::OsStr::new(self.record.as_str()));
         push(
             "--timeout-s",
             self.timeout

@@ -6,6 +6,7 @@
 //! a rebuilt binary of the same version reuses earlier runs — delete the run folders (or use
 //! another `--out`) after changing the harness's code.
 
+use crate::sim::params::RecordLevel;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -94,6 +95,14 @@ pub struct RunInputs {
     pub fmu: FmuInputs,
     pub fuel_table: Option<FileDigest>,
     pub planner_params: Option<FileDigest>,
+    /// The recording level (`--record`); left out of the canonical form at the default, so
+    /// that fingerprints of default runs are those of earlier versions.
+    #[serde(default, skip_serializing_if = "is_default_record")]
+    pub record: RecordLevel,
+}
+
+fn is_default_record(r: &RecordLevel) -> bool {
+    *r == RecordLevel::Default
 }
 
 impl RunInputs {

@@ -143,6 +143,8 @@ pub struct SuiteSpec {
     pub shard: Option<Shard>,
     /// Output folder: plan.json, runs/<id>/, results.json, results.csv, aggregates.csv.
     pub out: PathBuf,
+    /// What each run's MCAP records.
+    pub record: crate::sim::params::RecordLevel,
 }
 
 /// The suite's state: every finished run so far, and what is needed to write the results.

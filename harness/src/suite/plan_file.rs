@@ -325,6 +325,7 @@ impl SuitePlan {
             fuel_table: opt(&ri.fuel_table)?,
             planner_params: opt(&ri.planner_params)?,
             timeout: timeout(self.run_timeout_s),
+            record: ri.record,
         };
         let run = PlannedRun {
             key: entry.key.clone(),

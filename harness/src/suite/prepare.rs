@@ -161,6 +161,7 @@ pub fn prepare(spec: &SuiteSpec) -> Result<Prepared, SuiteError> {
                 fmu: fmu.clone(),
                 fuel_table: fuel_table.clone(),
                 planner_params: planner_params.clone(),
+                record: spec.record,
             };
             Ok((run, ri))
         })
@@ -174,6 +175,7 @@ pub fn prepare(spec: &SuiteSpec) -> Result<Prepared, SuiteError> {
         fuel_table: spec.fuel_table.clone(),
         planner_params: spec.planner_params.clone(),
         timeout: timeout(spec.run_timeout_s),
+        record: spec.record,
     };
     Ok(Prepared { inputs, runs, cmd })
 }
