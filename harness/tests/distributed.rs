@@ -61,8 +61,8 @@ fn without_timing_and_failure_text(path: &Path) -> Value {
     v
 }
 
-/// simple + tiny, seed 1, both protocols: 4 short runs.
-const SHORT: [&str; 7] = [
+/// simple + tiny, seed 1, two protocols: 4 short runs.
+const SHORT: [&str; 9] = [
     "--maps",
     "maps/simple.toml",
     "tests/fixtures/maps/tiny.toml",
@@ -70,6 +70,8 @@ const SHORT: [&str; 7] = [
     "maps/traffic.toml",
     "--seeds",
     "1",
+    "--protocols",
+    "multicruise,lane-following",
 ];
 
 fn with<'a>(head: &[&'a str], tail: &[&'a str]) -> Vec<&'a str> {

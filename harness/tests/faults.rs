@@ -175,6 +175,9 @@ fn run_case(fault: Fault, backend: &str) {
         backend.as_ref(),
         "--timeout-s".as_ref(),
         HANG_TIMEOUT_S.as_ref(),
+        // Every FMU step recorded, so that "up to the last whole second" is checked at 100 Hz.
+        "--record".as_ref(),
+        "full".as_ref(),
         "--out".as_ref(),
         out.as_os_str(),
     ]);

@@ -117,6 +117,9 @@ fn interrupted_run(sig: i32, name: &str, backend: &str) {
     let out = d.path().join("run");
     let child = spawn(&[
         "run".as_ref(),
+        // Every FMU step recorded: the counts below are at 100 Hz.
+        "--record".as_ref(),
+        "full".as_ref(),
         "--map".as_ref(),
         "maps/map_a.toml".as_ref(),
         "--backend".as_ref(),
@@ -223,6 +226,9 @@ fn a_run_hung_in_the_fmu_is_killed_after_the_grace_period_on_sigterm() {
     let fmu = fixture("fault");
     let child = spawn(&[
         "run".as_ref(),
+        // Every FMU step recorded: the counts below are at 100 Hz.
+        "--record".as_ref(),
+        "full".as_ref(),
         "--map".as_ref(),
         "tests/fixtures/maps/tiny.toml".as_ref(),
         "--traffic-presets".as_ref(),
@@ -275,6 +281,8 @@ fn suite_args(maps: &Path, out: &Path) -> Vec<std::ffi::OsString> {
         "1",
         "--jobs",
         "2",
+        "--protocols",
+        "multicruise,lane-following",
         "--out",
         out.to_str().unwrap(),
     ]

@@ -16,6 +16,8 @@ use multicruise_tests::workspace_root;
 fn simple_suite(out: &Path, extra: &[&str]) {
     let mut args = vec![
         "suite",
+        "--protocols",
+        "multicruise,lane-following",
         "--maps",
         "maps/simple.toml",
         "--seeds",

@@ -44,6 +44,8 @@ fn a_suite_runs_every_combination_writes_its_files_and_a_rerun_skips_finished_ru
     let out = d.path().join("suite");
     let args = [
         "suite",
+        "--protocols",
+        "multicruise,lane-following",
         "--maps",
         maps.to_str().unwrap(),
         "--seeds",
@@ -141,6 +143,8 @@ fn a_suite_runs_every_combination_writes_its_files_and_a_rerun_skips_finished_ru
     std::fs::write(&params, "[lane_selection]\nhysteresis_g = 0.5\n").unwrap();
     let args3 = [
         "suite",
+        "--protocols",
+        "multicruise,lane-following",
         "--maps",
         maps.to_str().unwrap(),
         "--seeds",
@@ -167,6 +171,8 @@ fn a_failing_run_is_recorded_and_the_others_still_finish() {
     // tiny.toml ends after ≈3.3 s, before the FMU's scripted failure at 5 s; simple.toml does not.
     let o = multicruise(&[
         "suite",
+        "--protocols",
+        "multicruise,lane-following",
         "--maps",
         "tests/fixtures/maps/tiny.toml",
         "maps/simple.toml",
@@ -217,6 +223,8 @@ fn a_failing_run_is_recorded_and_the_others_still_finish() {
     // A rerun retries the failed runs only.
     let o2 = multicruise(&[
         "suite",
+        "--protocols",
+        "multicruise,lane-following",
         "--maps",
         "tests/fixtures/maps/tiny.toml",
         "maps/simple.toml",
@@ -244,6 +252,8 @@ fn bad_suite_arguments_name_the_problem() {
     std::fs::create_dir_all(&empty).unwrap();
     let o = multicruise(&[
         "suite",
+        "--protocols",
+        "multicruise,lane-following",
         "--maps",
         empty.to_str().unwrap(),
         "--traffic-presets",
@@ -255,6 +265,8 @@ fn bad_suite_arguments_name_the_problem() {
     assert!(text(&o).contains("no map files"), "{}", text(&o));
     let o = multicruise(&[
         "suite",
+        "--protocols",
+        "multicruise,lane-following",
         "--maps",
         "maps",
         "--only",
@@ -414,6 +426,8 @@ fn a_run_past_the_time_limit_is_killed_and_recorded_as_failed() {
     let started = std::time::Instant::now();
     let o = multicruise(&[
         "suite",
+        "--protocols",
+        "multicruise,lane-following",
         "--maps",
         maps.to_str().unwrap(),
         "--traffic-presets",

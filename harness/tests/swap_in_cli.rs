@@ -119,6 +119,8 @@ fn the_readme_swap_in_walkthrough_runs_outside_the_repository_root_with_a_foreig
         cwd,
         &[
             "suite",
+            "--protocols",
+            "multicruise,lane-following",
             "--maps",
             "maps",
             "--seeds",
@@ -172,7 +174,18 @@ fn the_readme_swap_in_walkthrough_runs_outside_the_repository_root_with_a_foreig
 #[test]
 fn suite_outside_the_repository_root_names_the_maps_folder_it_looked_for() {
     let dir = tempfile::tempdir().unwrap();
-    let o = mc_in(dir.path(), &["suite", "--seeds", "1", "--out", "r"]);
+    let o = mc_in(
+        dir.path(),
+        &[
+            "suite",
+            "--protocols",
+            "multicruise,lane-following",
+            "--seeds",
+            "1",
+            "--out",
+            "r",
+        ],
+    );
     assert!(!o.status.success());
     let t = text(&o);
     let expected = std::fs::canonicalize(dir.path()).unwrap().join("maps");
@@ -193,7 +206,18 @@ fn a_missing_default_traffic_presets_file_is_named_with_the_option_to_replace_it
         dir.path().join("maps/map_a.toml"),
     )
     .unwrap();
-    let o = mc_in(dir.path(), &["suite", "--maps", "maps", "--out", "r"]);
+    let o = mc_in(
+        dir.path(),
+        &[
+            "suite",
+            "--protocols",
+            "multicruise,lane-following",
+            "--maps",
+            "maps",
+            "--out",
+            "r",
+        ],
+    );
     assert!(!o.status.success());
     let t = text(&o);
     let expected = std::path::absolute(dir.path().join("maps/traffic.toml")).unwrap();

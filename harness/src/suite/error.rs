@@ -22,7 +22,7 @@ pub enum SuiteError {
     },
     #[error("--maps {path}: no map files (*.toml other than the traffic presets) in this folder")]
     NoMaps { path: PathBuf },
-    #[error("--maps {path}: no such file or folder")]
+    #[error("--maps {}: no such file or folder (looked for {})", .path.display(), std::path::absolute(.path).unwrap_or_else(|_| .path.clone()).display())]
     MapsNotFound { path: PathBuf },
     #[error("--run-timeout-s {value}: must be a finite number of seconds >= 0 (0 = no limit)")]
     BadRunTimeout { value: f64 },
