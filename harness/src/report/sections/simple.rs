@@ -84,7 +84,8 @@ pub fn section(h: &mut String, data: &SuiteData, paper: &PaperResults, params: &
     plots(h, &runs, seed, params);
 }
 
-/// Fuel, distance, travel time, lane changes and fuel economy of each plotted run.
+/// Fuel, distance, travel time, lane changes, fuel economy and friction braking of each plotted
+/// run.
 fn headline(runs: &[Run]) -> Table {
     let mut t = Table::new(vec![
         Col::text("protocol"),
@@ -96,6 +97,7 @@ fn headline(runs: &[Run]) -> Table {
         Col::num("travel time", "s"),
         Col::num("lane changes", "–"),
         Col::num("fuel economy", "L/100 km"),
+        Col::num("friction braking", "kJ"),
     ])
     .id("simple-headline");
     for (e, r) in runs {
@@ -109,6 +111,7 @@ fn headline(runs: &[Run]) -> Table {
             Cell::opt(r.travel_time_s, 1),
             Cell::count(r.lane_changes),
             Cell::opt((r.distance_m > 0.0).then_some(r.l_per_100km), 2),
+            Cell::opt(r.brake_energy_j.map(|e| e / 1000.0), 0),
         ]);
     }
     t
