@@ -30,8 +30,9 @@ fn slow_e2e_every_map_traffic_and_protocol_reaches_the_destination_without_colli
     let results: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     let runs = results["runs"].as_array().unwrap();
-    // simple × 2 protocols + 6 maps × 2 traffic levels × 2 protocols.
-    assert_eq!(runs.len(), 2 + 6 * 2 * 2, "{log}");
+    // simple × the default protocols + 6 maps × 2 traffic levels × the default protocols.
+    let n = multicruise_planner::Protocol::DEFAULT_SUITE.len();
+    assert_eq!(runs.len(), n + 6 * 2 * n, "{log}");
     for run in runs {
         let id = run["id"].as_str().unwrap();
         assert_eq!(run["status"], "ok", "{id}: {}", run["error"]);

@@ -27,6 +27,8 @@ fn suite_args<'a>(only: &[&'a str], cmd: &'a str, out: &'a str) -> Vec<&'a str> 
         "maps/traffic.toml",
         "--seeds",
         "1",
+        "--protocols",
+        "multicruise,lane-following",
         "--only",
     ];
     a.extend(only);
