@@ -418,7 +418,8 @@ fn a_run_past_the_time_limit_is_killed_and_recorded_as_failed() {
     let maps = maps_folder(
         d.path(),
         &[
-            "tests/fixtures/maps/short_mixed.toml",
+            // A paper map takes seconds even with the fast planner: surely past 0.5 s.
+            "maps/map_a.toml",
             "tests/fixtures/maps/tiny.toml",
         ],
     );
@@ -426,8 +427,6 @@ fn a_run_past_the_time_limit_is_killed_and_recorded_as_failed() {
     let started = std::time::Instant::now();
     let o = multicruise(&[
         "suite",
-        "--protocols",
-        "multicruise,lane-following",
         "--maps",
         maps.to_str().unwrap(),
         "--traffic-presets",
@@ -448,8 +447,8 @@ fn a_run_past_the_time_limit_is_killed_and_recorded_as_failed() {
     let runs = r["runs"].as_array().unwrap();
     let slow = runs
         .iter()
-        .find(|x| x["map"] == "short_mixed")
-        .expect("short_mixed run");
+        .find(|x| x["map"] == "map_a")
+        .expect("map_a run");
     assert_eq!(slow["status"], "failed", "{slow}");
     let e = slow["error"].as_str().unwrap();
     // The run's own supervisor stops it at the limit and writes its summary and MCAP.
