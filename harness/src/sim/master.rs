@@ -5,7 +5,7 @@
 //!  ┌──────────────────────────────────────┐         ┌────────────────────────────────────┐
 //!  │ 1 read FMU outputs → ego (s, v, a)   │────────►│ 2a advance traffic to t (IDM/MOBIL)│
 //!  │ 3 ego lateral motion (quintic, yaw)  │         │ 2b observe: lanes, preview, D_NAV  │
-//!  │ 4 safety monitor (boxes, gap, TTC)   │◄────────│ 2c planner → accel command, lanes  │
+//!  │ 4 safety (oriented boxes, gap, TTC)  │◄────────│ 2c planner → accel command, lanes  │
 //!  │ 5 set accel demand + grade; doStep   │         └────────────────────────────────────┘
 //!  └──────────────────────────────────────┘   command held between ticks
 //! ```
@@ -27,6 +27,7 @@ use super::messages::*;
 use super::observe::{EgoKinematics, observe};
 use super::odometer::Odometer;
 use super::params::{CoSimParams, RecordRange};
+use super::pose::RoadPose;
 use super::safety::{Footprint, SafetyMonitor};
 use super::traffic_snapshot::TrafficSnapshot;
 use crate::fmu::pedal_driver::PedalDriverParams;
@@ -228,25 +229,26 @@ impl CoSimulation<'_> {
             let lat = self.planner.lane_change().lateral(t);
             let (lateral_m, lateral_rate) =
                 ego_lateral(&lat, usize::from(lanes.lane), self.world.map().lane_width_m);
-            check_on_route(self.world.map(), t, ego.s_m, lateral_m)?;
+            let pose = RoadPose::new(ego.s_m, lateral_m, yaw_rad(lateral_rate, ego.v_mps));
+            check_on_route(self.world.map(), t, pose.front_m(), pose.lateral_m())?;
             check_signals(self.world.map(), t, s_prev_m, ego.s_m, ego.v_mps)?;
             s_prev_m = ego.s_m;
             // 4. Safety monitor: traffic extrapolated from the last tick at constant speed.
             let since_tick_s = (k % steps_per_tick) as f64 * h;
-            self.check_safety(&mut safety, t, &ego, lateral_m, &traffic, since_tick_s, fig)?;
+            self.check_safety(&mut safety, t, &ego, &pose, &traffic, since_tick_s, fig)?;
             // 5. FMU inputs and doStep.
             let road = self.world.road_at(ego.s_m);
             actuator.apply(self.model, accel_cmd, road.grade_rad, h)?;
             let state = EgoStateMsg {
                 time_s: t,
-                s_m: ego.s_m,
+                s_m: pose.front_m(),
                 v_mps: ego.v_mps,
                 a_mps2: ego.a_mps2,
                 accel_cmd_mps2: accel_cmd,
                 lane: ego.lane,
                 target_lane: ego.target_lane,
-                lateral_m,
-                yaw_rad: yaw_rad(lateral_rate, ego.v_mps),
+                lateral_m: pose.lateral_m(),
+                yaw_rad: pose.yaw_rad(),
                 grade_rad: road.grade_rad,
                 speed_limit_mps: road.speed_limit_mps,
             };
@@ -346,23 +348,22 @@ impl CoSimulation<'_> {
         Ok(())
     }
 
-    /// Step 4: the ego's box against the traffic; a collision ends the run.
+    /// Step 4: the ego's rectangle at `pose` against the traffic; a collision ends the run.
     #[allow(clippy::too_many_arguments)]
     fn check_safety(
         &self,
         safety: &mut SafetyMonitor,
         t: f64,
         ego: &EgoKinematics,
-        lateral_m: f64,
+        pose: &RoadPose,
         traffic: &TrafficSnapshot,
         since_tick_s: f64,
         fig: &mut RunFigures,
     ) -> Result<(), RunError> {
         let p = &self.params;
         let ego_box = Footprint {
-            front_m: ego.s_m,
+            pose: *pose,
             length_m: p.ego_length_m,
-            y_m: lateral_m,
             width_m: p.ego_width_m,
             v_mps: ego.v_mps,
         };

@@ -5,6 +5,7 @@
 
 use std::collections::BTreeMap;
 
+use nalgebra::UnitQuaternion;
 use serde::Serialize;
 
 use super::params::{RecordLevel, RecordRange};
@@ -247,7 +248,9 @@ pub struct Vec3 {
     pub z: f64,
 }
 
-#[derive(Debug, Clone, Copy, Serialize)]
+/// `foxglove.Quaternion`: a unit quaternion's vector part `x, y, z` and scalar part `w`, in
+/// the schema's field order.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Quat {
     pub x: f64,
     pub y: f64,
@@ -256,13 +259,20 @@ pub struct Quat {
 }
 
 impl Quat {
-    /// Rotation by `yaw_rad` about z.
+    /// Rotation by `yaw_rad` about z (roll and pitch zero: the road frame is flat).
     pub fn yaw(yaw_rad: f64) -> Self {
+        UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_rad).into()
+    }
+}
+
+impl From<UnitQuaternion<f64>> for Quat {
+    fn from(q: UnitQuaternion<f64>) -> Self {
+        // nalgebra's i, j, k are foxglove's x, y, z.
         Self {
-            x: 0.0,
-            y: 0.0,
-            z: (0.5 * yaw_rad).sin(),
-            w: (0.5 * yaw_rad).cos(),
+            x: q.i,
+            y: q.j,
+            z: q.k,
+            w: q.w,
         }
     }
 }
@@ -387,3 +397,32 @@ pub const ROAD_COLOR: Color = Color {
     b: 0.25,
     a: 1.0,
 };
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn yaw_quaternion_is_half_the_angle_about_z_in_foxglove_order() {
+        for yaw_rad in [0.0, 0.05, -0.05, 1.0, -3.0] {
+            let q = Quat::yaw(yaw_rad);
+            // The closed form `(0, 0, sin ψ/2, cos ψ/2)`, exactly.
+            assert_eq!(
+                q,
+                Quat {
+                    x: 0.0,
+                    y: 0.0,
+                    z: (0.5 * yaw_rad).sin(),
+                    w: (0.5 * yaw_rad).cos(),
+                },
+                "{yaw_rad}"
+            );
+            assert!(
+                q.x.is_sign_positive() && q.y.is_sign_positive(),
+                "{yaw_rad}"
+            );
+        }
+        let json = serde_json::to_string(&Quat::yaw(0.0)).unwrap();
+        assert_eq!(json, r#"{"x":0.0,"y":0.0,"z":0.0,"w":1.0}"#);
+    }
+}

@@ -9,7 +9,9 @@ pub mod master;
 pub mod messages;
 pub mod observe;
 pub mod odometer;
+pub mod oriented_box;
 pub mod params;
+pub mod pose;
 pub mod safety;
 pub mod traffic_snapshot;
 

@@ -1,17 +1,19 @@
-//! The safety monitor: collisions (bounding-box overlap), gaps and time-to-collision, every step.
+//! The safety monitor: collisions (oriented-box overlap), gaps and time-to-collision, every step.
 
+use nalgebra::Vector2;
 use serde::Serialize;
 
-/// An axis-aligned footprint in road coordinates: `s` along the route [m], `y` lateral [m] (left
-/// positive). Yaw during a lane change stays below a few degrees, so road-aligned boxes are used.
+use super::oriented_box::OrientedBox;
+use super::pose::RoadPose;
+
+/// A vehicle's footprint: its pose in the road frame and its size. During a lane change the
+/// ego is yawed (a few degrees), and its rectangle is checked as it is (see [`collides`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Footprint {
-    /// Front bumper position along the route [m].
-    pub front_m: f64,
+    /// Front bumper along the route, centre lateral position, yaw.
+    pub pose: RoadPose,
     /// Length [m].
     pub length_m: f64,
-    /// Lateral position of the centre [m].
-    pub y_m: f64,
     /// Width [m].
     pub width_m: f64,
     /// Longitudinal speed [m/s].
@@ -19,23 +21,66 @@ pub struct Footprint {
 }
 
 impl Footprint {
-    fn rear_m(&self) -> f64 {
-        self.front_m - self.length_m
+    /// The vehicle's rectangle.
+    pub fn oriented_box(&self) -> OrientedBox {
+        OrientedBox {
+            centre: self.pose.centre(self.length_m),
+            heading: self.pose.heading(),
+            half_extents: Vector2::new(0.5 * self.length_m, 0.5 * self.width_m),
+        }
     }
+
+    /// The foremost point of the rectangle along the route [m]: the front bumper plus the
+    /// front corner's reach `½·width·|sin ψ|`. These road extents are the rectangle's
+    /// projections onto the road's axes ([`OrientedBox::radius_along`]), written from the front
+    /// bumper so that a road-aligned vehicle's are its bumpers exactly.
+    fn foremost_m(&self) -> f64 {
+        let sin = self.pose.heading().sin_angle().abs();
+        self.pose.front_m() + 0.5 * self.width_m * sin
+    }
+
+    /// The rearmost point of the rectangle along the route [m].
+    fn rearmost_m(&self) -> f64 {
+        let h = self.pose.heading();
+        self.pose.front_m()
+            - self.length_m * h.cos_angle()
+            - 0.5 * self.width_m * h.sin_angle().abs()
+    }
+
+    /// Half the rectangle's extent across the road [m]: `½·length·|sin ψ| + ½·width·cos ψ`.
+    fn lateral_half_extent_m(&self) -> f64 {
+        let h = self.pose.heading();
+        0.5 * self.length_m * h.sin_angle().abs() + 0.5 * self.width_m * h.cos_angle()
+    }
+
     fn overlaps_laterally(&self, other: &Footprint) -> bool {
-        (self.y_m - other.y_m).abs() < 0.5 * (self.width_m + other.width_m)
+        (self.pose.lateral_m() - other.pose.lateral_m()).abs()
+            < self.lateral_half_extent_m() + other.lateral_half_extent_m()
+    }
+
+    fn overlaps_longitudinally(&self, other: &Footprint) -> bool {
+        self.rearmost_m() < other.foremost_m() && other.rearmost_m() < self.foremost_m()
     }
 }
 
-/// Whether two footprints overlap (a collision).
+/// Whether two footprints overlap (a collision): their rectangles share an area. The road's
+/// axes are tried first (most vehicles are clear along the route), then the separating-axis
+/// test of the rectangles themselves.
 pub fn collides(a: &Footprint, b: &Footprint) -> bool {
-    a.overlaps_laterally(b) && a.rear_m() < b.front_m && b.rear_m() < a.front_m
+    a.overlaps_laterally(b)
+        && a.overlaps_longitudinally(b)
+        && a.oriented_box().overlaps(&b.oriented_box())
 }
 
-/// Bumper-to-bumper gap [m] from `ego` to `other` when `other` is ahead and overlaps laterally.
+/// Gap [m] along the route from the foremost point of `ego` to the rearmost point of `other`
+/// when `other` is ahead (its front bumper beyond the ego's) and their extents across the road
+/// overlap. For road-aligned vehicles this is the bumper-to-bumper gap; for a yawed one it is
+/// conservative: the foremost corner may lie beside `other` rather than behind it, so the gap
+/// is at most `½·width·|sin ψ|` (5 cm at 3°) short of the clearance, and 0 when that corner
+/// is already beyond `other`'s rear without touching it.
 pub fn gap_ahead_m(ego: &Footprint, other: &Footprint) -> Option<f64> {
-    (ego.overlaps_laterally(other) && other.front_m > ego.front_m)
-        .then(|| other.rear_m() - ego.front_m)
+    (ego.overlaps_laterally(other) && other.pose.front_m() > ego.pose.front_m())
+        .then(|| (other.rearmost_m() - ego.foremost_m()).max(0.0))
 }
 
 /// Time-to-collision [s] with a vehicle `gap_m` ahead, closing at `v_ego − v_other`; `None` when
@@ -89,7 +134,7 @@ impl SafetyMonitor {
                     self.collisions.push(Collision {
                         time_s,
                         other_vehicle: id,
-                        ego_s_m: ego.front_m,
+                        ego_s_m: ego.pose.front_m(),
                     });
                     new_collision = true;
                 }
@@ -111,10 +156,13 @@ mod tests {
     use super::*;
 
     fn car(front_m: f64, y_m: f64, v_mps: f64) -> Footprint {
+        yawed(front_m, y_m, 0.0, v_mps)
+    }
+
+    fn yawed(front_m: f64, y_m: f64, yaw_rad: f64, v_mps: f64) -> Footprint {
         Footprint {
-            front_m,
+            pose: RoadPose::new(front_m, y_m, yaw_rad),
             length_m: 4.8,
-            y_m,
             width_m: 1.85,
             v_mps,
         }
@@ -153,5 +201,78 @@ mod tests {
         assert!(!m.check(2.1, &ego, [(2, &hit)]));
         assert_eq!(m.collisions.len(), 1);
         assert_eq!(m.collisions[0].other_vehicle, 2);
+    }
+
+    #[test]
+    fn road_aligned_extents_are_the_bumpers_exactly() {
+        let c = car(100.1, 5.25, 30.0);
+        assert_eq!(c.foremost_m(), 100.1);
+        assert_eq!(c.rearmost_m(), 100.1 - 4.8);
+        assert_eq!(c.lateral_half_extent_m(), 0.5 * 1.85);
+    }
+
+    #[test]
+    fn road_extents_are_the_rectangles_projections() {
+        for yaw_rad in [-0.3, -0.05, 0.0, 0.02, 0.1, 0.7] {
+            let f = yawed(250.0, 3.0, yaw_rad, 30.0);
+            let b = f.oriented_box();
+            let (rx, ry) = (b.radius_along(&Vector2::x()), b.radius_along(&Vector2::y()));
+            assert!(
+                (f.foremost_m() - (b.centre.x + rx)).abs() < 1e-12,
+                "{yaw_rad}"
+            );
+            assert!(
+                (f.rearmost_m() - (b.centre.x - rx)).abs() < 1e-12,
+                "{yaw_rad}"
+            );
+            assert!((f.lateral_half_extent_m() - ry).abs() < 1e-12, "{yaw_rad}");
+        }
+    }
+
+    #[test]
+    fn a_yawed_ego_is_checked_with_its_real_footprint() {
+        // A car in the next lane, its right side 1.025 m left of the ego's centre line, beside
+        // the ego's front. Road-aligned, the ego's left side is at 0.925 m: clear. Yawed 5° to
+        // the left (a lane change), its front-left corner is at 2.4·sin 5° + 0.925·cos 5° =
+        // 1.131 m, 8 cm behind the front bumper: inside the car.
+        let other = car(103.0, 1.95, 25.0);
+        assert!(!collides(&car(100.0, 0.0, 30.0), &other));
+        let ego = yawed(100.0, 0.0, 5f64.to_radians(), 30.0);
+        assert!(collides(&ego, &other));
+        assert!(collides(&other, &ego));
+        // Yawed to the right, the front swings away from it.
+        assert!(!collides(
+            &yawed(100.0, 0.0, -5f64.to_radians(), 30.0),
+            &other
+        ));
+    }
+
+    #[test]
+    fn yawed_boxes_whose_road_bounds_overlap_can_be_clear() {
+        // The ego yawed 5° left; a car ahead-left whose rear-right corner is inside the ego's
+        // road-aligned bounds (foremost 100.08 m, left 1.131 m) but beyond the ego's rotated
+        // front edge: the separating axis is the ego's heading.
+        let ego = yawed(100.0, 0.0, 5f64.to_radians(), 30.0);
+        let ahead_left = car(104.85, 1.95, 25.0);
+        assert!(ego.overlaps_laterally(&ahead_left) && ego.overlaps_longitudinally(&ahead_left));
+        assert!(!collides(&ego, &ahead_left));
+        // Its rear is 3 cm behind the ego's foremost corner: the conservative gap is 0.
+        assert_eq!(gap_ahead_m(&ego, &ahead_left), Some(0.0));
+    }
+
+    #[test]
+    fn a_yawed_egos_gap_is_taken_from_its_foremost_corner() {
+        let ego = yawed(100.0, 0.0, 5f64.to_radians(), 30.0);
+        let lead = car(120.0, 0.0, 20.0);
+        let gap = gap_ahead_m(&ego, &lead).unwrap();
+        assert!(
+            (gap - (15.2 - 0.925 * 5f64.to_radians().sin())).abs() < 1e-9,
+            "{gap}"
+        );
+        // Road-aligned the car 1.95 m to the left is in no lane of the ego's; yawed 5°, the
+        // ego's extent across the road (±1.131 m) reaches its lane.
+        let left = car(120.0, 1.95, 20.0);
+        assert_eq!(gap_ahead_m(&car(100.0, 0.0, 30.0), &left), None);
+        assert!(gap_ahead_m(&ego, &left).is_some());
     }
 }

@@ -3,6 +3,7 @@
 
 use multicruise_world::World;
 
+use super::pose::RoadPose;
 use super::safety::Footprint;
 
 /// Footprints of every traffic vehicle at the last planner tick, by vehicle id.
@@ -19,10 +20,10 @@ impl TrafficSnapshot {
             .map(|tv| {
                 (
                     u64::from(tv.id.0),
+                    // The world gives no yaw (its lane changes are a lateral offset only).
                     Footprint {
-                        front_m: tv.s_m,
+                        pose: RoadPose::road_aligned(tv.s_m, tv.lateral_m),
                         length_m: tv.length_m,
-                        y_m: tv.lateral_m,
                         width_m: tv.width_m,
                         v_mps: tv.v_mps,
                     },
@@ -40,7 +41,9 @@ impl TrafficSnapshot {
                 (
                     *id,
                     Footprint {
-                        front_m: extrapolate_front_m(f.front_m, f.v_mps, since_tick_s),
+                        pose: f
+                            .pose
+                            .moved_along_m(extrapolated_advance_m(f.v_mps, since_tick_s)),
                         ..*f
                     },
                 )
@@ -49,7 +52,7 @@ impl TrafficSnapshot {
     }
 }
 
-/// Position [m] after `dt_s` at constant speed `v_mps` from `front_m`.
-fn extrapolate_front_m(front_m: f64, v_mps: f64, dt_s: f64) -> f64 {
-    front_m + v_mps * dt_s
+/// Distance [m] covered in `dt_s` at constant speed `v_mps`.
+fn extrapolated_advance_m(v_mps: f64, dt_s: f64) -> f64 {
+    v_mps * dt_s
 }
