@@ -30,36 +30,40 @@ impl Footprint {
         }
     }
 
-    /// The foremost point of the rectangle along the route [m]: the front bumper plus the
-    /// front corner's reach `½·width·|sin ψ|`. These road extents are the rectangle's
-    /// projections onto the road's axes ([`OrientedBox::radius_along`]), written from the front
-    /// bumper so that a road-aligned vehicle's are its bumpers exactly.
-    fn foremost_m(&self) -> f64 {
-        let sin = self.pose.heading().sin_angle().abs();
-        self.pose.front_m() + 0.5 * self.width_m * sin
-    }
-
-    /// The rearmost point of the rectangle along the route [m].
-    fn rearmost_m(&self) -> f64 {
+    /// The rectangle's extents along and across the road.
+    fn road_extents(&self) -> RoadExtents {
         let h = self.pose.heading();
-        self.pose.front_m()
-            - self.length_m * h.cos_angle()
-            - 0.5 * self.width_m * h.sin_angle().abs()
+        let (cos, sin) = (h.cos_angle(), h.sin_angle().abs());
+        let front_m = self.pose.front_m();
+        RoadExtents {
+            foremost_m: front_m + 0.5 * self.width_m * sin,
+            rearmost_m: front_m - self.length_m * cos - 0.5 * self.width_m * sin,
+            lateral_m: self.pose.lateral_m(),
+            lateral_half_m: 0.5 * self.length_m * sin + 0.5 * self.width_m * cos,
+        }
+    }
+}
+
+/// A rectangle's projections onto the road's axes, written from the front bumper so that a
+/// road-aligned vehicle's are its bumpers and sides exactly: along the route from
+/// `front − length·cos ψ − ½·width·|sin ψ|` to `front + ½·width·|sin ψ|` (the front corner's
+/// reach), across it `lateral ± (½·length·|sin ψ| + ½·width·cos ψ)` [m]. They are
+/// [`OrientedBox::radius_along`] the road's axes about the centre.
+#[derive(Debug, Clone, Copy)]
+struct RoadExtents {
+    foremost_m: f64,
+    rearmost_m: f64,
+    lateral_m: f64,
+    lateral_half_m: f64,
+}
+
+impl RoadExtents {
+    fn overlaps_laterally(&self, other: &RoadExtents) -> bool {
+        (self.lateral_m - other.lateral_m).abs() < self.lateral_half_m + other.lateral_half_m
     }
 
-    /// Half the rectangle's extent across the road [m]: `½·length·|sin ψ| + ½·width·cos ψ`.
-    fn lateral_half_extent_m(&self) -> f64 {
-        let h = self.pose.heading();
-        0.5 * self.length_m * h.sin_angle().abs() + 0.5 * self.width_m * h.cos_angle()
-    }
-
-    fn overlaps_laterally(&self, other: &Footprint) -> bool {
-        (self.pose.lateral_m() - other.pose.lateral_m()).abs()
-            < self.lateral_half_extent_m() + other.lateral_half_extent_m()
-    }
-
-    fn overlaps_longitudinally(&self, other: &Footprint) -> bool {
-        self.rearmost_m() < other.foremost_m() && other.rearmost_m() < self.foremost_m()
+    fn overlaps_longitudinally(&self, other: &RoadExtents) -> bool {
+        self.rearmost_m < other.foremost_m && other.rearmost_m < self.foremost_m
     }
 }
 
@@ -67,8 +71,13 @@ impl Footprint {
 /// axes are tried first (most vehicles are clear along the route), then the separating-axis
 /// test of the rectangles themselves.
 pub fn collides(a: &Footprint, b: &Footprint) -> bool {
-    a.overlaps_laterally(b)
-        && a.overlaps_longitudinally(b)
+    collides_with(a, &a.road_extents(), b, &b.road_extents())
+}
+
+/// [`collides`] with the footprints' road extents `ea`, `eb` already known.
+fn collides_with(a: &Footprint, ea: &RoadExtents, b: &Footprint, eb: &RoadExtents) -> bool {
+    ea.overlaps_laterally(eb)
+        && ea.overlaps_longitudinally(eb)
         && a.oriented_box().overlaps(&b.oriented_box())
 }
 
@@ -79,8 +88,18 @@ pub fn collides(a: &Footprint, b: &Footprint) -> bool {
 /// is at most `½·width·|sin ψ|` (5 cm at 3°) short of the clearance, and 0 when that corner
 /// is already beyond `other`'s rear without touching it.
 pub fn gap_ahead_m(ego: &Footprint, other: &Footprint) -> Option<f64> {
-    (ego.overlaps_laterally(other) && other.pose.front_m() > ego.pose.front_m())
-        .then(|| (other.rearmost_m() - ego.foremost_m()).max(0.0))
+    gap_ahead_with_m(ego, &ego.road_extents(), other, &other.road_extents())
+}
+
+/// [`gap_ahead_m`] with the footprints' road extents known.
+fn gap_ahead_with_m(
+    ego: &Footprint,
+    e_ego: &RoadExtents,
+    other: &Footprint,
+    e_other: &RoadExtents,
+) -> Option<f64> {
+    (e_ego.overlaps_laterally(e_other) && other.pose.front_m() > ego.pose.front_m())
+        .then(|| (e_other.rearmost_m - e_ego.foremost_m).max(0.0))
 }
 
 /// Time-to-collision [s] with a vehicle `gap_m` ahead, closing at `v_ego − v_other`; `None` when
@@ -128,8 +147,10 @@ impl SafetyMonitor {
         others: impl IntoIterator<Item = (u64, &'a Footprint)>,
     ) -> bool {
         let mut new_collision = false;
+        let e_ego = ego.road_extents();
         for (id, other) in others {
-            if collides(ego, other) {
+            let e_other = other.road_extents();
+            if collides_with(ego, &e_ego, other, &e_other) {
                 if !self.collisions.iter().any(|c| c.other_vehicle == id) {
                     self.collisions.push(Collision {
                         time_s,
@@ -140,7 +161,7 @@ impl SafetyMonitor {
                 }
                 continue;
             }
-            if let Some(gap) = gap_ahead_m(ego, other) {
+            if let Some(gap) = gap_ahead_with_m(ego, &e_ego, other, &e_other) {
                 self.min_gap_m = self.min_gap_m.min(gap);
                 if let Some(ttc) = time_to_collision_s(gap, ego.v_mps, other.v_mps) {
                     self.min_ttc_s = self.min_ttc_s.min(ttc);
@@ -205,10 +226,10 @@ mod tests {
 
     #[test]
     fn road_aligned_extents_are_the_bumpers_exactly() {
-        let c = car(100.1, 5.25, 30.0);
-        assert_eq!(c.foremost_m(), 100.1);
-        assert_eq!(c.rearmost_m(), 100.1 - 4.8);
-        assert_eq!(c.lateral_half_extent_m(), 0.5 * 1.85);
+        let e = car(100.1, 5.25, 30.0).road_extents();
+        assert_eq!(e.foremost_m, 100.1);
+        assert_eq!(e.rearmost_m, 100.1 - 4.8);
+        assert_eq!((e.lateral_m, e.lateral_half_m), (5.25, 0.5 * 1.85));
     }
 
     #[test]
@@ -254,7 +275,8 @@ mod tests {
         // front edge: the separating axis is the ego's heading.
         let ego = yawed(100.0, 0.0, 5f64.to_radians(), 30.0);
         let ahead_left = car(104.85, 1.95, 25.0);
-        assert!(ego.overlaps_laterally(&ahead_left) && ego.overlaps_longitudinally(&ahead_left));
+        let (e, e_ahead) = (ego.road_extents(), ahead_left.road_extents());
+        assert!(e.overlaps_laterally(&e_ahead) && e.overlaps_longitudinally(&e_ahead));
         assert!(!collides(&ego, &ahead_left));
         // Its rear is 3 cm behind the ego's foremost corner: the conservative gap is 0.
         assert_eq!(gap_ahead_m(&ego, &ahead_left), Some(0.0));
