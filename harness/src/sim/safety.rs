@@ -236,17 +236,18 @@ mod tests {
     fn road_extents_are_the_rectangles_projections() {
         for yaw_rad in [-0.3, -0.05, 0.0, 0.02, 0.1, 0.7] {
             let f = yawed(250.0, 3.0, yaw_rad, 30.0);
-            let b = f.oriented_box();
+            let (b, e) = (f.oriented_box(), f.road_extents());
             let (rx, ry) = (b.radius_along(&Vector2::x()), b.radius_along(&Vector2::y()));
             assert!(
-                (f.foremost_m() - (b.centre.x + rx)).abs() < 1e-12,
+                (e.foremost_m - (b.centre.x + rx)).abs() < 1e-12,
                 "{yaw_rad}"
             );
             assert!(
-                (f.rearmost_m() - (b.centre.x - rx)).abs() < 1e-12,
+                (e.rearmost_m - (b.centre.x - rx)).abs() < 1e-12,
                 "{yaw_rad}"
             );
-            assert!((f.lateral_half_extent_m() - ry).abs() < 1e-12, "{yaw_rad}");
+            assert!((e.lateral_half_m - ry).abs() < 1e-12, "{yaw_rad}");
+            assert_eq!(e.lateral_m, b.centre.y);
         }
     }
 
