@@ -136,11 +136,17 @@ impl<'a> PreviewCursor<'a> {
 ///
 /// Its buffers are reused from tick to tick ([`RoadTable::rebuild`]): no allocation once they
 /// have grown to the longest reach.
+///
+/// The cap of a sample is the **lowest cap from the start (the ego) up to it**: a higher cap
+/// ahead (a speed-limit rise, the end of a curve) counts only once the ego has reached it.
+/// Otherwise Γ, whose progress shortfall and terminal deficit are taken against the cap where
+/// the candidate is, charges a candidate that crosses a rise more than one that stays short
+/// of it, and a lead-bound ego slows down to a stop at every rise (issue 9).
 #[derive(Debug, Clone, Default)]
 pub struct RoadTable {
     start_s_m: f64,
     inv_spacing: f64,
-    /// `(cap [m/s], sin θ)` at `start + i·spacing`.
+    /// `(cap [m/s], sin θ)` at `start + i·spacing`; the cap is the running minimum.
     samples: Vec<(f64, f64)>,
     /// For each sample `i`, the last index `j ≥ i` with `samples[i..=j]` all equal.
     run_end: Vec<usize>,
@@ -191,6 +197,11 @@ impl RoadTable {
             let r = cursor.at(start_s_m + i as f64 * spacing_m);
             (r.cap_mps, r.sin_grade)
         }));
+        let mut lowest_cap_mps = f64::INFINITY;
+        for sample in &mut self.samples {
+            lowest_cap_mps = lowest_cap_mps.min(sample.0);
+            sample.0 = lowest_cap_mps;
+        }
         self.run_end.clear();
         self.run_end.resize(n, 0);
         for i in (0..n).rev() {

@@ -13,7 +13,8 @@
 //! recorded digest; with it on the groups that contain a blocked mandatory change have new
 //! digests, and `changes_start_only_at_a_blocked_mandatory_change` shows that every decision
 //! differs only from such a tick on. A deliberate change of the
-//! method must be documented in README.md and re-recorded here (print the new digests with
+//! method must be documented in README.md and re-recorded here, as for issue 9 (the running
+//! minimum of the cap ahead; print the new digests with
 //! `DECISION_DIGEST_PRINT=1 cargo test --release -p multicruise-planner --test decision_identity
 //! -- --nocapture`).
 
@@ -504,15 +505,18 @@ fn golden(mode: Mode, name: &str) -> u64 {
 }
 
 /// Recorded from the original planner (commit 0fb4a89); reproduced by [`Mode::Recorded`].
+/// Re-recorded for issue 9: the road table's cap is the lowest cap from the ego onwards
+/// (`feasibility::RoadTable`), which changes every group whose road has a cap that rises
+/// ahead of the ego (random, varied); the uniform roads (heavy, simple, platoon) keep theirs.
 const GOLDEN: &[(&str, u64)] = &[
     ("heavy", 0x7bbd0715541ed61b),
     ("simple/multicruise", 0x4c655ba91a3d0dc7),
     ("simple/lane_following", 0xc8bea0a75efc634f),
     ("platoon_braking_red", 0xe89d579a38e8d391),
-    ("random/fresh", 0x4bedf138ffc349d9),
-    ("random/sequence", 0xc28744990db075c4),
-    ("varied/multicruise", 0xfcc75a4d93e445e8),
-    ("varied/lane_following", 0x73017e4b08e61c40),
+    ("random/fresh", 0x62f8c7187dea2dd4),
+    ("random/sequence", 0x79f8d03aa7bc3714),
+    ("varied/multicruise", 0xe728e82bffd6e17c),
+    ("varied/lane_following", 0x4e7f225c2a4ca487),
 ];
 
 /// The planner with the mandatory yield (`src/mandatory.rs`); groups without a blocked mandatory
@@ -522,10 +526,10 @@ const GOLDEN_MANDATORY_YIELD: &[(&str, u64)] = &[
     ("simple/multicruise", 0x4c655ba91a3d0dc7),
     ("simple/lane_following", 0xc8bea0a75efc634f),
     ("platoon_braking_red", 0xe89d579a38e8d391),
-    ("random/fresh", 0x660d2a302aedb12f),
-    ("random/sequence", 0x7cb17aada3a9514e),
-    ("varied/multicruise", 0x8bd3731aace2c3cc),
-    ("varied/lane_following", 0xb4a1dbd158efbdee),
+    ("random/fresh", 0x3917ccdd1cd509cc),
+    ("random/sequence", 0x8dbb857906e6f14e),
+    ("varied/multicruise", 0xe728e82bffd6e17c),
+    ("varied/lane_following", 0x4e7f225c2a4ca487),
 ];
 
 fn paper_scenario_closed_loops(mode: Mode) {
