@@ -11,7 +11,11 @@ use multicruise_planner::{LaneFollowing, Planner, PlannerParams};
 const RISE_AT_M: f64 = 1150.0;
 
 fn limit_at(s_m: f64) -> f64 {
-    if s_m < RISE_AT_M { kmh(72.0) } else { kmh(105.0) }
+    if s_m < RISE_AT_M {
+        kmh(72.0)
+    } else {
+        kmh(105.0)
+    }
 }
 
 /// The preview as the harness gives it: every 10 m over 400 m from the ego.
@@ -62,6 +66,12 @@ fn a_limit_rise_ahead_does_not_slow_the_ego_behind_a_steady_lead() {
         lead_rear += lead_v * dt;
         min_v = min_v.min(v);
     }
-    assert!(s > RISE_AT_M + 100.0, "the ego got only to {s:.1} m in 20 s");
-    assert!(min_v > 15.5, "the ego slowed to {min_v:.2} m/s before the rise");
+    assert!(
+        s > RISE_AT_M + 100.0,
+        "the ego got only to {s:.1} m in 20 s"
+    );
+    assert!(
+        min_v > 15.5,
+        "the ego slowed to {min_v:.2} m/s before the rise"
+    );
 }
