@@ -39,6 +39,7 @@ fn spec(map: &Path, traffic: &str, level: RecordLevel, out: PathBuf) -> Scenario
         traffic: traffic.to_owned(),
         protocol: multicruise_planner::Protocol::MultiCruise,
         seed: 1,
+        lead_amplitude_mps: None,
         fmu: multicruise::fmu::locate::bundled_fmu().expect("bundled FMU (scripts/package-fmu)"),
         fmu_map: None,
         backend: multicruise::fmu::Backend::Native,

@@ -11,6 +11,7 @@
 //!   [`calibrate`]: the planner's fuel table of an FMU;
 //! - [`suite`]: many runs in child processes and `results.json`; [`report`]: the HTML
 //!   report; [`regress`]: the fuel-regression gate;
+//! - [`lead_amplitude`]: the unsteady lead's amplitude of a sweep;
 //! - [`info`], [`check`]: `fmu info` and `fmu check`; [`errors`]: errors as one line.
 //!
 //! On top, imported by nothing: [`commands`], the command line (every argument struct, progress
@@ -24,6 +25,7 @@ pub mod digest;
 pub mod errors;
 pub mod fmu;
 pub mod info;
+pub mod lead_amplitude;
 pub mod recorder;
 pub mod regress;
 pub mod report;

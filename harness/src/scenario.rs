@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::fmu::pedal_driver::PedalDriverParams;
 use crate::fmu::{self, Backend, FmuIdentity, Mapping, ModelStart, Signal, VehicleModel};
+use crate::lead_amplitude::LeadAmplitude;
 use crate::recorder::Recorder;
 use crate::sim::{CoSimParams, CoSimulation, RunFigures};
 use crate::stats::energy::{ke_corrected_fuel_g, kinetic_energy_change_j};
@@ -26,6 +27,8 @@ pub struct ScenarioSpec {
     pub traffic: String,
     pub protocol: Protocol,
     pub seed: u64,
+    /// The unsteady lead's amplitude (`--lead-amplitude-mps`); `None` = as the map file says.
+    pub lead_amplitude_mps: Option<LeadAmplitude>,
     pub fmu: PathBuf,
     pub fmu_map: Option<PathBuf>,
     pub backend: Backend,
@@ -48,6 +51,10 @@ pub struct RunSummary {
     pub traffic: String,
     pub protocol: Protocol,
     pub seed: u64,
+    /// The unsteady lead's amplitude [m/s] a sweep set (`--lead-amplitude-mps`); absent when
+    /// the map's own amplitude was used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lead_amplitude_mps: Option<LeadAmplitude>,
     #[serde(default)]
     pub fmu: Option<FmuIdentity>,
     /// The variable mapping used: path as given and content digest (64-bit FNV-1a, as in
@@ -205,6 +212,11 @@ pub enum ScenarioError {
     },
     #[error("{file}: {message}")]
     PlannerParams { file: PathBuf, message: String },
+    #[error("--lead-amplitude-mps: {file}: {source}")]
+    LeadAmplitude {
+        file: PathBuf,
+        source: multicruise_world::MapOverrideError,
+    },
     #[error("cannot write {file}: {source}")]
     Write {
         file: PathBuf,
@@ -318,6 +330,7 @@ impl RunSummary {
             traffic: spec.traffic.clone(),
             protocol: spec.protocol,
             seed: spec.seed,
+            lead_amplitude_mps: spec.lead_amplitude_mps,
             fmu: None,
             fmu_map: None,
             fuel_table: String::new(),
@@ -472,6 +485,16 @@ fn execute(
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let map = Map::load(&spec.map)?;
+    let map = match spec.lead_amplitude_mps {
+        Some(a) => {
+            map.with_lead_amplitude(a.mps())
+                .map_err(|source| ScenarioError::LeadAmplitude {
+                    file: spec.map.clone(),
+                    source,
+                })?
+        }
+        None => map,
+    };
     summary.map = map.name.clone();
     summary.route_length_m = map.length_m();
     summary.route = Some(RouteFacts::of(&map));

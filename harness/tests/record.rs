@@ -20,6 +20,7 @@ fn spec(map: &str, traffic: &str, level: RecordLevel, out: PathBuf) -> ScenarioS
         traffic: traffic.to_owned(),
         protocol: multicruise_planner::Protocol::MultiCruise,
         seed: 2,
+        lead_amplitude_mps: None,
         fmu: multicruise::fmu::locate::bundled_fmu().expect("bundled FMU (scripts/package-fmu)"),
         fmu_map: None,
         backend: multicruise::fmu::Backend::Native,

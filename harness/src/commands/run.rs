@@ -33,6 +33,11 @@ pub struct RunArgs {
     /// Seed of every random choice of the traffic.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Set the speed-oscillation amplitude of the map's unsteady scripted lead [m/s], 0 (a
+    /// steady lead) to 10, e.g. 0, 2, 4 on maps/disturbed/simple_unsteady.toml. Only for maps
+    /// whose [[scripted]] vehicle has `oscillation = { … }`. Default: as the map file says.
+    #[arg(long, value_name = "A", value_parser = crate::lead_amplitude::parse)]
+    pub lead_amplitude_mps: Option<crate::lead_amplitude::LeadAmplitude>,
     #[command(flatten)]
     pub fmu: FmuArgs,
     /// Planner fuel table CSV (from `multicruise calibrate`). Default: the bundled table, the
@@ -79,6 +84,7 @@ impl RunArgs {
             traffic: self.traffic.clone(),
             protocol: self.protocol,
             seed: self.seed,
+            lead_amplitude_mps: self.lead_amplitude_mps,
             fmu,
             fmu_map: self.fmu.fmu_map.clone(),
             backend: self.fmu.backend,
@@ -107,6 +113,9 @@ impl RunArgs {
         }
         push("--protocol", self.protocol.as_str().into());
         push("--seed", self.seed.to_string().into());
+        if let Some(a) = self.lead_amplitude_mps {
+            push("--lead-amplitude-mps", a.to_string().into());
+        }
         if let Some(p) = &self.fmu.fmu {
             push("--fmu", p.clone().into());
         }

@@ -33,6 +33,19 @@ pub struct SuitePlanArgs {
         value_name = "LEVEL,…"
     )]
     pub traffic: Vec<String>,
+    /// The unsteady-lead sweep: amplitudes [m/s] of the scripted lead's speed oscillation,
+    /// comma-separated, each 0 (steady) to 10, e.g. `0,2,4` with
+    /// `--maps maps/disturbed/simple_unsteady.toml`. Every map × traffic × protocol × seed is
+    /// run once per amplitude (run ids `…_<protocol>_a<A>mps_s<seed>`; aggregates per
+    /// amplitude). Every map must have a scripted vehicle with `oscillation = { … }`.
+    /// Default: no sweep.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_parser = crate::lead_amplitude::parse,
+        value_name = "A,…"
+    )]
+    pub lead_amplitudes_mps: Vec<crate::lead_amplitude::LeadAmplitude>,
     /// Protocols, comma-separated: multicruise (eco-lane selection over Eco-Cruise),
     /// lane-following (Eco-Cruise in the current lane), lane-following-acc (a production-style
     /// ACC in the current lane). Relative fuel is MultiCruise against each baseline run.
@@ -44,7 +57,8 @@ pub struct SuitePlanArgs {
         value_name = "P,…"
     )]
     pub protocols: Vec<Protocol>,
-    /// Keep only runs whose id `<map>_<traffic>_<protocol>_s<seed>` matches one of these
+    /// Keep only runs whose id `<map>_<traffic>_<protocol>_s<seed>` (in a sweep
+    /// `<map>_<traffic>_<protocol>_a<A>mps_s<seed>`) matches one of these
     /// shell-style patterns (`*`, `?`), e.g. `--only 'map_a_*' 'simple_*'`.
     #[arg(long, value_name = "GLOB", num_args = 1..)]
     pub only: Vec<String>,
@@ -97,6 +111,7 @@ impl SuitePlanArgs {
             seeds: self.seeds,
             jobs,
             traffic: self.traffic.clone(),
+            lead_amplitudes_mps: self.lead_amplitudes_mps.clone(),
             protocols: self.protocols.clone(),
             only: self.only.clone(),
             run_timeout_s: self.run_timeout_s,
@@ -183,7 +198,8 @@ pub fn print_summary(r: &Results, out: &Path) {
             |s: &crate::stats::Spread| format!("{} ({})", fmt_opt(s.mean, 2), fmt_opt(s.sd, 2));
         println!(
             "{:<14} {:<9} {:>5} {:>16} {:>16} {:>8} {:>9} {:>5} {:>8} {:>8} {:>6}",
-            a.map,
+            a.lead_amplitude_mps
+                .map_or_else(|| a.map.clone(), |x| format!("{} ±{x}", a.map)),
             a.traffic,
             a.paired_seeds.len(),
             spread(&a.rel_fuel_pct),

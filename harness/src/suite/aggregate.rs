@@ -1,5 +1,5 @@
-//! Aggregates per map × traffic level: MultiCruise against the lane-following baseline, paired
-//! by seed, and the safety figures of both.
+//! Aggregates per map × traffic level (× lead amplitude in a sweep): MultiCruise against each
+//! baseline, paired by seed, and the safety figures of every protocol.
 //!
 //! Relative fuel per seed = (fuel_MultiCruise − fuel_lane-following) / fuel_lane-following ·
 //! 100 % (negative = MultiCruise saves fuel), for raw fuel (`fuel_g`) and kinetic-energy
@@ -15,6 +15,7 @@ use crate::stats::relative_pct;
 use crate::stats::spread::{mean, min_present as min_opt};
 
 use super::results::{RunMetrics, RunRecord};
+use crate::lead_amplitude::LeadAmplitude;
 
 /// One protocol's runs of a map × traffic level (ok runs only in the means).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -36,11 +37,14 @@ pub struct ProtocolStats {
     pub fallback_ticks_sum: u64,
 }
 
-/// One map × traffic level.
+/// One map × traffic level (× lead amplitude in a sweep).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Aggregate {
     pub map: String,
     pub traffic: String,
+    /// The unsteady lead's amplitude [m/s] of a sweep's runs; absent outside sweeps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lead_amplitude_mps: Option<LeadAmplitude>,
     /// Seeds where both protocols finished ok, ascending.
     pub paired_seeds: Vec<u64>,
     /// Relative fuel of MultiCruise, raw fuel_g [%].
@@ -132,18 +136,22 @@ fn versus(baseline: &str, candidate: &OkBySeed, base: &OkBySeed) -> Versus {
     }
 }
 
-/// Aggregates of `runs` (any order) per map × traffic level, sorted by (map, traffic).
+/// The group of an aggregate: map, traffic level, lead amplitude.
+type GroupKey<'a> = (&'a str, &'a str, Option<LeadAmplitude>);
+
+/// Aggregates of `runs` (any order) per map × traffic level × lead amplitude, sorted by (map,
+/// traffic, amplitude); without sweeps, per map × traffic level.
 pub fn aggregate(runs: &[RunRecord]) -> Vec<Aggregate> {
-    let mut groups: std::collections::BTreeMap<(&str, &str), Vec<&RunRecord>> = Default::default();
+    let mut groups: std::collections::BTreeMap<GroupKey, Vec<&RunRecord>> = Default::default();
     for r in runs {
         groups
-            .entry((&r.key.map, &r.key.traffic))
+            .entry((&r.key.map, &r.key.traffic, r.key.lead_amplitude_mps))
             .or_default()
             .push(r);
     }
     groups
         .into_iter()
-        .map(|((map, traffic), group)| {
+        .map(|((map, traffic, lead_amplitude_mps), group)| {
             let of = |p: Protocol| -> Vec<&RunRecord> {
                 group
                     .iter()
@@ -177,6 +185,7 @@ pub fn aggregate(runs: &[RunRecord]) -> Vec<Aggregate> {
             Aggregate {
                 map: map.to_owned(),
                 traffic: traffic.to_owned(),
+                lead_amplitude_mps,
                 paired_seeds: lf.paired_seeds,
                 rel_fuel_pct: lf.rel_fuel_pct,
                 rel_fuel_ke_pct: lf.rel_fuel_ke_pct,

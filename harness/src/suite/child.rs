@@ -100,6 +100,9 @@ impl ChildCommand {
         push("--traffic-presets", self.traffic_presets.as_os_str());
         push("--protocol", run.key.protocol.as_ref());
         push("--seed", run.key.seed.to_string().as_ref());
+        if let Some(a) = run.key.lead_amplitude_mps {
+            push("--lead-amplitude-mps", a.to_string().as_ref());
+        }
         push("--fmu", self.fmu.as_os_str());
         if let Some(m) = &self.fmu_map {
             push("--fmu-map", m.as_os_str());

@@ -38,6 +38,12 @@ pub enum SuiteError {
     },
     #[error("no run matches the filters (--only {only:?}, --traffic, --protocols)")]
     NothingToRun { only: Vec<String> },
+    #[error(
+        "--lead-amplitudes-mps: map {path} has no scripted vehicle with an `oscillation`; allowed: \
+         only maps with an unsteady scripted lead (e.g. maps/disturbed/simple_unsteady.toml) — \
+         run the other maps in a suite without --lead-amplitudes-mps"
+    )]
+    NoUnsteadyLead { path: PathBuf },
     #[error("--seeds must be at least 1")]
     NoSeeds,
     #[error("--jobs must be at least 1")]

@@ -6,6 +6,7 @@
 //! a rebuilt binary of the same version reuses earlier runs — delete the run folders (or use
 //! another `--out`) after changing the harness's code.
 
+use crate::lead_amplitude::LeadAmplitude;
 use crate::sim::params::RecordLevel;
 use std::path::{Path, PathBuf};
 
@@ -77,6 +78,9 @@ pub struct SuiteInputs {
     pub protocols: Vec<String>,
     /// `--only` patterns, if any.
     pub only: Vec<String>,
+    /// `--lead-amplitudes-mps` of a sweep, ascending; left out when none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lead_amplitudes_mps: Vec<LeadAmplitude>,
     /// `--shard K/N` of a suite that ran a share of the plan; absent for the whole plan (a
     /// local suite without `--shard`, or `multicruise merge`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -92,6 +96,10 @@ pub struct RunInputs {
     pub traffic: String,
     pub protocol: String,
     pub seed: u64,
+    /// The unsteady lead's amplitude [m/s] of a sweep; left out when none, so that
+    /// fingerprints of other runs are those of earlier versions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lead_amplitude_mps: Option<LeadAmplitude>,
     pub fmu: FmuInputs,
     pub fuel_table: Option<FileDigest>,
     pub planner_params: Option<FileDigest>,

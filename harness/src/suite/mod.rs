@@ -125,6 +125,9 @@ pub struct SuiteSpec {
     pub jobs: Option<usize>,
     /// Traffic levels (preset names).
     pub traffic: Vec<String>,
+    /// The unsteady lead's amplitudes [m/s] of a sweep (`--lead-amplitudes-mps`); empty = no
+    /// sweep (each map as its file says). Every map must have an unsteady scripted lead.
+    pub lead_amplitudes_mps: Vec<crate::lead_amplitude::LeadAmplitude>,
     pub protocols: Vec<Protocol>,
     /// Shell-style patterns (`*`, `?`) a run id must match one of (none = every run).
     pub only: Vec<String>,

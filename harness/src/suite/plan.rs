@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 
 use super::error::SuiteError;
 use super::results::RunKey;
+use crate::lead_amplitude::LeadAmplitude;
 
 /// A map file of the suite.
 #[derive(Debug, Clone)]
@@ -21,6 +22,8 @@ pub struct MapEntry {
     /// `name = …` of the map file.
     pub name: String,
     pub background_traffic: bool,
+    /// Whether a scripted vehicle has an `oscillation` (what `--lead-amplitudes-mps` sweeps).
+    pub unsteady_lead: bool,
 }
 
 /// One planned run.
@@ -88,6 +91,7 @@ pub fn find_maps(args: &[PathBuf], presets: Option<&Path>) -> Result<Vec<MapEntr
         maps.push(MapEntry {
             path,
             stem,
+            unsteady_lead: map.lead_amplitude_mps().is_some(),
             name: map.name,
             background_traffic: map.background_traffic,
         });
@@ -102,16 +106,22 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
-/// Every run: maps × traffic levels (one level for maps without background traffic) ×
-/// protocols × seeds 1..=`seeds`, keeping those whose id matches one of `only` (all if empty);
-/// sorted by key.
+/// Every run: maps × traffic levels (one level for maps without background traffic) × lead
+/// amplitudes (none when `amplitudes` is empty) × protocols × seeds 1..=`seeds`, keeping those
+/// whose id matches one of `only` (all if empty); sorted by key.
 pub fn plan(
     maps: &[MapEntry],
     traffic: &[String],
+    amplitudes: &[LeadAmplitude],
     protocols: &[String],
     seeds: u64,
     only: &[String],
 ) -> Vec<PlannedRun> {
+    let amplitudes: Vec<Option<LeadAmplitude>> = if amplitudes.is_empty() {
+        vec![None]
+    } else {
+        amplitudes.iter().copied().map(Some).collect()
+    };
     let mut runs = Vec::new();
     for m in maps {
         let levels = if m.background_traffic {
@@ -120,20 +130,23 @@ pub fn plan(
             &traffic[..traffic.len().min(1)]
         };
         for t in levels {
-            for p in protocols {
-                for seed in 1..=seeds {
-                    let key = RunKey {
-                        map: m.stem.clone(),
-                        traffic: t.clone(),
-                        protocol: p.clone(),
-                        seed,
-                    };
-                    let id = key.id();
-                    if only.is_empty() || only.iter().any(|g| glob_match(g, &id)) {
-                        runs.push(PlannedRun {
-                            key,
-                            map: m.clone(),
-                        });
+            for a in &amplitudes {
+                for p in protocols {
+                    for seed in 1..=seeds {
+                        let key = RunKey {
+                            map: m.stem.clone(),
+                            traffic: t.clone(),
+                            lead_amplitude_mps: *a,
+                            protocol: p.clone(),
+                            seed,
+                        };
+                        let id = key.id();
+                        if only.is_empty() || only.iter().any(|g| glob_match(g, &id)) {
+                            runs.push(PlannedRun {
+                                key,
+                                map: m.clone(),
+                            });
+                        }
                     }
                 }
             }

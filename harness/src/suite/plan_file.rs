@@ -334,6 +334,7 @@ impl SuitePlan {
                 stem: entry.key.map.clone(),
                 name: entry.map_name.clone(),
                 background_traffic: entry.background_traffic,
+                unsteady_lead: entry.key.lead_amplitude_mps.is_some(),
             },
         };
         Ok((cmd, run))

@@ -126,7 +126,22 @@ pub fn prepare(spec: &SuiteSpec) -> Result<Prepared, SuiteError> {
     let mut traffic = spec.traffic.clone();
     traffic.dedup();
 
-    let planned = plan::plan(&maps, &traffic, &protocols, spec.seeds, &spec.only);
+    let amplitudes = crate::lead_amplitude::sorted_unique(&spec.lead_amplitudes_mps);
+    if !amplitudes.is_empty() {
+        if let Some(m) = maps.iter().find(|m| !m.unsteady_lead) {
+            return Err(SuiteError::NoUnsteadyLead {
+                path: m.path.clone(),
+            });
+        }
+    }
+    let planned = plan::plan(
+        &maps,
+        &traffic,
+        &amplitudes,
+        &protocols,
+        spec.seeds,
+        &spec.only,
+    );
     if planned.is_empty() {
         return Err(SuiteError::NothingToRun {
             only: spec.only.clone(),
@@ -146,6 +161,7 @@ pub fn prepare(spec: &SuiteSpec) -> Result<Prepared, SuiteError> {
         traffic_levels: traffic.clone(),
         protocols: protocols.clone(),
         only: spec.only.clone(),
+        lead_amplitudes_mps: amplitudes.clone(),
         shard: None,
     };
     let runs = planned
@@ -158,6 +174,7 @@ pub fn prepare(spec: &SuiteSpec) -> Result<Prepared, SuiteError> {
                 traffic: run.key.traffic.clone(),
                 protocol: run.key.protocol.clone(),
                 seed: run.key.seed,
+                lead_amplitude_mps: run.key.lead_amplitude_mps,
                 fmu: fmu.clone(),
                 fuel_table: fuel_table.clone(),
                 planner_params: planner_params.clone(),

@@ -13,31 +13,41 @@ use serde::{Deserialize, Serialize};
 use super::aggregate::Aggregate;
 use super::error::SuiteError;
 use super::inputs::{RunInputs, SuiteInputs};
+use crate::lead_amplitude::LeadAmplitude;
 
 /// `format` field of results.json.
 pub const FORMAT: &str = "multicruise-suite-results";
 /// `format_version` field of results.json.
 pub const FORMAT_VERSION: u32 = 1;
 
-/// Identity of a run: map (file stem) × traffic preset × protocol × seed. Ordered (map,
-/// traffic, protocol, seed) — the order of `runs` in results.json.
+/// Identity of a run: map (file stem) × traffic preset × lead amplitude (sweeps only) ×
+/// protocol × seed. Ordered (map, traffic, lead amplitude, protocol, seed) — the order of
+/// `runs` in results.json (runs without an amplitude: (map, traffic, protocol, seed)).
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct RunKey {
     /// Map file stem, e.g. `simple`, `map_a`.
     pub map: String,
     /// Traffic preset name, e.g. `moderate`, `heavy`.
     pub traffic: String,
-    /// `multicruise` or `lane-following`.
+    /// The unsteady lead's amplitude [m/s] of a sweep (`--lead-amplitudes-mps`); absent
+    /// otherwise (and then left out of results.json, plan.json and the run id).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lead_amplitude_mps: Option<LeadAmplitude>,
+    /// `multicruise`, `lane-following` or `lane-following-acc`.
     pub protocol: String,
     /// Seed of the traffic's random choices.
     pub seed: u64,
 }
 
 impl RunKey {
-    /// The run's folder name and id: `<map>_<traffic>_<protocol>_s<seed>`.
+    /// The run's folder name and id: `<map>_<traffic>_<protocol>_s<seed>`, or in a sweep
+    /// `<map>_<traffic>_<protocol>_a<A>mps_s<seed>` (e.g. `…_multicruise_a2mps_s1`).
     pub fn id(&self) -> String {
+        let amplitude = self
+            .lead_amplitude_mps
+            .map_or_else(String::new, |a| format!("_{}", a.id_part()));
         format!(
-            "{}_{}_{}_s{}",
+            "{}_{}_{}{amplitude}_s{}",
             self.map, self.traffic, self.protocol, self.seed
         )
     }
@@ -229,7 +239,7 @@ fn opt(v: Option<f64>) -> String {
 }
 
 /// Column names of results.csv.
-pub const RUNS_CSV_HEADER: [&str; 23] = [
+pub const RUNS_CSV_HEADER: [&str; 24] = [
     "map",
     "traffic",
     "protocol",
@@ -253,6 +263,7 @@ pub const RUNS_CSV_HEADER: [&str; 23] = [
     "planner_ticks",
     "brake_energy_j",
     "error",
+    "lead_amplitude_mps",
 ];
 
 fn runs_csv(runs: &[RunRecord]) -> Vec<u8> {
@@ -290,13 +301,14 @@ fn runs_csv(runs: &[RunRecord]) -> Vec<u8> {
             None => row.extend(std::iter::repeat_n(String::new(), 17)),
         }
         row.push(r.error.clone().unwrap_or_default());
+        row.push(opt(r.key.lead_amplitude_mps.map(LeadAmplitude::mps)));
         let _ = w.write_record(&row);
     }
     w.into_inner().unwrap_or_default()
 }
 
 /// Column names of aggregates.csv (relative figures in %, times in s, gaps in m).
-pub const AGGREGATES_CSV_HEADER: [&str; 27] = [
+pub const AGGREGATES_CSV_HEADER: [&str; 28] = [
     "map",
     "traffic",
     "paired_seeds",
@@ -324,6 +336,7 @@ pub const AGGREGATES_CSV_HEADER: [&str; 27] = [
     "fallback_ticks_sum",
     "ok_runs",
     "failed_runs",
+    "lead_amplitude_mps",
 ];
 
 fn aggregates_csv(aggs: &[Aggregate]) -> Vec<u8> {
@@ -360,6 +373,7 @@ fn aggregates_csv(aggs: &[Aggregate]) -> Vec<u8> {
             a.fallback_ticks_sum.to_string(),
             a.ok_runs.to_string(),
             a.failed_runs.to_string(),
+            opt(a.lead_amplitude_mps.map(LeadAmplitude::mps)),
         ];
         let _ = w.write_record(row);
     }

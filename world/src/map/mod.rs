@@ -25,8 +25,8 @@ pub use lanes::{LaneEnd, LaneInterval, NavDeadline};
 pub use profile::Profile;
 pub use road::{RoadPoint, RoadSample, SignalAhead};
 pub use script::{
-    BrakingEvent, BrakingTrigger, MapOverrideError, OscillationShape, SpeedOscillation,
-    random_offset_mps, sine_offset_mps,
+    BrakingEvent, BrakingTrigger, MAX_AMPLITUDE_MPS, MapOverrideError, OscillationShape,
+    SpeedOscillation, random_offset_mps, sine_offset_mps,
 };
 pub use signal::{Signal, SignalPlan, SignalState};
 pub use slowdown::{LaneSlowdown, anticipated_cap_mps};
