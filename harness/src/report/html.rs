@@ -1,6 +1,6 @@
 //! The report document: one HTML file with inline CSS and inline SVG, made of the sections in
-//! [`super::sections`] (what was run, the simple scenario, Maps A–F with Table I, safety,
-//! timing), each built from [`super::table::Table`]s and [`super::figure`]s.
+//! [`super::sections`] (what was run, the simple scenario, Maps A–F with Table I, the
+//! disturbed scenarios and the unsteady-lead sweep, safety, timing), each built from [`super::table::Table`]s and [`super::figure`]s.
 
 use super::ReportParams;
 use super::data::SuiteData;
@@ -37,6 +37,7 @@ pub fn render(data: &SuiteData, paper: &PaperResults, params: &ReportParams) -> 
     sections::inputs::section(&mut h, data, paper);
     sections::simple::section(&mut h, data, paper, params);
     sections::maps::section(&mut h, data, paper, params);
+    sections::disturbed::section(&mut h, data, paper, params);
     sections::safety::section(&mut h, data, paper);
     sections::timing::section(&mut h, data);
     h.push_str("</body></html>\n");

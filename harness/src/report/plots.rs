@@ -99,7 +99,53 @@ pub fn line_plot(
     {
         let root = SVGBackend::with_string(&mut svg, p.line_size_px).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
-        draw_lines(&root, title, y_label, curves, y_min_span, p)?;
+        let axes = Axes {
+            title,
+            x_label: "time [s]",
+            y_label,
+            y_min_span,
+            markers: false,
+        };
+        draw_lines(&root, &axes, curves, p)?;
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
+}
+
+/// What a line plot's axes show.
+struct Axes<'a> {
+    title: &'a str,
+    /// Axis labels with their units.
+    x_label: &'a str,
+    y_label: &'a str,
+    /// Smallest y span drawn, in the y unit.
+    y_min_span: f64,
+    /// A dot at every point and a grey line at y = 0 (for curves of a few points).
+    markers: bool,
+}
+
+/// A line plot of `curves` of a few points each against `x_label` (x from 0): a dot at every
+/// point, a grey line at y = 0; title, axis labels with units, legend.
+pub fn points_plot(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    curves: &[Curve],
+    y_min_span: f64,
+    p: &PlotParams,
+) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, p.line_size_px).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let axes = Axes {
+            title,
+            x_label,
+            y_label,
+            y_min_span,
+            markers: true,
+        };
+        draw_lines(&root, &axes, curves, p)?;
         root.present().map_err(err)?;
     }
     Ok(svg)
@@ -107,18 +153,25 @@ pub fn line_plot(
 
 fn draw_lines(
     root: &DrawingArea<SVGBackend, Shift>,
-    title: &str,
-    y_label: &str,
+    axes: &Axes,
     curves: &[Curve],
-    y_min_span: f64,
     p: &PlotParams,
 ) -> Result<(), String> {
+    let Axes {
+        title,
+        x_label,
+        y_label,
+        y_min_span,
+        markers,
+    } = *axes;
     let all = || curves.iter().flat_map(|c| c.points.iter());
     let (_, x_hi) = range(all().map(|q| q.0), 0.0, 1.0);
     let (y_lo, y_hi) = range(all().map(|q| q.1), 0.05, y_min_span);
     // Headroom above the data for the legend, so that it never hides a curve.
     let y_hi = y_hi + p.legend_headroom_frac * (y_hi - y_lo);
     let x_hi = x_hi.max(1.0);
+    // Room for the dots at the last x.
+    let x_hi = if markers { x_hi * 1.06 } else { x_hi };
     let (x_prec, y_prec) = (tick_decimals(x_hi), tick_decimals(y_hi - y_lo));
     let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", p.title_px))
@@ -131,16 +184,27 @@ fn draw_lines(
         .configure_mesh()
         .x_label_formatter(&|x| format!("{x:.x_prec$}"))
         .y_label_formatter(&|y| format!("{y:.y_prec$}"))
-        .x_desc("time [s]")
+        .x_desc(x_label)
         .y_desc(y_label)
         .label_style(("sans-serif", p.label_px))
         .axis_desc_style(("sans-serif", p.label_px))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(err)?;
+    if markers && y_lo < 0.0 && y_hi > 0.0 {
+        let grey = ShapeStyle::from(&RGBColor(120, 120, 120)).stroke_width(1);
+        chart
+            .draw_series(LineSeries::new([(0.0, 0.0), (x_hi, 0.0)], grey))
+            .map_err(err)?;
+    }
     for c in curves {
         let style = ShapeStyle::from(&c.color).stroke_width(2);
         let pts = c.points.iter().copied();
+        if markers {
+            chart
+                .draw_series(c.points.iter().map(|q| Circle::new(*q, 4, style.filled())))
+                .map_err(err)?;
+        }
         if c.dashed {
             chart
                 .draw_series(DashedLineSeries::new(pts, 7, 4, style))

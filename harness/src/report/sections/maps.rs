@@ -18,15 +18,14 @@ pub fn section(h: &mut String, data: &SuiteData, paper: &PaperResults, params: &
     h.push_str("<h2 id=\"maps\">Maps A–F</h2>\n");
     let mut rel: Vec<RelativeFuel> = stats::relative_fuel(data)
         .into_iter()
-        .filter(|c| c.map != params.simple_map)
+        // Maps outside the paper have their own section (`disturbed`).
+        .filter(|c| c.map != params.simple_map && paper.letter(&c.map).is_some())
         .collect();
     if let Some(res) = &data.results {
         stats::apply_suite_aggregates(&mut rel, res);
     }
     if rel.is_empty() {
-        h.push_str(
-            "<p class=\"warn\">No runs of maps other than the simple scenario in this suite.</p>\n",
-        );
+        h.push_str("<p class=\"warn\">No runs of the paper's Maps A–F in this suite.</p>\n");
         return;
     }
     h.push_str("<h3>Relative fuel of MultiCruise against lane following</h3>\n");

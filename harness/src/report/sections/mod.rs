@@ -1,6 +1,7 @@
 //! The report's sections, one file each, in the order of the document. Each appends its HTML
 //! to the document; a section with nothing to show says why instead of failing.
 
+pub mod disturbed;
 pub mod inputs;
 pub mod maps;
 pub mod safety;
