@@ -290,6 +290,7 @@ fn record(
     let key = RunKey {
         map: map.into(),
         traffic: "heavy".into(),
+        lead_amplitude_mps: None,
         protocol: protocol.into(),
         seed,
     };

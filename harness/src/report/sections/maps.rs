@@ -16,16 +16,22 @@ use crate::report::table::{Cell, Col, Table};
 /// The whole section.
 pub fn section(h: &mut String, data: &SuiteData, paper: &PaperResults, params: &ReportParams) {
     h.push_str("<h2 id=\"maps\">Maps A–F</h2>\n");
+    let swept: std::collections::BTreeSet<String> = data
+        .records()
+        .filter(|(_, r)| r.lead_amplitude_mps.is_some())
+        .map(|(_, r)| r.map.clone())
+        .collect();
     let mut rel: Vec<RelativeFuel> = stats::relative_fuel(data)
         .into_iter()
-        // Maps outside the paper have their own section (`disturbed`).
-        .filter(|c| c.map != params.simple_map && paper.letter(&c.map).is_some())
+        // A sweep's runs differ by more than map × traffic: shown per amplitude in
+        // `disturbed` (which also compares maps outside the paper against every baseline).
+        .filter(|c| c.map != params.simple_map && !swept.contains(&c.map))
         .collect();
     if let Some(res) = &data.results {
         stats::apply_suite_aggregates(&mut rel, res);
     }
     if rel.is_empty() {
-        h.push_str("<p class=\"warn\">No runs of the paper's Maps A–F in this suite.</p>\n");
+        h.push_str("<p class=\"warn\">No runs of maps other than the simple scenario (and the unsteady-lead sweep) in this suite.</p>\n");
         return;
     }
     h.push_str("<h3>Relative fuel of MultiCruise against lane following</h3>\n");
