@@ -44,15 +44,8 @@ fn bad_amplitudes_and_maps_without_an_unsteady_lead_are_refused_naming_the_optio
             &["--lead-amplitudes-mps", "allowed: a speed in m/s from 0"],
         );
         assert_eq!(o.status.code(), Some(2), "a usage error: {}", text(&o));
-        let o = multicruise(&[
-            "run",
-            "--map",
-            UNSTEADY,
-            "--lead-amplitude-mps",
-            bad,
-            "--out",
-            out,
-        ]);
+        let opt = format!("--lead-amplitude-mps={bad}");
+        let o = multicruise(&["run", "--map", UNSTEADY, &opt, "--out", out]);
         assert_refused(
             &o,
             &["--lead-amplitude-mps", "allowed: a speed in m/s from 0"],
