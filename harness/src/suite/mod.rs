@@ -5,12 +5,15 @@
 //!
 //! `--maps` (default `maps/`) names folders and map files; a folder contributes every `*.toml`
 //! except the traffic presets, sorted (see [`plan`]). Every map is run × traffic levels
-//! (`--traffic`, default moderate,heavy) × protocols (`--protocols`, default both) × seeds
+//! (`--traffic`, default moderate,heavy) × lead amplitudes (`--lead-amplitudes-mps`, the
+//! unsteady-lead sweep, default none; every map must then have an oscillating scripted lead)
+//! × protocols (`--protocols`, default all three) × seeds
 //! 1..=`--seeds` (default 3); a map without background traffic (the simple scenario) is run with
 //! the first traffic level only, since the level changes nothing there. `--only GLOB…` keeps
 //! runs whose id matches a pattern (`*`, `?`).
 //!
 //! Each run is `<this executable> run … --out DIR/runs/<map>_<traffic>_<protocol>_s<seed>`
+//! (in a sweep `…_<protocol>_a<A>mps_s<seed>`, with `run --lead-amplitude-mps A`)
 //! (summary.json, run.mcap, run.log with the child's output, suite_inputs.json, record.json), `--jobs` at a
 //! time (default: the available cores). A crashing FMU, a panic or an error fails that run
 //! only: it is recorded (status `failed`, the error, the exit status, the last stderr lines)
@@ -49,10 +52,12 @@
 //!                     backend: "native"|"fmpy"},
 //!               fuel_table: {path, digest}|null, planner_params: {path, digest}|null,
 //!               seeds, traffic_levels: [..], protocols: [..], only: [..],
+//!               lead_amplitudes_mps: [..] (only in a sweep's file),
 //!               shard: "K/N" (only in a `--shard` suite's file) },
 //!   "runs_planned": N, "complete": true|false,
 //!   "runs": [ sorted by (map, traffic, protocol, seed)
-//!     { map, traffic, protocol, seed, id: "<map>_<traffic>_<protocol>_s<seed>",
+//!     { map, traffic, lead_amplitude_mps (only in a sweep), protocol, seed,
+//!       id: "<map>_<traffic>_<protocol>_s<seed>" (a sweep: "…_<protocol>_a<A>mps_s<seed>"),
 //!       dir: "runs/<id>", map_name, background_traffic, status: "ok"|"failed",
 //!       error: str|null, exit_status: "exit code N"|"signal N (NAME)"|null,
 //!       stderr_tail: [str], fingerprint: hex,
@@ -62,8 +67,8 @@
 //!                  min_gap_m|null, min_ttc_s|null, fallback_ticks, planner_ticks,
 //!                  sim_time_s } | null } ],
 //!   "failed_runs": n,
-//!   "aggregates": [ sorted by (map, traffic)
-//!     { map, traffic, paired_seeds: [seed],
+//!   "aggregates": [ sorted by (map, traffic, lead amplitude)
+//!     { map, traffic, lead_amplitude_mps (only in a sweep), paired_seeds: [seed],
 //!       rel_fuel_pct, rel_fuel_ke_pct, travel_time_diff_s:
 //!           { per_seed: [..], mean, sd, min, max }   (null when no paired seed; sd needs 2),
 //!       multicruise, lane_following:
