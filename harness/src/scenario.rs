@@ -12,7 +12,11 @@ use crate::fmu::pedal_driver::PedalDriverParams;
 use crate::fmu::{self, Backend, FmuIdentity, Mapping, ModelStart, Signal, VehicleModel};
 use crate::recorder::Recorder;
 use crate::sim::{CoSimParams, CoSimulation, RunFigures};
-use crate::stats::energy::{ke_corrected_fuel_g, kinetic_energy_change_j};
+use crate::sim::by_kind::BySegmentKind;
+use crate::stats::energy::{
+    KePriceSource, ke_corrected_fuel_g, ke_price, ke_price_from_table_g_per_j,
+    kinetic_energy_change_j,
+};
 use crate::stats::units;
 
 /// The bundled fuel table F(v, a), calibrated from the bundled FMU by `multicruise calibrate`.
@@ -72,6 +76,21 @@ pub struct RunSummary {
     #[serde(default)]
     pub record_level: crate::sim::params::RecordLevel,
     pub fuel_g_ke_corrected: f64,
+    /// The price of kinetic energy in `fuel_g_ke_corrected` [g/kJ] and where it came from
+    /// (`fuel_table`: derived from the run's fuel table over its start and end speeds;
+    /// `fixed`: `CoSimParams::ke_fuel_g_per_j`). `None` in older summaries.
+    #[serde(default)]
+    pub ke_price_g_per_kj: Option<f64>,
+    #[serde(default)]
+    pub ke_price_source: Option<KePriceSource>,
+    /// Vehicle mass of the kinetic-energy correction [kg] (the FMU's `mass` parameter where it
+    /// declares one, else `CoSimParams::ke_mass_kg`). `None` in older summaries.
+    #[serde(default)]
+    pub ke_mass_kg: Option<f64>,
+    /// Fuel [g], time [s] and completed lane changes per segment kind of the map (arterial,
+    /// on_ramp, highway, off_ramp; [`crate::sim::by_kind`]). `None` in older summaries.
+    #[serde(default)]
+    pub by_segment_kind: Option<BySegmentKind>,
     pub distance_m: f64,
     #[serde(default)]
     pub route_length_m: f64,
@@ -329,6 +348,10 @@ impl RunSummary {
             brake_energy_j: None,
             record_level: spec.cosim.record,
             fuel_g_ke_corrected: 0.0,
+            ke_price_g_per_kj: None,
+            ke_price_source: None,
+            ke_mass_kg: None,
+            by_segment_kind: None,
             distance_m: 0.0,
             route_length_m: 0.0,
             route: None,
@@ -492,6 +515,7 @@ fn execute(
     let params = load_planner_params(spec.planner_params.as_deref())?;
     let mut cosim = spec.cosim.clone();
     cosim.lane_change_duration_s = params.lane_change.duration_s;
+    let ke_table = table.clone();
     let planner = build_planner(spec.protocol, params, table)?;
     let mapping = match &spec.fmu_map {
         Some(p) => {
@@ -544,7 +568,7 @@ fn execute(
         pedal: PedalDriverParams::default(),
     };
     let (fig, error) = sim.run(rec, progress);
-    fill(summary, &fig, &cosim);
+    fill(summary, &fig, &cosim, &ke_table);
     match error {
         None => {
             summary.status = "ok".into();
@@ -564,13 +588,40 @@ fn vehicle_mass_kg(md: &fmu::description::ModelDescription) -> Option<f64> {
         .filter(|m: &f64| *m > 0.0)
 }
 
-fn fill(s: &mut RunSummary, f: &RunFigures, p: &CoSimParams) {
+/// The price of the run's kinetic energy: from `table` over the run's start and end speeds
+/// (accelerations 0, 0.25, … up to `p.ke_fit_accel_max_mps2`), or the fixed one.
+fn run_ke_price(f: &RunFigures, p: &CoSimParams, table: &FuelTable) -> crate::stats::energy::KePrice {
+    let accels: Vec<f64> = (0..)
+        .map(|i| f64::from(i) * 0.25)
+        .take_while(|a| *a <= p.ke_fit_accel_max_mps2 + 1e-9)
+        .collect();
+    let rate = |v: f64, a: f64| table.rate_gps(v, a);
+    let derived = (p.ke_price == KePriceSource::FuelTable)
+        .then(|| {
+            ke_price_from_table_g_per_j(
+                &rate,
+                &accels,
+                p.ke_mass_kg,
+                f.start_speed_mps,
+                f.end_speed_mps,
+            )
+        })
+        .flatten();
+    ke_price(p.ke_price, derived, p.ke_fuel_g_per_j)
+}
+
+fn fill(s: &mut RunSummary, f: &RunFigures, p: &CoSimParams, table: &FuelTable) {
     s.fuel_g = f.fuel_mass_g.unwrap_or(f.fuel_rate_integral_g);
     s.fuel_rate_integral_g = f.fuel_rate_integral_g;
     s.brake_energy_j = f.brake_energy_j;
     s.fuel_l = units::fuel_volume_l(s.fuel_g, units::FUEL_DENSITY_G_PER_L);
     let d_ke_j = kinetic_energy_change_j(p.ke_mass_kg, f.start_speed_mps, f.end_speed_mps);
-    s.fuel_g_ke_corrected = ke_corrected_fuel_g(s.fuel_g, d_ke_j, p.ke_fuel_g_per_j);
+    let price = run_ke_price(f, p, table);
+    s.fuel_g_ke_corrected = ke_corrected_fuel_g(s.fuel_g, d_ke_j, price.g_per_j);
+    s.ke_price_g_per_kj = Some(price.g_per_j * 1000.0);
+    s.ke_price_source = Some(price.source);
+    s.ke_mass_kg = Some(p.ke_mass_kg);
+    s.by_segment_kind = Some(f.by_segment_kind);
     s.distance_m = f.distance_m;
     s.travel_time_s = f.travel_time_s;
     s.l_per_100km = units::l_per_100km(s.fuel_l, f.distance_m);

@@ -15,9 +15,10 @@
 use std::collections::BTreeMap;
 
 use multicruise_planner::{LaneChangeEvent, LaneChangeState, Planner};
-use multicruise_world::{Ego, VehicleKind, World};
+use multicruise_world::{Ego, SegmentKind, VehicleKind, World};
 
 use super::actuator::Actuator;
+use super::by_kind::BySegmentKind;
 use super::events::Events;
 use super::invariants::{
     Violation, check_finite, check_on_route, check_signals, check_start, check_step,
@@ -86,6 +87,8 @@ pub struct RunFigures {
     pub aborted_lane_changes: u32,
     /// Shortest time from the end of one lane change to the start of the next [s].
     pub min_time_between_lane_changes_s: Option<f64>,
+    /// Fuel, time and lane changes per segment kind (highway alone, …).
+    pub by_segment_kind: BySegmentKind,
     pub fallback_ticks: u64,
     pub planner_ticks: u64,
     pub collisions: Vec<super::safety::Collision>,
@@ -108,6 +111,8 @@ pub struct CoSimulation<'a> {
 struct LaneTrack {
     lane: u8,
     last_change_end_s: Option<f64>,
+    /// Segment kind where the lane change in progress started.
+    change_kind: Option<SegmentKind>,
 }
 
 /// When the sparse channels (`/traffic`, `/scene`) are next due [s].
@@ -174,6 +179,7 @@ impl CoSimulation<'_> {
         let mut lanes = LaneTrack {
             lane: self.world.map().ego_start.lane,
             last_change_end_s: None,
+            change_kind: None,
         };
         let mut odometer = Odometer::start(self.model)?;
         fig.start_speed_mps = odometer.start_speed_mps();
@@ -251,9 +257,13 @@ impl CoSimulation<'_> {
                 speed_limit_mps: road.speed_limit_mps,
             };
             rec.write(ch.ego_state, t, &state)?;
+            let fuel_before_g = fuel_so_far_g(fig);
             self.model.do_step(t, h)?;
             let t1 = (k + 1) as f64 * h;
             let outputs = odometer.after_step(self.model, ego.v_mps, t1, h, fig)?;
+            let kind = self.world.map().segment_at(ego.s_m).kind;
+            fig.by_segment_kind
+                .add_step(kind, fuel_so_far_g(fig) - fuel_before_g, h);
             check_step(&outputs, &p.plausibility, &|s| self.variable_of(s))?;
             self.log_fmu(rec, ch, t1)?;
         }
@@ -316,8 +326,9 @@ impl CoSimulation<'_> {
             let text = "no feasible candidate: emergency braking".to_owned();
             Events::new(ch.events).emit(rec, t, "fallback", text)?;
         }
+        let kind = self.world.map().segment_at(ego.s_m).kind;
         for ev in &d.events {
-            self.on_lane_change_event(ev, t, lanes, fig, rec, ch)?;
+            self.on_lane_change_event(ev, t, kind, lanes, fig, rec, ch)?;
         }
         rec.write(ch.ego_plan, t, &d)?;
         Ok(d.accel_cmd_mps2)
@@ -381,10 +392,12 @@ impl CoSimulation<'_> {
         Ok(())
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn on_lane_change_event(
         &mut self,
         ev: &LaneChangeEvent,
         t: f64,
+        kind: SegmentKind,
         lanes: &mut LaneTrack,
         fig: &mut RunFigures,
         rec: &mut Recorder,
@@ -403,6 +416,7 @@ impl CoSimulation<'_> {
                             .map_or(gap, |m| m.min(gap)),
                     );
                 }
+                lanes.change_kind = Some(kind);
                 let why = if mandatory {
                     "mandatory"
                 } else {
@@ -424,6 +438,8 @@ impl CoSimulation<'_> {
                 if mandatory {
                     fig.mandatory_lane_changes += 1;
                 }
+                let started_on = lanes.change_kind.take().unwrap_or(kind);
+                fig.by_segment_kind.add_lane_change(started_on, mandatory);
                 (
                     "lane_change_completed",
                     format!("lane change {origin} → {target} completed"),
@@ -446,6 +462,7 @@ impl CoSimulation<'_> {
             }
             LaneChangeEvent::AbortCompleted { origin, .. } => {
                 lanes.lane = origin as u8;
+                lanes.change_kind = None;
                 lanes.last_change_end_s = Some(t);
                 (
                     "lane_change_abort_completed",
@@ -601,6 +618,12 @@ impl CoSimulation<'_> {
         rec.write(ch.scene, t, &scene)?;
         Ok(())
     }
+}
+
+/// Fuel burnt so far [g], as the summary counts it: the FMU's `fuel_mass` where mapped, else
+/// the integral of `fuel_rate`.
+fn fuel_so_far_g(fig: &RunFigures) -> f64 {
+    fig.fuel_mass_g.unwrap_or(fig.fuel_rate_integral_g)
 }
 
 fn world_ego(e: &EgoKinematics, p: &CoSimParams) -> Ego {

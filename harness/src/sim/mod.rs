@@ -2,6 +2,7 @@
 //! with the ego's lateral kinematics, the safety monitor and the MCAP channels.
 
 pub mod actuator;
+pub mod by_kind;
 pub mod events;
 pub mod invariants;
 pub mod lateral;

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::invariants::PlausibilityParams;
+use crate::stats::energy::KePriceSource;
 
 /// How much of a run `run.mcap` keeps (`--record LEVEL`). Every level writes `/events` in full,
 /// and every level keeps what the report reads (`/ego/state`, `/ego/fmu`); the rates of each
@@ -176,8 +177,19 @@ pub struct CoSimParams {
     /// Vehicle mass for the kinetic-energy correction of fuel [kg]. Default 1644 kg (the
     /// bundled sedan's test weight); `run` takes the FMU's `mass` parameter when mapped.
     pub ke_mass_kg: f64,
-    /// Fuel per joule of kinetic energy for the kinetic-energy correction [g/J]: the marginal
-    /// cost of acceleration, 1 / (LHV 43.4 kJ/g · marginal efficiency 0.30). Default 7.68e-5.
+    /// Where the price of kinetic energy in the kinetic-energy correction comes from:
+    /// `fuel_table` (default) derives it from the fuel table the run plans with
+    /// (`stats::energy::ke_price_from_table_g_per_j`, over the run's start and end speeds);
+    /// `fixed` uses `ke_fuel_g_per_j`. A table that gives no positive price falls back to
+    /// `fixed`, and summary.json says which (`ke_price_source`).
+    pub ke_price: KePriceSource,
+    /// Highest acceleration [m/s²] of the fit of the fuel table's marginal cost, sampled at
+    /// 0, 0.25, … up to it. Default 1 m/s²: the positive-traction region the bundled table
+    /// measured without saturation at every speed (above it the engine runs out of power at
+    /// highway speeds and the calibration could not hold speed).
+    pub ke_fit_accel_max_mps2: f64,
+    /// Fixed fuel per joule of kinetic energy [g/J] (`ke_price = fixed`, or the fallback):
+    /// 1 / (LHV 43.4 kJ/g · marginal efficiency 0.30). Default 7.68e-5.
     pub ke_fuel_g_per_j: f64,
     /// Limits of the physical-plausibility checks of the FMU's outputs (see
     /// [`super::invariants`]).
@@ -199,6 +211,8 @@ impl Default for CoSimParams {
             timeout_s_per_km: 600.0,
             record: RecordLevel::Default,
             ke_mass_kg: 1644.0,
+            ke_price: KePriceSource::FuelTable,
+            ke_fit_accel_max_mps2: 1.0,
             ke_fuel_g_per_j: 1.0 / (43_400.0 * 0.30),
             plausibility: PlausibilityParams::default(),
         }
