@@ -327,6 +327,11 @@ fn record(
             planner_ticks: 100,
             sim_time_s: time,
             brake_energy_j: None,
+            ke_price_g_per_kj: None,
+            ke_price_source: None,
+            highway_fuel_g: Some(fuel - 40.0),
+            highway_time_s: Some(time * 0.5),
+            by_segment_kind: None,
         }),
     }
 }
@@ -370,6 +375,32 @@ fn aggregates_pair_seeds_and_compute_mean_and_spread() {
     // Fallback ticks: multicruise 1 + 2 + 3, lane-following 1 + 2 (the failed run is left out).
     assert_eq!(a.fallback_ticks_sum, 9);
     assert_eq!(a.collisions_sum, 0);
+    // Against the baseline: highway-only fuel (fuel − 40 g here) and the fuel–time trade.
+    let v = &a.versus[0];
+    assert_eq!(v.baseline, "lane-following");
+    let hw = &v.rel_fuel_highway_pct.per_seed;
+    assert!((hw[0] - (50.0 - 60.0) / 60.0 * 100.0).abs() < 1e-12, "{hw:?}");
+    assert!((hw[1] - (65.0 - 60.0) / 60.0 * 100.0).abs() < 1e-12, "{hw:?}");
+    assert_eq!(v.highway_time_diff_s.per_seed, [-5.0, 2.0]);
+    // Mean Δfuel −2.5 g, mean Δt −3 s: fuel and time saved together, a negative trade.
+    let trade = v.fuel_per_time_saved_g_per_s.unwrap();
+    assert!((trade - -2.5 / 3.0).abs() < 1e-12, "{trade}");
+    let trade_ke = v.fuel_ke_per_time_saved_g_per_s.unwrap();
+    assert!((trade_ke - -1.0).abs() < 1e-12, "{trade_ke}");
+    assert_eq!(a.multicruise.highway_fuel_g_mean, Some((50.0 + 65.0 + 10.0) / 3.0));
+}
+
+#[test]
+fn no_fuel_time_trade_without_a_time_difference() {
+    let runs = vec![
+        record("m", "multicruise", 1, 90.0, 95.0, 100.0, true),
+        record("m", "lane-following", 1, 100.0, 100.0, 100.5, true),
+    ];
+    let a = aggregate(&runs);
+    assert_eq!(a[0].versus[0].travel_time_diff_s.per_seed, [-0.5]);
+    assert_eq!(a[0].versus[0].fuel_per_time_saved_g_per_s, None);
+    let json = serde_json::to_value(&a[0]).unwrap();
+    assert!(json["versus"][0]["fuel_per_time_saved_g_per_s"].is_null());
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! The one home of every figure computed from run results: unit constants and conversions
 //! ([`units`]), relative change ([`relative`]), mean and spread over seeds ([`spread`]) and the
-//! kinetic-energy correction of fuel ([`energy`]). `scenario`, `cycle`, `suite`, `report` and
+//! kinetic-energy correction of fuel ([`energy`]) and the fuel–time trade ([`trade`]). `scenario`, `cycle`, `suite`, `report` and
 //! `regress` all compute their figures here, so that a sign or an argument order is decided once.
 //!
 //! Sign convention of every relative figure in this product:
@@ -12,6 +12,7 @@
 pub mod energy;
 pub mod relative;
 pub mod spread;
+pub mod trade;
 pub mod units;
 
 pub use energy::ke_corrected_fuel_g;

@@ -6,12 +6,17 @@
 //! corrected fuel (`fuel_g_ke_corrected`); travel-time difference per seed =
 //! t_MultiCruise − t_lane-following [s]. Only seeds where both protocols finished ok (and,
 //! for the time, both reached the end) are paired. Failed runs count in `failed_runs` only.
+//!
+//! Against each baseline ([`Versus`]) also: relative fuel on the highway segments alone
+//! (`highway_fuel_g`), and the fuel–time trade, mean Δfuel / −(mean Δt) [g/s]
+//! ([`crate::stats::trade::fuel_per_time_saved_g_per_s`]; `null` when |mean Δt| < 1 s).
 
 use multicruise_planner::{LanePolicy, Protocol};
 use serde::{Deserialize, Serialize};
 
 pub use crate::stats::Spread;
 use crate::stats::relative_pct;
+use crate::stats::trade::fuel_per_time_saved_g_per_s;
 use crate::stats::spread::{mean, min_present as min_opt};
 
 use super::results::{RunMetrics, RunRecord};
@@ -29,6 +34,15 @@ pub struct ProtocolStats {
     pub lane_changes_mean: Option<f64>,
     pub mandatory_lane_changes_mean: Option<f64>,
     pub aborted_lane_changes_mean: Option<f64>,
+    /// Means over ok runs with highway figures: fuel [g] and time [s] on highway segments.
+    #[serde(default)]
+    pub highway_fuel_g_mean: Option<f64>,
+    #[serde(default)]
+    pub highway_time_s_mean: Option<f64>,
+    /// Mean completed lane changes per ok run by the segment kind where they started
+    /// (`arterial`, `on_ramp`, `highway`, `off_ramp`); empty when no run recorded them.
+    #[serde(default)]
+    pub lane_changes_by_kind_mean: std::collections::BTreeMap<String, KindLaneChanges>,
     /// Σ collisions, min gap [m], min TTC [s], Σ fallback ticks over ok runs.
     pub collisions_sum: u64,
     pub min_gap_m: Option<f64>,
@@ -67,6 +81,42 @@ pub struct Aggregate {
     pub failed_runs: usize,
 }
 
+/// Mean lane changes of one segment kind per run [–].
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct KindLaneChanges {
+    pub discretionary: f64,
+    pub mandatory: f64,
+}
+
+/// Mean lane changes per segment kind over the runs in `ok` that recorded them.
+fn lane_changes_by_kind(
+    ok: &[&RunMetrics],
+) -> std::collections::BTreeMap<String, KindLaneChanges> {
+    let with: Vec<_> = ok.iter().filter_map(|m| m.by_segment_kind).collect();
+    let mut out = std::collections::BTreeMap::new();
+    if with.is_empty() {
+        return out;
+    }
+    for kind in [
+        multicruise_world::SegmentKind::Arterial,
+        multicruise_world::SegmentKind::OnRamp,
+        multicruise_world::SegmentKind::Highway,
+        multicruise_world::SegmentKind::OffRamp,
+    ] {
+        let of = |f: &dyn Fn(&crate::sim::by_kind::KindFigures) -> u32| {
+            mean(with.iter().map(|b| f64::from(f(b.get(kind))))).unwrap_or(0.0)
+        };
+        out.insert(
+            kind.as_str().to_owned(),
+            KindLaneChanges {
+                discretionary: of(&|k| k.discretionary_lane_changes),
+                mandatory: of(&|k| k.mandatory_lane_changes),
+            },
+        );
+    }
+    out
+}
+
 fn protocol_stats(runs: &[&RunRecord]) -> ProtocolStats {
     let ok: Vec<_> = runs
         .iter()
@@ -82,6 +132,9 @@ fn protocol_stats(runs: &[&RunRecord]) -> ProtocolStats {
         lane_changes_mean: mean(ok.iter().map(|m| f64::from(m.lane_changes))),
         mandatory_lane_changes_mean: mean(ok.iter().map(|m| f64::from(m.mandatory_lane_changes))),
         aborted_lane_changes_mean: mean(ok.iter().map(|m| f64::from(m.aborted_lane_changes))),
+        highway_fuel_g_mean: mean(ok.iter().filter_map(|m| m.highway_fuel_g)),
+        highway_time_s_mean: mean(ok.iter().filter_map(|m| m.highway_time_s)),
+        lane_changes_by_kind_mean: lane_changes_by_kind(&ok),
         collisions_sum: ok.iter().map(|m| m.collisions).sum(),
         min_gap_m: min_opt(ok.iter().map(|m| m.min_gap_m)),
         min_ttc_s: min_opt(ok.iter().map(|m| m.min_ttc_s)),
@@ -102,6 +155,25 @@ pub struct Versus {
     pub rel_fuel_ke_pct: Spread,
     /// t_MultiCruise − t_baseline [s].
     pub travel_time_diff_s: Spread,
+    /// Relative fuel on the highway segments alone, highway_fuel_g [%] (negative = saving),
+    /// over the paired seeds where both runs drove on a highway.
+    #[serde(default)]
+    pub rel_fuel_highway_pct: Spread,
+    /// Highway time t_MultiCruise − t_baseline [s].
+    #[serde(default)]
+    pub highway_time_diff_s: Spread,
+    /// fuel_MultiCruise − fuel_baseline [g], raw and KE-corrected.
+    #[serde(default)]
+    pub fuel_diff_g: Spread,
+    #[serde(default)]
+    pub fuel_ke_diff_g: Spread,
+    /// Fuel per second of travel time saved [g/s]: mean fuel_diff_g / −(mean
+    /// travel_time_diff_s), raw and KE-corrected; positive = fuel paid for time (or saved by
+    /// arriving later), negative = fuel and time saved together; `null` when |mean Δt| < 1 s.
+    #[serde(default)]
+    pub fuel_per_time_saved_g_per_s: Option<f64>,
+    #[serde(default)]
+    pub fuel_ke_per_time_saved_g_per_s: Option<f64>,
 }
 
 type OkBySeed = std::collections::BTreeMap<u64, super::results::RunMetrics>;
@@ -123,12 +195,34 @@ fn versus(baseline: &str, candidate: &OkBySeed, base: &OkBySeed) -> Versus {
     let spread = |f: &dyn Fn(&RunMetrics, &RunMetrics) -> Option<f64>| {
         Spread::of(pairs.iter().filter_map(|(_, m, l)| f(m, l)).collect())
     };
+    // The trade pairs fuel and time over the same seeds: those where both reached the end.
+    let timed = |f: &dyn Fn(&RunMetrics) -> f64| {
+        Spread::of(
+            pairs
+                .iter()
+                .filter(|(_, m, l)| m.travel_time_s.is_some() && l.travel_time_s.is_some())
+                .map(|(_, m, l)| f(m) - f(l))
+                .collect(),
+        )
+    };
+    let travel_time_diff_s = spread(&|m, l| Some(m.travel_time_s? - l.travel_time_s?));
+    let trade = |d_fuel: &Spread| {
+        fuel_per_time_saved_g_per_s(d_fuel.mean?, travel_time_diff_s.mean?)
+    };
+    let timed_fuel = timed(&|m| m.fuel_g);
+    let timed_fuel_ke = timed(&|m| m.fuel_g_ke_corrected);
     Versus {
         baseline: baseline.to_owned(),
         paired_seeds: pairs.iter().map(|p| p.0).collect(),
         rel_fuel_pct: spread(&|m, l| relative_pct(m.fuel_g, l.fuel_g)),
         rel_fuel_ke_pct: spread(&|m, l| relative_pct(m.fuel_g_ke_corrected, l.fuel_g_ke_corrected)),
-        travel_time_diff_s: spread(&|m, l| Some(m.travel_time_s? - l.travel_time_s?)),
+        rel_fuel_highway_pct: spread(&|m, l| relative_pct(m.highway_fuel_g?, l.highway_fuel_g?)),
+        highway_time_diff_s: spread(&|m, l| Some(m.highway_time_s? - l.highway_time_s?)),
+        fuel_diff_g: spread(&|m, l| Some(m.fuel_g - l.fuel_g)),
+        fuel_ke_diff_g: spread(&|m, l| Some(m.fuel_g_ke_corrected - l.fuel_g_ke_corrected)),
+        fuel_per_time_saved_g_per_s: trade(&timed_fuel),
+        fuel_ke_per_time_saved_g_per_s: trade(&timed_fuel_ke),
+        travel_time_diff_s,
     }
 }
 

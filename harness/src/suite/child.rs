@@ -160,10 +160,32 @@ pub fn read_summary(dir: &Path) -> Option<(RunMetrics, String, Option<String>, O
         planner_ticks: u("planner_ticks")?,
         sim_time_s: f("sim_time_s")?,
         brake_energy_j: f("brake_energy_j"),
+        ke_price_g_per_kj: f("ke_price_g_per_kj"),
+        ke_price_source: v
+            .get("ke_price_source")
+            .and_then(|s| s.as_str())
+            .map(str::to_owned),
+        highway_fuel_g: None,
+        highway_time_s: None,
+        by_segment_kind: v
+            .get("by_segment_kind")
+            .and_then(|b| serde_json::from_value(b.clone()).ok()),
+    };
+    let m = RunMetrics {
+        highway_fuel_g: highway(&m).map(|h| h.fuel_g),
+        highway_time_s: highway(&m).map(|h| h.time_s),
+        ..m
     };
     let status = v.get("status")?.as_str()?.to_owned();
     let error = v.get("error").and_then(|e| e.as_str()).map(str::to_owned);
     Some((m, status, error, f("wall_time_s")))
+}
+
+/// The run's highway figures, when it spent time on a highway segment.
+fn highway(m: &RunMetrics) -> Option<crate::sim::by_kind::KindFigures> {
+    m.by_segment_kind
+        .map(|b| b.highway)
+        .filter(|h| h.time_s > 0.0)
 }
 
 fn base_record(run: &PlannedRun, fingerprint: &str) -> RunRecord {

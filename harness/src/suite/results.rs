@@ -80,6 +80,21 @@ pub struct RunMetrics {
     /// mapped (or in results of older versions).
     #[serde(default)]
     pub brake_energy_j: Option<f64>,
+    /// Price of kinetic energy in `fuel_g_ke_corrected` [g/kJ] and its source (`fuel_table`
+    /// or `fixed`); `null` in results of older versions.
+    #[serde(default)]
+    pub ke_price_g_per_kj: Option<f64>,
+    #[serde(default)]
+    pub ke_price_source: Option<String>,
+    /// Fuel [g] and time [s] on the route's highway segments alone; `null` when the route has
+    /// no highway segment the ego drove on (or in older results).
+    #[serde(default)]
+    pub highway_fuel_g: Option<f64>,
+    #[serde(default)]
+    pub highway_time_s: Option<f64>,
+    /// Fuel, time and lane changes per segment kind (summary.json `by_segment_kind`).
+    #[serde(default)]
+    pub by_segment_kind: Option<crate::sim::by_kind::BySegmentKind>,
 }
 
 /// One run of the suite (the deterministic part: no wall-clock figure).
@@ -229,7 +244,7 @@ fn opt(v: Option<f64>) -> String {
 }
 
 /// Column names of results.csv.
-pub const RUNS_CSV_HEADER: [&str; 23] = [
+pub const RUNS_CSV_HEADER: [&str; 35] = [
     "map",
     "traffic",
     "protocol",
@@ -252,6 +267,18 @@ pub const RUNS_CSV_HEADER: [&str; 23] = [
     "fallback_ticks",
     "planner_ticks",
     "brake_energy_j",
+    "ke_price_g_per_kj",
+    "ke_price_source",
+    "highway_fuel_g",
+    "highway_time_s",
+    "arterial_discretionary_lane_changes",
+    "arterial_mandatory_lane_changes",
+    "on_ramp_discretionary_lane_changes",
+    "on_ramp_mandatory_lane_changes",
+    "highway_discretionary_lane_changes",
+    "highway_mandatory_lane_changes",
+    "off_ramp_discretionary_lane_changes",
+    "off_ramp_mandatory_lane_changes",
     "error",
 ];
 
@@ -268,7 +295,8 @@ fn runs_csv(runs: &[RunRecord]) -> Vec<u8> {
             r.status.clone(),
         ];
         match &r.metrics {
-            Some(m) => row.extend([
+            Some(m) => {
+                row.extend([
                 m.fuel_g.to_string(),
                 m.fuel_g_ke_corrected.to_string(),
                 m.fuel_l.to_string(),
@@ -286,8 +314,22 @@ fn runs_csv(runs: &[RunRecord]) -> Vec<u8> {
                 m.fallback_ticks.to_string(),
                 m.planner_ticks.to_string(),
                 opt(m.brake_energy_j),
-            ]),
-            None => row.extend(std::iter::repeat_n(String::new(), 17)),
+                opt(m.ke_price_g_per_kj),
+                m.ke_price_source.clone().unwrap_or_default(),
+                opt(m.highway_fuel_g),
+                opt(m.highway_time_s),
+                ]);
+                match &m.by_segment_kind {
+                    Some(b) => row.extend(b.iter().flat_map(|(_, k)| {
+                        [
+                            k.discretionary_lane_changes.to_string(),
+                            k.mandatory_lane_changes.to_string(),
+                        ]
+                    })),
+                    None => row.extend(std::iter::repeat_n(String::new(), 8)),
+                }
+            }
+            None => row.extend(std::iter::repeat_n(String::new(), 29)),
         }
         row.push(r.error.clone().unwrap_or_default());
         let _ = w.write_record(&row);
@@ -296,7 +338,7 @@ fn runs_csv(runs: &[RunRecord]) -> Vec<u8> {
 }
 
 /// Column names of aggregates.csv (relative figures in %, times in s, gaps in m).
-pub const AGGREGATES_CSV_HEADER: [&str; 27] = [
+pub const AGGREGATES_CSV_HEADER: [&str; 38] = [
     "map",
     "traffic",
     "paired_seeds",
@@ -324,6 +366,17 @@ pub const AGGREGATES_CSV_HEADER: [&str; 27] = [
     "fallback_ticks_sum",
     "ok_runs",
     "failed_runs",
+    "mc_highway_fuel_g_mean",
+    "lf_highway_fuel_g_mean",
+    "vs_lf_rel_fuel_highway_pct_mean",
+    "vs_lf_fuel_per_time_saved_g_per_s",
+    "vs_lf_fuel_ke_per_time_saved_g_per_s",
+    "vs_acc_rel_fuel_pct_mean",
+    "vs_acc_rel_fuel_ke_pct_mean",
+    "vs_acc_rel_fuel_highway_pct_mean",
+    "vs_acc_travel_time_diff_s_mean",
+    "vs_acc_fuel_per_time_saved_g_per_s",
+    "vs_acc_fuel_ke_per_time_saved_g_per_s",
 ];
 
 fn aggregates_csv(aggs: &[Aggregate]) -> Vec<u8> {
@@ -332,6 +385,9 @@ fn aggregates_csv(aggs: &[Aggregate]) -> Vec<u8> {
     for a in aggs {
         let mc = &a.multicruise;
         let lf = &a.lane_following;
+        let vs = |b: multicruise_planner::Protocol| a.versus.iter().find(|v| v.baseline == b.as_str());
+        let vlf = vs(multicruise_planner::Protocol::LaneFollowing);
+        let vacc = vs(multicruise_planner::Protocol::LaneFollowingAcc);
         let row = [
             a.map.clone(),
             a.traffic.clone(),
@@ -360,6 +416,17 @@ fn aggregates_csv(aggs: &[Aggregate]) -> Vec<u8> {
             a.fallback_ticks_sum.to_string(),
             a.ok_runs.to_string(),
             a.failed_runs.to_string(),
+            opt(mc.highway_fuel_g_mean),
+            opt(lf.highway_fuel_g_mean),
+            opt(vlf.and_then(|v| v.rel_fuel_highway_pct.mean)),
+            opt(vlf.and_then(|v| v.fuel_per_time_saved_g_per_s)),
+            opt(vlf.and_then(|v| v.fuel_ke_per_time_saved_g_per_s)),
+            opt(vacc.and_then(|v| v.rel_fuel_pct.mean)),
+            opt(vacc.and_then(|v| v.rel_fuel_ke_pct.mean)),
+            opt(vacc.and_then(|v| v.rel_fuel_highway_pct.mean)),
+            opt(vacc.and_then(|v| v.travel_time_diff_s.mean)),
+            opt(vacc.and_then(|v| v.fuel_per_time_saved_g_per_s)),
+            opt(vacc.and_then(|v| v.fuel_ke_per_time_saved_g_per_s)),
         ];
         let _ = w.write_record(row);
     }
