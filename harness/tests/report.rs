@@ -368,6 +368,26 @@ fn a_suite_folder_uses_the_suites_aggregates_and_totals() {
     let results: Value =
         serde_json::from_str(&std::fs::read_to_string(suite.join("results.json")).unwrap())
             .unwrap();
+    // Every run carries its KE price (from the fuel table) and its highway-only figures, and
+    // its summary's per-kind fuel adds up to its fuel.
+    for r in results["runs"].as_array().unwrap() {
+        let m = &r["metrics"];
+        assert_eq!(m["ke_price_source"], "fuel_table", "{}", r["id"]);
+        let price = f(m, "ke_price_g_per_kj");
+        assert!((0.03..0.1).contains(&price), "{}: {price} g/kJ", r["id"]);
+        let (hw, fuel) = (f(m, "highway_fuel_g"), f(m, "fuel_g"));
+        assert!(hw > 0.0 && hw < fuel, "{}: highway {hw} of {fuel} g", r["id"]);
+        let summary: Value = serde_json::from_str(
+            &std::fs::read_to_string(suite.join(r["dir"].as_str().unwrap()).join("summary.json"))
+                .unwrap(),
+        )
+        .unwrap();
+        let kinds = summary["by_segment_kind"].as_object().expect("by_segment_kind");
+        let sum: f64 = kinds.values().map(|k| f(k, "fuel_g")).sum();
+        assert!((sum - fuel).abs() < 1e-6 * fuel, "{}: {sum} vs {fuel}", r["id"]);
+        assert_eq!(f(&kinds["highway"], "fuel_g"), hw);
+        assert_eq!(summary["ke_price_source"], "fuel_table");
+    }
     // A run whose folder lost its summary is still listed, from results.json.
     let lost = suite.join("runs/short_mixed_heavy_lane-following_s1/summary.json");
     std::fs::remove_file(&lost).unwrap();
@@ -394,6 +414,23 @@ fn a_suite_folder_uses_the_suites_aggregates_and_totals() {
         row.contains(&want),
         "suite's relative fuel {want} not in {row}"
     );
+    // MultiCruise against each baseline, the ACC one's highway-only figure included.
+    let acc = agg["versus"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|v| v["baseline"] == "lane-following-acc")
+        .expect("versus ACC");
+    let versus = &html[html.find("id=\"versus-table\"").expect("versus table")..];
+    let row = &versus[versus.find("short_mixed").unwrap()..];
+    let row = &row[..row.find("</tr>").unwrap()];
+    for key in ["rel_fuel_pct", "rel_fuel_ke_pct", "rel_fuel_highway_pct"] {
+        let want = signed(acc[key]["mean"].as_f64().unwrap(), 2);
+        assert!(row.contains(&want), "ACC {key} {want} not in {row}");
+    }
+    assert!(html.contains("id=\"lane-changes-by-kind\""));
+    let ke = &html[html.find("id=\"ke-price\"").expect("KE price table")..];
+    assert!(ke[..ke.find("</table>").unwrap()].contains("fuel_table"));
     let totals = &html[html
         .find("id=\"suite-totals\"")
         .expect("suite totals table")..];

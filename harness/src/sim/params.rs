@@ -213,7 +213,7 @@ impl Default for CoSimParams {
             ke_mass_kg: 1644.0,
             ke_price: KePriceSource::FuelTable,
             ke_fit_accel_max_mps2: 1.0,
-            ke_fuel_g_per_j: 1.0 / (43_400.0 * 0.30),
+            ke_fuel_g_per_j: 1.0 / (crate::stats::units::FUEL_LHV_J_PER_G * 0.30),
             plausibility: PlausibilityParams::default(),
         }
     }

@@ -8,6 +8,8 @@ pub const L_PER_US_GALLON: f64 = 3.785_411_784;
 pub const TWO_MPH_MPS: f64 = 2.0 * M_PER_MILE / 3600.0;
 /// Density of gasoline used for every fuel volume [g/L] (EPA certification fuel class).
 pub const FUEL_DENSITY_G_PER_L: f64 = 745.0;
+/// Lower heating value of gasoline [J/g] (43.4 kJ/g), the fixed KE price's energy content.
+pub const FUEL_LHV_J_PER_G: f64 = 43_400.0;
 /// Seconds per hour.
 pub const S_PER_H: f64 = 3600.0;
 /// Metres per kilometre.

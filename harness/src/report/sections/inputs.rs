@@ -17,7 +17,8 @@ const SIGN_CONVENTION: &str = "<p class=\"note\"><b>Sign convention.</b> Relativ
      standard deviation over the seeds with an ok run of both protocols (n). <b>Negative = MultiCruise uses \
      less fuel.</b> The paper reports savings as positive percentages; they are shown here negated \
      (a reported 7.2 % saving appears as −7.2 %). “KE-corrected” uses fuel_g_ke_corrected: fuel adjusted \
-     for the difference in kinetic energy between the start and end of the run.</p>\n";
+     for the difference in kinetic energy between the start and end of the run, priced as the table \
+     “Kinetic-energy correction” says.</p>\n";
 
 /// Title, what was run, FMU and fuel table, sign convention.
 pub fn section(h: &mut String, data: &SuiteData, paper: &PaperResults) {
@@ -44,6 +45,9 @@ pub fn section(h: &mut String, data: &SuiteData, paper: &PaperResults) {
     fmu_section(h, &recs);
     h.push_str("<h3>Planner fuel table</h3>\n");
     h.push_str(&fuel_tables(&recs).html());
+    h.push_str("<h3>Kinetic-energy correction</h3>\n");
+    h.push_str(&ke_prices(&recs).html());
+    h.push_str(KE_PRICE_NOTE);
     h.push_str(SIGN_CONVENTION);
 }
 
@@ -125,6 +129,59 @@ fn fmu_section(h: &mut String, recs: &[&RunSummary]) {
         });
     }
     h.push_str(&t.html());
+}
+
+const KE_PRICE_NOTE: &str = "<p class=\"note\">KE-corrected fuel = fuel − ΔKE · price, ΔKE = ½ m \
+     (v<sub>end</sub>² − v<sub>start</sub>²). Source “fuel_table”: the price is the marginal fuel cost \
+     of kinetic energy in the fuel table the run planned with, ∫ ∂F/∂a dv / ΔKE over the run's start \
+     and end speeds (∂F/∂a the least-squares slope over 0–1 m/s²); “fixed”: 1 / (43.4 kJ/g · 0.30) = \
+     0.0768 g/kJ.</p>\n";
+
+/// How the kinetic-energy correction was priced: per source, the runs, the price range
+/// [g/kJ] and the vehicle mass range [kg].
+fn ke_prices(recs: &[&RunSummary]) -> Table {
+    // Per source: the runs, and the (price, mass) of those that recorded a price.
+    type Priced = (usize, Vec<(f64, Option<f64>)>);
+    let mut by: BTreeMap<&str, Priced> = BTreeMap::new();
+    for r in recs {
+        let source = match (r.ke_price_source, r.ke_price_g_per_kj) {
+            (Some(s), Some(_)) => s.as_str(),
+            _ => "not recorded (older summary or failed run)",
+        };
+        let e = by.entry(source).or_default();
+        e.0 += 1;
+        if let Some(p) = r.ke_price_g_per_kj {
+            e.1.push((p, r.ke_mass_kg));
+        }
+    }
+    let mut t = Table::new(vec![
+        Col::text("price source"),
+        Col::plain("runs"),
+        Col::num("price min", "g/kJ"),
+        Col::num("price max", "g/kJ"),
+        Col::num("marginal efficiency", "–").second_line("1 / (43.4 kJ/g · mean price)"),
+        Col::num("vehicle mass", "kg"),
+    ])
+    .id("ke-price");
+    for (source, (runs, prices)) in by {
+        let lo = prices.iter().map(|p| p.0).reduce(f64::min);
+        let hi = prices.iter().map(|p| p.0).reduce(f64::max);
+        let mean = crate::stats::spread::mean(prices.iter().map(|p| p.0));
+        let masses: BTreeSet<String> = prices
+            .iter()
+            .filter_map(|p| p.1)
+            .map(|m| format!("{m:.0}"))
+            .collect();
+        t.row(vec![
+            Cell::text(source),
+            Cell::count(runs),
+            Cell::opt(lo, 4),
+            Cell::opt(hi, 4),
+            Cell::opt(mean.map(|p| 1.0 / (crate::stats::units::FUEL_LHV_J_PER_G * p / 1000.0)), 3),
+            Cell::text(&masses.into_iter().collect::<Vec<_>>().join(", ")).right(),
+        ]);
+    }
+    t
 }
 
 /// The planner fuel tables with how many runs used each.

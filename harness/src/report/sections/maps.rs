@@ -1,5 +1,6 @@
 //! Maps A–F: MultiCruise's relative fuel per map × traffic level beside the paper's reported
-//! figures, the bar chart of it, and the maps against the paper's Table I.
+//! figures, the bar chart of it, the comparison against each baseline ([`super::versus`]) and
+//! the maps against the paper's Table I.
 
 use std::fmt::Write as _;
 
@@ -47,11 +48,12 @@ pub fn section(h: &mut String, data: &SuiteData, paper: &PaperResults, params: &
         &PlotParams::default(),
     );
     figure::embed(h, "plot-maps", "bar chart", chart);
+    super::versus::section(h, data, paper, &params.simple_map);
     super::table_one::section(h, data, paper, &rel);
 }
 
 /// The paper's figure for a map × traffic level: its reported saving negated, or why none.
-fn paper_cell(paper: &PaperResults, map: &str, traffic: &str) -> String {
+pub(super) fn paper_cell(paper: &PaperResults, map: &str, traffic: &str) -> String {
     let letter = paper.letter(map);
     let reported = letter
         .as_deref()

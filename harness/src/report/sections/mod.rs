@@ -7,6 +7,7 @@ pub mod safety;
 pub mod simple;
 pub mod table_one;
 pub mod timing;
+pub mod versus;
 
 use multicruise_planner::Protocol;
 
