@@ -11,8 +11,8 @@ use serde::{Deserialize, Serialize};
 use crate::fmu::pedal_driver::PedalDriverParams;
 use crate::fmu::{self, Backend, FmuIdentity, Mapping, ModelStart, Signal, VehicleModel};
 use crate::recorder::Recorder;
-use crate::sim::{CoSimParams, CoSimulation, RunFigures};
 use crate::sim::by_kind::BySegmentKind;
+use crate::sim::{CoSimParams, CoSimulation, RunFigures};
 use crate::stats::energy::{
     KePriceSource, ke_corrected_fuel_g, ke_price, ke_price_from_table_g_per_j,
     kinetic_energy_change_j,
@@ -590,7 +590,11 @@ fn vehicle_mass_kg(md: &fmu::description::ModelDescription) -> Option<f64> {
 
 /// The price of the run's kinetic energy: from `table` over the run's start and end speeds
 /// (accelerations 0, 0.25, … up to `p.ke_fit_accel_max_mps2`), or the fixed one.
-fn run_ke_price(f: &RunFigures, p: &CoSimParams, table: &FuelTable) -> crate::stats::energy::KePrice {
+fn run_ke_price(
+    f: &RunFigures,
+    p: &CoSimParams,
+    table: &FuelTable,
+) -> crate::stats::energy::KePrice {
     let accels: Vec<f64> = (0..)
         .map(|i| f64::from(i) * 0.25)
         .take_while(|a| *a <= p.ke_fit_accel_max_mps2 + 1e-9)

@@ -376,15 +376,25 @@ fn a_suite_folder_uses_the_suites_aggregates_and_totals() {
         let price = f(m, "ke_price_g_per_kj");
         assert!((0.03..0.1).contains(&price), "{}: {price} g/kJ", r["id"]);
         let (hw, fuel) = (f(m, "highway_fuel_g"), f(m, "fuel_g"));
-        assert!(hw > 0.0 && hw < fuel, "{}: highway {hw} of {fuel} g", r["id"]);
+        assert!(
+            hw > 0.0 && hw < fuel,
+            "{}: highway {hw} of {fuel} g",
+            r["id"]
+        );
         let summary: Value = serde_json::from_str(
             &std::fs::read_to_string(suite.join(r["dir"].as_str().unwrap()).join("summary.json"))
                 .unwrap(),
         )
         .unwrap();
-        let kinds = summary["by_segment_kind"].as_object().expect("by_segment_kind");
+        let kinds = summary["by_segment_kind"]
+            .as_object()
+            .expect("by_segment_kind");
         let sum: f64 = kinds.values().map(|k| f(k, "fuel_g")).sum();
-        assert!((sum - fuel).abs() < 1e-6 * fuel, "{}: {sum} vs {fuel}", r["id"]);
+        assert!(
+            (sum - fuel).abs() < 1e-6 * fuel,
+            "{}: {sum} vs {fuel}",
+            r["id"]
+        );
         assert_eq!(f(&kinds["highway"], "fuel_g"), hw);
         assert_eq!(summary["ke_price_source"], "fuel_table");
     }

@@ -379,15 +379,24 @@ fn aggregates_pair_seeds_and_compute_mean_and_spread() {
     let v = &a.versus[0];
     assert_eq!(v.baseline, "lane-following");
     let hw = &v.rel_fuel_highway_pct.per_seed;
-    assert!((hw[0] - (50.0 - 60.0) / 60.0 * 100.0).abs() < 1e-12, "{hw:?}");
-    assert!((hw[1] - (65.0 - 60.0) / 60.0 * 100.0).abs() < 1e-12, "{hw:?}");
+    assert!(
+        (hw[0] - (50.0 - 60.0) / 60.0 * 100.0).abs() < 1e-12,
+        "{hw:?}"
+    );
+    assert!(
+        (hw[1] - (65.0 - 60.0) / 60.0 * 100.0).abs() < 1e-12,
+        "{hw:?}"
+    );
     assert_eq!(v.highway_time_diff_s.per_seed, [-5.0, 2.0]);
     // Mean Δfuel −2.5 g, mean Δt −3 s: fuel and time saved together, a negative trade.
     let trade = v.fuel_per_time_saved_g_per_s.unwrap();
     assert!((trade - -2.5 / 3.0).abs() < 1e-12, "{trade}");
     let trade_ke = v.fuel_ke_per_time_saved_g_per_s.unwrap();
     assert!((trade_ke - -1.0).abs() < 1e-12, "{trade_ke}");
-    assert_eq!(a.multicruise.highway_fuel_g_mean, Some((50.0 + 65.0 + 10.0) / 3.0));
+    assert_eq!(
+        a.multicruise.highway_fuel_g_mean,
+        Some((50.0 + 65.0 + 10.0) / 3.0)
+    );
 }
 
 #[test]

@@ -97,7 +97,10 @@ mod tests {
         assert_eq!(b.arterial.fuel_g, 0.5);
         assert_eq!(b.on_ramp, KindFigures::default());
         assert_eq!(
-            (b.highway.discretionary_lane_changes, b.highway.mandatory_lane_changes),
+            (
+                b.highway.discretionary_lane_changes,
+                b.highway.mandatory_lane_changes
+            ),
             (1, 0)
         );
         assert_eq!(b.off_ramp.mandatory_lane_changes, 1);

@@ -65,7 +65,10 @@ pub fn fuel_rate_slope_gps_per_mps2(
         return None;
     }
     let a_mean = accels_mps2.iter().sum::<f64>() / n;
-    let rates: Vec<f64> = accels_mps2.iter().map(|&a| rate_gps(speed_mps, a)).collect();
+    let rates: Vec<f64> = accels_mps2
+        .iter()
+        .map(|&a| rate_gps(speed_mps, a))
+        .collect();
     let f_mean = rates.iter().sum::<f64>() / n;
     let (mut sxy, mut sxx) = (0.0, 0.0);
     for (&a, &f) in accels_mps2.iter().zip(&rates) {
@@ -128,11 +131,7 @@ pub fn ke_price_from_table_g_per_j(
 
 /// The price of a run's kinetic energy: from the fuel table ([`ke_price_from_table_g_per_j`])
 /// when `wanted` is [`KePriceSource::FuelTable`] and it gives one, else `fixed_g_per_j`.
-pub fn ke_price(
-    wanted: KePriceSource,
-    table: Option<f64>,
-    fixed_g_per_j: f64,
-) -> KePrice {
+pub fn ke_price(wanted: KePriceSource, table: Option<f64>, fixed_g_per_j: f64) -> KePrice {
     match (wanted, table) {
         (KePriceSource::FuelTable, Some(g_per_j)) => KePrice {
             g_per_j,
@@ -167,7 +166,13 @@ mod tests {
         let accels = [0.0, 0.25, 0.5, 0.75, 1.0];
         let s = fuel_rate_slope_gps_per_mps2(&rate, 20.0, &accels).unwrap();
         assert!((s - k * m * 20.0).abs() < 1e-12);
-        for (v0, v1) in [(19.4, 27.8), (27.8, 19.4), (0.0, 25.0), (20.0, 20.2), (0.0, 0.0)] {
+        for (v0, v1) in [
+            (19.4, 27.8),
+            (27.8, 19.4),
+            (0.0, 25.0),
+            (20.0, 20.2),
+            (0.0, 0.0),
+        ] {
             let p = ke_price_from_table_g_per_j(&rate, &accels, m, v0, v1).unwrap();
             assert!((p - k).abs() < 1e-9 * k, "{v0} → {v1}: {p}");
         }
@@ -197,15 +202,24 @@ mod tests {
     #[test]
     fn no_table_price_falls_back_to_the_fixed_one() {
         let flat = |_: f64, _: f64| 0.5;
-        assert_eq!(ke_price_from_table_g_per_j(&flat, &[0.0, 1.0], 1000.0, 10.0, 20.0), None);
-        assert_eq!(ke_price_from_table_g_per_j(&flat, &[1.0], 1000.0, 10.0, 20.0), None);
+        assert_eq!(
+            ke_price_from_table_g_per_j(&flat, &[0.0, 1.0], 1000.0, 10.0, 20.0),
+            None
+        );
+        assert_eq!(
+            ke_price_from_table_g_per_j(&flat, &[1.0], 1000.0, 10.0, 20.0),
+            None
+        );
         let fixed = ke_price(KePriceSource::FuelTable, None, 7.68e-5);
         assert_eq!(fixed.source, KePriceSource::Fixed);
         assert_eq!(fixed.g_per_j, 7.68e-5);
         let asked = ke_price(KePriceSource::Fixed, Some(6e-5), 7.68e-5);
         assert_eq!(asked.source, KePriceSource::Fixed);
         let table = ke_price(KePriceSource::FuelTable, Some(6e-5), 7.68e-5);
-        assert_eq!((table.g_per_j, table.source), (6e-5, KePriceSource::FuelTable));
+        assert_eq!(
+            (table.g_per_j, table.source),
+            (6e-5, KePriceSource::FuelTable)
+        );
         assert_eq!(KePriceSource::FuelTable.as_str(), "fuel_table");
     }
 }

@@ -16,8 +16,8 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::stats::Spread;
 use crate::stats::relative_pct;
-use crate::stats::trade::fuel_per_time_saved_g_per_s;
 use crate::stats::spread::{mean, min_present as min_opt};
+use crate::stats::trade::fuel_per_time_saved_g_per_s;
 
 use super::results::{RunMetrics, RunRecord};
 
@@ -89,9 +89,7 @@ pub struct KindLaneChanges {
 }
 
 /// Mean lane changes per segment kind over the runs in `ok` that recorded them.
-fn lane_changes_by_kind(
-    ok: &[&RunMetrics],
-) -> std::collections::BTreeMap<String, KindLaneChanges> {
+fn lane_changes_by_kind(ok: &[&RunMetrics]) -> std::collections::BTreeMap<String, KindLaneChanges> {
     let with: Vec<_> = ok.iter().filter_map(|m| m.by_segment_kind).collect();
     let mut out = std::collections::BTreeMap::new();
     if with.is_empty() {
@@ -206,9 +204,8 @@ fn versus(baseline: &str, candidate: &OkBySeed, base: &OkBySeed) -> Versus {
         )
     };
     let travel_time_diff_s = spread(&|m, l| Some(m.travel_time_s? - l.travel_time_s?));
-    let trade = |d_fuel: &Spread| {
-        fuel_per_time_saved_g_per_s(d_fuel.mean?, travel_time_diff_s.mean?)
-    };
+    let trade =
+        |d_fuel: &Spread| fuel_per_time_saved_g_per_s(d_fuel.mean?, travel_time_diff_s.mean?);
     let timed_fuel = timed(&|m| m.fuel_g);
     let timed_fuel_ke = timed(&|m| m.fuel_g_ke_corrected);
     Versus {

@@ -297,27 +297,27 @@ fn runs_csv(runs: &[RunRecord]) -> Vec<u8> {
         match &r.metrics {
             Some(m) => {
                 row.extend([
-                m.fuel_g.to_string(),
-                m.fuel_g_ke_corrected.to_string(),
-                m.fuel_l.to_string(),
-                m.l_per_100km.to_string(),
-                m.distance_m.to_string(),
-                opt(m.travel_time_s),
-                m.start_speed_mps.to_string(),
-                m.end_speed_mps.to_string(),
-                m.lane_changes.to_string(),
-                m.mandatory_lane_changes.to_string(),
-                m.aborted_lane_changes.to_string(),
-                m.collisions.to_string(),
-                opt(m.min_gap_m),
-                opt(m.min_ttc_s),
-                m.fallback_ticks.to_string(),
-                m.planner_ticks.to_string(),
-                opt(m.brake_energy_j),
-                opt(m.ke_price_g_per_kj),
-                m.ke_price_source.clone().unwrap_or_default(),
-                opt(m.highway_fuel_g),
-                opt(m.highway_time_s),
+                    m.fuel_g.to_string(),
+                    m.fuel_g_ke_corrected.to_string(),
+                    m.fuel_l.to_string(),
+                    m.l_per_100km.to_string(),
+                    m.distance_m.to_string(),
+                    opt(m.travel_time_s),
+                    m.start_speed_mps.to_string(),
+                    m.end_speed_mps.to_string(),
+                    m.lane_changes.to_string(),
+                    m.mandatory_lane_changes.to_string(),
+                    m.aborted_lane_changes.to_string(),
+                    m.collisions.to_string(),
+                    opt(m.min_gap_m),
+                    opt(m.min_ttc_s),
+                    m.fallback_ticks.to_string(),
+                    m.planner_ticks.to_string(),
+                    opt(m.brake_energy_j),
+                    opt(m.ke_price_g_per_kj),
+                    m.ke_price_source.clone().unwrap_or_default(),
+                    opt(m.highway_fuel_g),
+                    opt(m.highway_time_s),
                 ]);
                 match &m.by_segment_kind {
                     Some(b) => row.extend(b.iter().flat_map(|(_, k)| {
@@ -385,7 +385,8 @@ fn aggregates_csv(aggs: &[Aggregate]) -> Vec<u8> {
     for a in aggs {
         let mc = &a.multicruise;
         let lf = &a.lane_following;
-        let vs = |b: multicruise_planner::Protocol| a.versus.iter().find(|v| v.baseline == b.as_str());
+        let vs =
+            |b: multicruise_planner::Protocol| a.versus.iter().find(|v| v.baseline == b.as_str());
         let vlf = vs(multicruise_planner::Protocol::LaneFollowing);
         let vacc = vs(multicruise_planner::Protocol::LaneFollowingAcc);
         let row = [

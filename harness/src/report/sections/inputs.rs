@@ -177,7 +177,10 @@ fn ke_prices(recs: &[&RunSummary]) -> Table {
             Cell::count(runs),
             Cell::opt(lo, 4),
             Cell::opt(hi, 4),
-            Cell::opt(mean.map(|p| 1.0 / (crate::stats::units::FUEL_LHV_J_PER_G * p / 1000.0)), 3),
+            Cell::opt(
+                mean.map(|p| 1.0 / (crate::stats::units::FUEL_LHV_J_PER_G * p / 1000.0)),
+                3,
+            ),
             Cell::text(&masses.into_iter().collect::<Vec<_>>().join(", ")).right(),
         ]);
     }

@@ -63,7 +63,11 @@ fn against<'a>(a: &'a Aggregate, b: Protocol) -> Option<&'a Versus> {
 }
 
 fn versus_table(aggs: &[&Aggregate], paper: &PaperResults) -> Table {
-    let mut cols = vec![Col::text("map"), Col::text("traffic"), Col::num("paper", "%")];
+    let mut cols = vec![
+        Col::text("map"),
+        Col::text("traffic"),
+        Col::num("paper", "%"),
+    ];
     for b in baselines() {
         let name = protocol_label(b);
         cols.extend([
@@ -104,7 +108,11 @@ fn versus_table(aggs: &[&Aggregate], paper: &PaperResults) -> Table {
 
 fn lane_change_table(aggs: &[&Aggregate], paper: &PaperResults) -> Table {
     const KINDS: [&str; 4] = ["arterial", "on_ramp", "highway", "off_ramp"];
-    let mut cols = vec![Col::text("map"), Col::text("traffic"), Col::text("protocol")];
+    let mut cols = vec![
+        Col::text("map"),
+        Col::text("traffic"),
+        Col::text("protocol"),
+    ];
     cols.extend(KINDS.map(|k| Col::plain(k).second_line("discr. / mand.")));
     let mut t = Table::new(cols).id("lane-changes-by-kind");
     for a in aggs {
@@ -119,8 +127,9 @@ fn lane_change_table(aggs: &[&Aggregate], paper: &PaperResults) -> Table {
             ];
             for k in KINDS {
                 row.push(match s.lane_changes_by_kind_mean.get(k) {
-                    Some(c) => Cell::text(&format!("{:.1} / {:.1}", c.discretionary, c.mandatory))
-                        .right(),
+                    Some(c) => {
+                        Cell::text(&format!("{:.1} / {:.1}", c.discretionary, c.mandatory)).right()
+                    }
                     None => Cell::empty(),
                 });
             }
