@@ -58,7 +58,7 @@ pub fn section(h: &mut String, data: &SuiteData, paper: &PaperResults, simple_ma
     );
 }
 
-fn against<'a>(a: &'a Aggregate, b: Protocol) -> Option<&'a Versus> {
+fn against(a: &Aggregate, b: Protocol) -> Option<&Versus> {
     a.versus.iter().find(|v| v.baseline == b.as_str())
 }
 
