@@ -60,7 +60,12 @@
 //!                  travel_time_s|null, start_speed_mps, end_speed_mps, lane_changes,
 //!                  mandatory_lane_changes, aborted_lane_changes, collisions,
 //!                  min_gap_m|null, min_ttc_s|null, fallback_ticks, planner_ticks,
-//!                  sim_time_s } | null } ],
+//!                  sim_time_s, brake_energy_j|null,
+//!                  ke_price_g_per_kj|null, ke_price_source: "fuel_table"|"fixed"|null,
+//!                  highway_fuel_g|null, highway_time_s|null,
+//!                  by_segment_kind: { arterial, on_ramp, highway, off_ramp:
+//!                      { fuel_g, time_s, discretionary_lane_changes,
+//!                        mandatory_lane_changes } }|null } | null } ],
 //!   "failed_runs": n,
 //!   "aggregates": [ sorted by (map, traffic)
 //!     { map, traffic, paired_seeds: [seed],
@@ -69,8 +74,15 @@
 //!       multicruise, lane_following:
 //!           { ok_runs, failed_runs, fuel_g_mean, fuel_g_ke_corrected_mean,
 //!             travel_time_s_mean, lane_changes_mean, mandatory_lane_changes_mean,
-//!             aborted_lane_changes_mean, collisions_sum, min_gap_m, min_ttc_s,
-//!             fallback_ticks_sum },
+//!             aborted_lane_changes_mean, highway_fuel_g_mean, highway_time_s_mean,
+//!             lane_changes_by_kind_mean: { <kind>: { discretionary, mandatory } },
+//!             collisions_sum, min_gap_m, min_ttc_s, fallback_ticks_sum },
+//!       protocols: { <protocol>: as above },
+//!       versus: [ one per baseline that ran (lane-following, lane-following-acc):
+//!           { baseline, paired_seeds, rel_fuel_pct, rel_fuel_ke_pct, travel_time_diff_s,
+//!             rel_fuel_highway_pct, highway_time_diff_s, fuel_diff_g, fuel_ke_diff_g:
+//!                 spreads as above,
+//!             fuel_per_time_saved_g_per_s|null, fuel_ke_per_time_saved_g_per_s|null } ],
 //!       collisions_sum, min_gap_m, min_ttc_s, fallback_ticks_sum, ok_runs, failed_runs } ],
 //!   "timing": { jobs, suite_wall_time_s, sum_run_wall_time_s, parallel_efficiency,
 //!               runs_executed, runs_skipped,
