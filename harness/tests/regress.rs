@@ -119,10 +119,12 @@ fn a_planner_that_stops_overtaking_regresses_and_an_unchanged_build_passes() {
         .lines()
         .find(|l| l.starts_with("REGRESSED simple_moderate_multicruise_s1"))
         .unwrap_or_else(|| panic!("no regression line for the MultiCruise run: {out}"));
-    // Without overtaking the ego follows the 70 km/h lead: it arrives much later, and ends
-    // slower, so the KE-corrected fuel (the default metric) rises too.
+    // Without overtaking the ego follows the 70 km/h lead: it arrives much later. Its
+    // KE-corrected fuel (the default metric) falls: priced from the fuel table (≈ 0.06 g/kJ),
+    // the kinetic energy it did not store is worth less than the fuel overtaking cost, so
+    // only the travel-time rule catches this regression.
     assert!(line.contains("travel time"), "{line}");
-    assert!(line.contains("fuel (fuel_g_ke_corrected)"), "{line}");
+    assert!(!line.contains("fuel (fuel_g_ke_corrected)"), "{line}");
     assert!(
         out.contains("planner params: default →") && out.contains("FAILS the gate"),
         "the changed input is named and fails the gate: {out}"
