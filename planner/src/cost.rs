@@ -169,6 +169,50 @@ pub fn terminal_cost_g(
     w.fuel_per_g * extra_fuel_gps * dv / a_r + w.progress_g_per_m * dv * dv / (2.0 * a_r)
 }
 
+/// `Γ_free` [g]: the fuel term of cruising the horizon `H` [s] at the speed limit `v_lim` [m/s]
+/// on a free flat lane, `w_f · F(v_lim, 0) · H` (the scale of the keep-right preference).
+pub fn free_cruise_g(
+    w: &CostWeights,
+    table: &FuelTable,
+    speed_limit_mps: f64,
+    horizon_s: f64,
+) -> f64 {
+    w.fuel_per_g * table.rate_gps(speed_limit_mps.max(0.0), 0.0) * horizon_s
+}
+
+/// The highest speed [m/s] at the end of the horizon from which slowing at `b_l` [m/s²] still
+/// reaches a lead's speed `v_L` [m/s] at the required gap: `v_L + √(2·b_l·max(0, gap − gap_req))`,
+/// `gap` [m] the bumper gap at the end of the horizon, `gap_req` [m] the required gap at `v_L`
+/// (the lead extrapolated at constant speed beyond the horizon).
+pub fn lead_reference_speed_mps(
+    lead_speed_mps: f64,
+    gap_m: f64,
+    required_gap_m: f64,
+    decel_mps2: f64,
+) -> f64 {
+    lead_speed_mps + (2.0 * decel_mps2 * (gap_m - required_gap_m).max(0.0)).sqrt()
+}
+
+/// Lead-aware terminal cost [g] of ending the horizon at `v_T` above the speed `v_lead,ref` a
+/// lead allows there ([`lead_reference_speed_mps`]): the excess will be braked away, priced as
+/// the fuel it took to gain it at `a_r`, `w_f·(F(v̄, a_r) − F(v̄, 0))·(v_T − v_lead,ref)/a_r`,
+/// `v̄` the mid speed. 0 at or below `v_lead,ref`, or with `a_r = 0`.
+pub fn lead_excess_cost_g(
+    w: &CostWeights,
+    table: &FuelTable,
+    terminal_speed_mps: f64,
+    lead_reference_mps: f64,
+) -> f64 {
+    let a_r = w.terminal_reaccel_mps2;
+    let dv = terminal_speed_mps - lead_reference_mps;
+    if a_r <= 0.0 || dv <= 0.0 {
+        return 0.0;
+    }
+    let v_mid = lead_reference_mps + 0.5 * dv;
+    let extra_fuel_gps = (table.rate_gps(v_mid, a_r) - table.rate_gps(v_mid, 0.0)).max(0.0);
+    w.fuel_per_g * extra_fuel_gps * dv / a_r
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -208,5 +252,26 @@ mod tests {
             ..w
         };
         assert_eq!(terminal_cost_g(&off, &table, 20.0, 30.0), 0.0);
+    }
+
+    #[test]
+    fn lead_excess_prices_the_speed_to_be_braked_away() {
+        let table = FuelTable::from_fn(vec![0.0, 40.0], vec![-4.0, 4.0], |v, a| {
+            0.1 + 0.001 * v * (a + 4.0)
+        })
+        .unwrap();
+        let w = CostWeights::at_speed_limit(&CostParams::default(), &table, 30.0);
+        // A lead at 20 m/s, 100 m beyond the required gap: 20 + √(2·0.5·100) = 30 m/s.
+        let v_ref = lead_reference_speed_mps(20.0, 132.0, 32.0, 0.5);
+        assert!((v_ref - 30.0).abs() < 1e-12);
+        // Already closer than the required gap: the lead's own speed.
+        assert_eq!(lead_reference_speed_mps(20.0, 10.0, 32.0, 0.5), 20.0);
+        assert_eq!(lead_excess_cost_g(&w, &table, 30.0, 30.0), 0.0);
+        assert_eq!(lead_excess_cost_g(&w, &table, 25.0, 30.0), 0.0);
+        // 10 m/s too fast at v̄ = 25: 0.025 g/s of extra fuel for 10 s.
+        let c = lead_excess_cost_g(&w, &table, 30.0, 20.0);
+        assert!((c - 0.25).abs() < 1e-9, "{c}");
+        // Free cruise: F(30, 0) = 0.22 g/s over 10 s.
+        assert!((free_cruise_g(&w, &table, 30.0, 10.0) - 2.2).abs() < 1e-12);
     }
 }

@@ -5,7 +5,7 @@ use crate::acc::{AccCommand, AccMode};
 use crate::cost::CostBreakdown;
 use crate::eco_cruise::{Candidate, CandidateKind};
 use crate::lane_change::{LaneChangeEvent, LaneChangeState};
-use crate::observation::LaneRole;
+use crate::observation::{LaneRole, RoadKind};
 use crate::space_checker::SpaceCheckFailure;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -231,6 +231,12 @@ impl From<&Candidate> for CandidateSummary {
 pub enum DecisionReason {
     /// The current lane is the cheapest.
     CurrentLaneCheapest,
+    /// Not on a highway, and `lane_selection.discretionary_on_arterials` is off: no
+    /// discretionary change considered.
+    NotOnHighway {
+        /// The kind of road the ego is on.
+        road_kind: RoadKind,
+    },
     /// `C_CF ≤ C_Thr`: staying is cheap enough not to consider changing.
     BelowCostThreshold {
         /// `C_CF` [g].
@@ -345,6 +351,11 @@ impl fmt::Display for DecisionReason {
         use DecisionReason::*;
         match self {
             CurrentLaneCheapest => write!(f, "current lane is the cheapest"),
+            NotOnHighway { road_kind } => write!(
+                f,
+                "on a road of kind {}: discretionary changes only on highways",
+                road_kind.as_str()
+            ),
             BelowCostThreshold {
                 current_cost_g,
                 threshold_g,

@@ -7,7 +7,10 @@
 //! ([`CruiseContext::velocity_keeping`]); each lane then only checks those candidates' gaps to
 //! its own leads and adds its following candidates ([`CruiseContext::plan`]).
 
-use crate::cost::{CostAccumulator, CostBreakdown, CostWeights, terminal_cost_g};
+use crate::cost::{
+    CostAccumulator, CostBreakdown, CostWeights, lead_excess_cost_g, lead_reference_speed_mps,
+    terminal_cost_g,
+};
 use crate::feasibility::{
     GapConstraint, GapTable, LeadPrediction, LeadSource, PreviewCursor, RoadTable,
     STANDSTILL_SPEED_TOLERANCE_MPS, TOLERANCE, relaxed_cap_mps, required_gap_m, stop_line_lead,
@@ -449,6 +452,7 @@ impl<'a> CruiseContext<'a> {
                     let tr = SpeedTrajectory::following(self.v0_mps, self.a0_mps2, s1, lead_v, t);
                     let bound = best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g);
                     if let Some(cost) = self.evaluate_following(&tr, gaps, bound) {
+                        let cost = self.with_lead_terminal(cost, &tr, leads);
                         if best.as_ref().is_none_or(|b| cost.total_g < b.1.total_g) {
                             let kind = CandidateKind::Following {
                                 offset_m,
@@ -532,6 +536,8 @@ impl<'a> CruiseContext<'a> {
                     }
                 }
             };
+            // The lane's lead-aware terminal cost (≥ 0, so every bound above stays valid).
+            let cost = self.with_lead_terminal(cost, &e.trajectory, leads);
             if best.as_ref().is_none_or(|b| cost.total_g < b.1.total_g) {
                 best = Some((e.trajectory, cost, CandidateKind::VelocityKeeping));
             }
@@ -550,6 +556,48 @@ impl<'a> CruiseContext<'a> {
             }),
             candidates: generated,
             checked,
+        }
+    }
+
+    /// `cost` plus the lead-aware terminal cost of ending the horizon on `tr` behind the vehicle
+    /// `leads` ([`crate::params::CostParams::lead_anticipation_decel_mps2`]; the binding lead
+    /// counts). Unchanged, bit for bit, when that is off or no lead binds.
+    fn with_lead_terminal(
+        &self,
+        cost: CostBreakdown,
+        tr: &SpeedTrajectory,
+        leads: &[LeadPrediction],
+    ) -> CostBreakdown {
+        let p = self.params;
+        let b_l = p.cost.lead_anticipation_decel_mps2;
+        if b_l <= 0.0 || self.weights.terminal_reaccel_mps2 <= 0.0 {
+            return cost;
+        }
+        let h = p.sample_count() as f64 * p.horizon.sample_dt_s;
+        let mut v_ref = f64::INFINITY;
+        let mut s_v_end: Option<(f64, f64)> = None;
+        for lead in leads.iter().filter(|l| l.source == LeadSource::Vehicle) {
+            let (s_end, _) = *s_v_end.get_or_insert_with(|| tr.position_speed(h));
+            let (lead_s, lead_v) = lead.at(h);
+            let gap_req = required_gap_m(lead, lead_v, &p.following);
+            v_ref = v_ref.min(lead_reference_speed_mps(
+                lead_v,
+                lead_s - s_end,
+                gap_req,
+                b_l,
+            ));
+        }
+        let Some((_, v_end)) = s_v_end else {
+            return cost;
+        };
+        let extra_g = lead_excess_cost_g(&self.weights, self.table, v_end, v_ref);
+        if extra_g <= 0.0 {
+            return cost;
+        }
+        CostBreakdown {
+            terminal_g: cost.terminal_g + extra_g,
+            total_g: cost.total_g + extra_g,
+            ..cost
         }
     }
 

@@ -170,6 +170,19 @@ impl LaneChangeMachine {
         matches!(self.state, LaneChangeState::Changing { progress, .. } if progress < self.params.abort_window_progress)
     }
 
+    /// Whether the ego has left the origin lane at `t_s` [s] (its lateral fraction is beyond
+    /// [`LaneChangeParams::origin_clear_fraction`]): during a change once it passes that
+    /// fraction, on the tick a change completes (`just_completed`) unless the fraction is 1,
+    /// never while aborting or idle.
+    pub fn origin_cleared(&self, t_s: f64, just_completed: bool) -> bool {
+        let f = self.params.origin_clear_fraction;
+        match self.state {
+            LaneChangeState::Changing { .. } => self.lateral(t_s).fraction > f,
+            LaneChangeState::Idle => just_completed && f < 1.0,
+            LaneChangeState::Aborting { .. } => false,
+        }
+    }
+
     /// Advances progress to `now_s`; reports completion.
     pub fn advance(&mut self, now_s: f64) -> Option<LaneChangeEvent> {
         match &mut self.state {

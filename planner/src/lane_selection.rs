@@ -10,12 +10,15 @@
 //!     mandatory change one lane toward the route's lane (MultiCruise never overturns navigation)
 //! ```
 //! `k_r` is the keep-right preference (MOBIL's bias, symmetric), not in the paper: without it an
-//! ego that overtook would never return right. The space checker then decides whether the
+//! ego that overtook would never return right. It is sized against `Γ_free`, the cruise cost of
+//! the horizon at the speed limit ([`keep_right_g`]), so that it never outweighs the gain of
+//! leaving a clearly slower lane. The discretionary branch runs on highways only unless
+//! `discretionary_on_arterials` ([`discretionary_on_road`]); the paper's setting. The space checker then decides whether the
 //! change may start (see [`crate::space_checker`]); that step is the caller's, since it needs the
 //! observation.
 
 use crate::decision::DecisionReason;
-use crate::observation::{LaneRole, NavigationGoal};
+use crate::observation::{LaneRole, NavigationGoal, RoadKind};
 use crate::params::LaneSelectionParams;
 
 /// One lane as lane selection sees it.
@@ -51,13 +54,31 @@ impl LaneOption {
     }
 }
 
-/// Keep-right adjustment [g] of a lane role.
-pub fn keep_right_adjustment_g(role: LaneRole, params: &LaneSelectionParams) -> f64 {
+/// The keep-right preference `k_r = keep_right_g + keep_right_fraction · Γ_free` [g], where
+/// `free_cruise_g` is `Γ_free` [g] ([`crate::cost::free_cruise_g`]).
+pub fn keep_right_g(params: &LaneSelectionParams, free_cruise_g: f64) -> f64 {
+    params.keep_right_g + params.keep_right_fraction * free_cruise_g.max(0.0)
+}
+
+/// Keep-right adjustment [g] of a lane role (−k_r right, +k_r left, 0 current), with `Γ_free`
+/// = `free_cruise_g` [g].
+pub fn keep_right_adjustment_g(
+    role: LaneRole,
+    params: &LaneSelectionParams,
+    free_cruise_g: f64,
+) -> f64 {
+    let k = keep_right_g(params, free_cruise_g);
     match role {
-        LaneRole::Right => -params.keep_right_g,
+        LaneRole::Right => -k,
         LaneRole::Current => 0.0,
-        LaneRole::Left => params.keep_right_g,
+        LaneRole::Left => k,
     }
+}
+
+/// Whether discretionary changes may be considered on a road of this kind: on highways always,
+/// elsewhere only with `discretionary_on_arterials`.
+pub fn discretionary_on_road(road_kind: RoadKind, params: &LaneSelectionParams) -> bool {
+    road_kind == RoadKind::Highway || params.discretionary_on_arterials
 }
 
 /// What lane selection wants.
@@ -178,14 +199,19 @@ mod tests {
     use super::*;
 
     fn opt(lane: usize, role: LaneRole, gamma: Option<f64>, penalty: f64) -> LaneOption {
-        let p = LaneSelectionParams::default();
+        // A fixed 3 g keep-right preference.
+        let p = LaneSelectionParams {
+            keep_right_g: 3.0,
+            keep_right_fraction: 0.0,
+            ..LaneSelectionParams::default()
+        };
         LaneOption {
             lane,
             role,
             enterable: true,
             gamma_g: gamma,
             penalty_g: penalty,
-            keep_right_g: keep_right_adjustment_g(role, &p),
+            keep_right_g: keep_right_adjustment_g(role, &p, 10.0),
         }
     }
 
@@ -257,5 +283,37 @@ mod tests {
         let p = LaneSelectionParams::default();
         assert!(!discretionary_allowed(Some(&nav), &p));
         assert!(discretionary_allowed(None, &p));
+    }
+
+    #[test]
+    fn keep_right_scales_with_the_free_cruise_cost() {
+        let p = LaneSelectionParams::default();
+        let f = p.keep_right_fraction;
+        assert!(f > 0.0);
+        assert_eq!(keep_right_g(&p, 10.0), f * 10.0);
+        assert!((keep_right_g(&p, 5.0) - 0.5 * keep_right_g(&p, 10.0)).abs() < 1e-12);
+        let fixed = LaneSelectionParams {
+            keep_right_g: 3.0,
+            keep_right_fraction: 0.0,
+            ..p.clone()
+        };
+        assert_eq!(keep_right_g(&fixed, 10.0), 3.0);
+        assert_eq!(
+            keep_right_adjustment_g(LaneRole::Right, &p, 10.0),
+            -f * 10.0
+        );
+        assert_eq!(keep_right_adjustment_g(LaneRole::Left, &p, 10.0), f * 10.0);
+        assert_eq!(keep_right_adjustment_g(LaneRole::Current, &p, 10.0), 0.0);
+    }
+
+    #[test]
+    fn discretionary_changes_only_on_highways_by_default() {
+        let mut p = LaneSelectionParams::default();
+        assert!(discretionary_on_road(RoadKind::Highway, &p));
+        assert!(!discretionary_on_road(RoadKind::Arterial, &p));
+        assert!(!discretionary_on_road(RoadKind::Ramp, &p));
+        p.discretionary_on_arterials = true;
+        assert!(discretionary_on_road(RoadKind::Arterial, &p));
+        assert!(discretionary_on_road(RoadKind::Ramp, &p));
     }
 }

@@ -38,6 +38,34 @@ pub struct Observation {
     pub signals: Vec<SignalObservation>,
     /// The next navigation deadline, `None` when the route needs no particular lane.
     pub navigation: Option<NavigationGoal>,
+    /// The kind of road the ego is on (discretionary changes only on highways unless
+    /// `lane_selection.discretionary_on_arterials`); absent in serialised input = highway.
+    #[serde(default)]
+    pub road_kind: RoadKind,
+}
+
+/// The kind of road segment at the ego.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RoadKind {
+    /// Controlled-access highway (the paper's setting for discretionary changes).
+    #[default]
+    Highway,
+    /// Urban or suburban road with intersections.
+    Arterial,
+    /// On- or off-ramp.
+    Ramp,
+}
+
+impl RoadKind {
+    /// The name used in serialised observations.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RoadKind::Highway => "highway",
+            RoadKind::Arterial => "arterial",
+            RoadKind::Ramp => "ramp",
+        }
+    }
 }
 
 /// The ego vehicle's state.

@@ -179,6 +179,23 @@ pub struct CostParams {
     /// same fuel table, so it is this vehicle's), plus the progress lost meanwhile,
     /// `w_p·(v_ref − v_T)²/(2·a_r)`. 1 m/s² is a typical eco-driving acceleration.
     pub terminal_reaccel_mps2: f64,
+    /// Deceleration `b_l` [m/s²] (positive) of the lead-aware terminal cost, default 0.5 m/s²;
+    /// 0 disables it (the terminal state is then priced against the cap only).
+    ///
+    /// A slow lead far ahead binds only once the gap closes inside the horizon, so without
+    /// this the ego holds the limit and brakes late (the simple scenario: 112 km/h held for
+    /// ≈8 s toward a 70 km/h lead 250 m ahead, then braking). With it, the terminal state is
+    /// also priced against the highest speed from which the ego, slowing at `b_l` after the
+    /// horizon, still reaches each vehicle lead's speed (extrapolated at constant speed from
+    /// the end of the horizon) at the required gap:
+    /// `v_lead,ref = v_L(H) + √(2·b_l·max(0, gap(H) − s0 − τ·v_L(H)))`. A terminal speed above
+    /// it will be braked away; the cost is the fuel it took to gain that speed,
+    /// `w_f·(F(v̄, a_r) − F(v̄, 0))·(v_T − v_lead,ref)/a_r` (the re-acceleration formula of
+    /// [`CostParams::terminal_reaccel_mps2`], so it is off when that is 0). The bundled sedan's
+    /// fuel table reaches fuel cut-off at `a + g·sin θ ≤ −0.5 m/s²` at 30 m/s, so slowing at
+    /// 0.5 m/s² needs no fuel and little braking. Stop lines are not anticipated (a red may
+    /// turn green). The cost is only ever added (≥ 0), so the lower bounds of Γ stay valid.
+    pub lead_anticipation_decel_mps2: f64,
 }
 
 impl Default for CostParams {
@@ -188,6 +205,7 @@ impl Default for CostParams {
             progress_factor: 3.0,
             comfort_weight: 0.1,
             terminal_reaccel_mps2: 1.0,
+            lead_anticipation_decel_mps2: 0.5,
         }
     }
 }
@@ -218,14 +236,35 @@ pub struct LaneSelectionParams {
     /// changes of `T_lc` = 4 s each, with time to wait for gaps (cf. the 1–2 km advance
     /// signing of US freeway exits).
     pub nav_threshold_m: f64,
-    /// Keep-right preference [g], default 3 g: subtracted from the cost of the right lane and
-    /// added to that of the left lane (symmetric, like MOBIL's keep-right bias `Δa_bias`), so
-    /// that the ego returns right after an overtake once the right lane is about as good. The
-    /// symmetry leaves a dead band of `2·(hysteresis + P)` between leaving and returning, so
-    /// lanes of similar cost do not make the ego weave. 3 g is ≈20 % of Γ at 112 km/h over
-    /// the 10 s horizon ("keep right except to pass" is the law, not a mild wish), and well
-    /// below the gain of passing a slow lead (≈15–40 g).
+    /// Fixed part of the keep-right preference [g], default 0 g. The preference
+    /// `k_r = keep_right_g + keep_right_fraction · Γ_free` is subtracted from the cost of the
+    /// right lane and added to that of the left lane (symmetric, like MOBIL's keep-right bias
+    /// `Δa_bias`), so that the ego returns right after an overtake once the right lane is about
+    /// as good. The symmetry leaves a dead band of `2·(k_r + hysteresis + P)` between leaving
+    /// and returning, so lanes of similar cost do not make the ego weave.
+    ///
+    /// The earlier default was a fixed 3 g: ≈ a quarter of Γ at 112 km/h, and more than the gain
+    /// of a left lane running ≈3 m/s faster on Map A (≈1.5–3 g), so it blocked every highway
+    /// change there and delayed the simple scenario's overtake. `keep_right_g = 3`,
+    /// `keep_right_fraction = 0` restores it.
     pub keep_right_g: f64,
+    /// Keep-right preference as a fraction [-] of `Γ_free = w_f · F(v_lim, 0) · H`, the cruise
+    /// cost of the horizon at the speed limit at the ego on a free flat lane, default 0.12.
+    ///
+    /// Γ of a lane is mostly fuel and progress over the horizon, and both scale with `Γ_free`:
+    /// a lane slower by a fraction `δ` of the limit costs about `(k_p − 1)·δ·Γ_free` more
+    /// (progress weighted `k_p = 3` times the fuel it saves). Sized against `Γ_free`, the bias
+    /// means the same at 50 km/h as at 112 km/h: 0.12·Γ_free (≈1.3 g at 112 km/h with the
+    /// bundled sedan) plus the hysteresis stays below the gain of passing a lane ≈10 % slower
+    /// than the limit (`tests/lane_selection.rs` checks a lead 3 m/s below the limit is
+    /// passed), while the return right after an overtake still happens once `P < k_r −
+    /// hysteresis`.
+    pub keep_right_fraction: f64,
+    /// Whether discretionary changes are allowed on arterials (and ramps), default false: the
+    /// paper evaluates MultiCruise on highway segments (Sec. V: "MultiCruise focuses on the
+    /// discretionary lane-changing maneuvers on highways"). Mandatory changes happen on every
+    /// road kind. The observation's `road_kind` says where the ego is.
+    pub discretionary_on_arterials: bool,
     /// Hysteresis margin [g], default 0.5 g: a lane must be cheaper than the current one by
     /// more than this to be chosen, so that near-ties (numerical noise, a lead 0.1 m/s faster)
     /// do not trigger changes.
@@ -238,7 +277,9 @@ impl Default for LaneSelectionParams {
             penalty_scale_g_s2_per_m: 1.0,
             cost_threshold_g: 0.0,
             nav_threshold_m: 800.0,
-            keep_right_g: 3.0,
+            keep_right_g: 0.0,
+            keep_right_fraction: 0.12,
+            discretionary_on_arterials: false,
             hysteresis_g: 0.5,
         }
     }
@@ -283,6 +324,14 @@ pub struct LaneChangeParams {
     /// Shortest return manoeuvre when aborting [s], default 1 s; an abort at progress `p`
     /// takes `max(p·T_lc, this)`.
     pub min_abort_duration_s: f64,
+    /// Lateral fraction [-] (0 = origin lane centre, 1 = target lane centre) beyond which the
+    /// ego has cleared the origin lane, default 0.77: its near side is then past the lane
+    /// boundary, `fraction·W ≥ W/2 + w/2`, i.e. `0.5 + w/(2·W)` = 0.763 for the harness's
+    /// 1.84 m wide ego in 3.5 m lanes, rounded up. From there on the origin lane's lead no
+    /// longer constrains the command; before it (and while aborting) both lanes' leads do.
+    /// 1 keeps the origin lane's lead until the change completes (the earlier behaviour,
+    /// which braked the ego for a slow lead it was already passing).
+    pub origin_clear_fraction: f64,
 }
 
 impl Default for LaneChangeParams {
@@ -291,6 +340,7 @@ impl Default for LaneChangeParams {
             duration_s: 4.0,
             abort_window_progress: 0.5,
             min_abort_duration_s: 1.0,
+            origin_clear_fraction: 0.77,
         }
     }
 }
@@ -509,6 +559,12 @@ impl PlannerParams {
             w.terminal_reaccel_mps2 >= 0.0,
             "must be ≥ 0 m/s² (0 disables the terminal cost)",
         )?;
+        check(
+            "cost.lead_anticipation_decel_mps2",
+            w.lead_anticipation_decel_mps2,
+            w.lead_anticipation_decel_mps2 >= 0.0,
+            "must be ≥ 0 m/s² (0 disables the lead-aware terminal cost)",
+        )?;
         let s = &self.lane_selection;
         check(
             "lane_selection.penalty_scale_g_s2_per_m",
@@ -533,6 +589,12 @@ impl PlannerParams {
             s.keep_right_g,
             s.keep_right_g >= 0.0,
             "must be ≥ 0 g",
+        )?;
+        check(
+            "lane_selection.keep_right_fraction",
+            s.keep_right_fraction,
+            (0.0..=1.0).contains(&s.keep_right_fraction),
+            "must be in [0, 1]",
         )?;
         check(
             "lane_selection.hysteresis_g",
@@ -583,6 +645,12 @@ impl PlannerParams {
             m.min_abort_duration_s,
             m.min_abort_duration_s > 0.0,
             "must be > 0 s",
+        )?;
+        check(
+            "lane_change.origin_clear_fraction",
+            m.origin_clear_fraction,
+            m.origin_clear_fraction > 0.0 && m.origin_clear_fraction <= 1.0,
+            "must be in (0, 1]",
         )?;
         let y = &self.mandatory;
         check(

@@ -8,9 +8,11 @@
 //!    when idle: lane selection (Algorithm 1 or the mandatory branch), space checker, start;
 //! 4. the command: the best candidate of the current lane, or — while the ego straddles two
 //!    lanes (changing, aborting, or on the tick a change completes) — of the corridor made of
-//!    both lanes' leads; the emergency fallback if nothing is feasible.
+//!    both lanes' leads, the origin lane's only until the ego has cleared that lane
+//!    (`lane_change.origin_clear_fraction`); the emergency fallback if nothing is feasible.
 
 use crate::acc::{self, AccLead};
+use crate::cost::free_cruise_g;
 use crate::decision::{
     CandidateSummary, Decision, DecisionReason, Explanation, LaneEvaluation, LanePolicy, Protocol,
     SpeedControl,
@@ -20,8 +22,8 @@ use crate::feasibility::{LeadPrediction, RoadTable};
 use crate::fuel_table::FuelTable;
 use crate::lane_change::{LaneChangeEvent, LaneChangeMachine, LaneChangeState};
 use crate::lane_selection::{
-    LaneIntent, LaneOption, discretionary_allowed, keep_right_adjustment_g, select_discretionary,
-    select_mandatory,
+    LaneIntent, LaneOption, discretionary_allowed, discretionary_on_road, keep_right_adjustment_g,
+    select_discretionary, select_mandatory,
 };
 use crate::mandatory::{MandatoryYield, mandatory_yield};
 use crate::observation::{LaneRole, Observation};
@@ -96,6 +98,12 @@ impl PlannerCore {
             ctx.velocity_keeping_into(vk);
         }
         let since = self.machine.since_last_change_s(obs.time_s);
+        let free_cruise_g = free_cruise_g(
+            &ctx.weights(),
+            &self.table,
+            ctx.speed_limit_here_mps(),
+            p.horizon.horizon_s,
+        );
         let penalty = lane_change_penalty_g(
             p.lane_selection.penalty_scale_g_s2_per_m,
             obs.ego.v_mps,
@@ -136,7 +144,7 @@ impl PlannerCore {
                 enterable: current || lane_obs.enterable,
                 gamma_g: plan.best.map(|b| b.cost.total_g),
                 penalty_g: if current { 0.0 } else { penalty },
-                keep_right_g: keep_right_adjustment_g(role, &p.lane_selection),
+                keep_right_g: keep_right_adjustment_g(role, &p.lane_selection, free_cruise_g),
             };
             evaluated.push((option, plan));
         }
@@ -240,10 +248,15 @@ impl PlannerCore {
                 },
             };
         }
+        let origin_cleared = self.machine.origin_cleared(
+            obs.time_s,
+            matches!(completed, Some(LaneChangeEvent::Completed { .. })),
+        );
         let (plan, leads): (LanePlan, Vec<LeadPrediction>) = match straddled {
             Some((a, b)) => {
                 let mut leads: Vec<LeadPrediction> = Vec::with_capacity(3);
-                for lane in [a, b] {
+                let corridor: &[usize] = if origin_cleared { &[b] } else { &[a, b] };
+                for &lane in corridor {
                     if let Some(l) = obs.lane(lane).and_then(|l| l.lead) {
                         leads.push(LeadPrediction {
                             gap0_m: l.gap_m,
@@ -446,6 +459,11 @@ fn select(
         }
         _ => match protocol.lane_policy() {
             LanePolicy::StayInLane => LaneIntent::Stay(DecisionReason::LaneFollowing),
+            LanePolicy::MultiCruise if !discretionary_on_road(obs.road_kind, &p.lane_selection) => {
+                LaneIntent::Stay(DecisionReason::NotOnHighway {
+                    road_kind: obs.road_kind,
+                })
+            }
             LanePolicy::MultiCruise => {
                 let options: Vec<LaneOption> = evaluated.iter().map(|(o, _)| *o).collect();
                 match options.iter().find(|o| o.role == LaneRole::Current) {

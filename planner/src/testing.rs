@@ -7,8 +7,8 @@ use crate::decision::Decision;
 use crate::fuel_table::FuelTable;
 use crate::lane_change::LaneChangeEvent;
 use crate::observation::{
-    EgoState, LaneObservation, NavigationGoal, Observation, PreviewPoint, SignalObservation,
-    VehicleObservation,
+    EgoState, LaneObservation, NavigationGoal, Observation, PreviewPoint, RoadKind,
+    SignalObservation, VehicleObservation,
 };
 
 /// Parameters of the synthetic fuel model
@@ -121,6 +121,7 @@ pub fn empty_road(lanes: usize, lane: usize, v_mps: f64, speed_limit_mps: f64) -
         road_preview: straight_preview(s - 25.0, 500.0, speed_limit_mps),
         signals: Vec::new(),
         navigation: None,
+        road_kind: RoadKind::Highway,
     }
 }
 
@@ -205,6 +206,8 @@ pub struct ClosedLoop<P: Planner> {
     pub signals: Vec<SignalObservation>,
     /// Navigation deadline: (route position [m], lane there).
     pub exit: Option<(f64, usize)>,
+    /// The kind of road (default highway).
+    pub road_kind: RoadKind,
     /// Sensor range ahead [m].
     pub range_ahead_m: f64,
     /// Sensor range behind [m].
@@ -257,6 +260,7 @@ impl<P: Planner> ClosedLoop<P> {
             lane_count,
             speed_limit_mps,
             signals: Vec::new(),
+            road_kind: RoadKind::Highway,
             exit: None,
             range_ahead_m: 250.0,
             range_behind_m: 150.0,
@@ -339,6 +343,7 @@ impl<P: Planner> ClosedLoop<P> {
                 distance_m: s - self.ego.s_m,
                 lane,
             }),
+            road_kind: self.road_kind,
         }
     }
 

@@ -18,8 +18,8 @@
 //! -- --nocapture`).
 
 use multicruise_planner::observation::{
-    EgoState, LaneObservation, NavigationGoal, Observation, PreviewPoint, SignalObservation,
-    SignalState, VehicleObservation,
+    EgoState, LaneObservation, NavigationGoal, Observation, PreviewPoint, RoadKind,
+    SignalObservation, SignalState, VehicleObservation,
 };
 use multicruise_planner::testing::{ClosedLoop, ScriptedVehicle, kmh, synthetic_fuel_table};
 use multicruise_planner::{
@@ -118,20 +118,44 @@ impl Rng {
     }
 }
 
-/// The planner as recorded (blocked mandatory changes do not constrain the current lane) or
-/// as it is now.
+/// The planner as recorded, with the mandatory yield only, or as it is now.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Mode {
-    /// `mandatory.enabled = false`: must reproduce the recorded digests bit for bit.
+    /// Every later change switched off ([`recorded_params`]): must reproduce the recorded
+    /// digests bit for bit.
     Recorded,
-    /// Defaults, with the mandatory yield of `src/mandatory.rs`.
+    /// As recorded plus the mandatory yield of `src/mandatory.rs` (`mandatory.enabled`).
+    MandatoryYield,
+    /// Defaults: the mandatory yield and the planner fixes of issue 9 (a)–(d).
     Current,
 }
 
 fn params(mode: Mode) -> PlannerParams {
     let mut p = PlannerParams::default();
-    p.mandatory.enabled = mode == Mode::Current;
+    match mode {
+        Mode::Recorded => recorded_params(&mut p),
+        Mode::MandatoryYield => {
+            recorded_params(&mut p);
+            p.mandatory.enabled = true;
+        }
+        Mode::Current => {}
+    }
     p
+}
+
+/// The planner as recorded: every later fix switched off by its parameter.
+fn recorded_params(p: &mut PlannerParams) {
+    // src/mandatory.rs: a blocked mandatory change does not constrain the current lane.
+    p.mandatory.enabled = false;
+    // Issue 9 (a): no lead-aware terminal cost.
+    p.cost.lead_anticipation_decel_mps2 = 0.0;
+    // Issue 9 (b): a fixed 3 g keep-right preference.
+    p.lane_selection.keep_right_g = 3.0;
+    p.lane_selection.keep_right_fraction = 0.0;
+    // Issue 9 (c): the origin lane's lead constrains until the change completes.
+    p.lane_change.origin_clear_fraction = 1.0;
+    // Issue 9 (d): every observation here is on a highway, so this changes nothing either way.
+    p.lane_selection.discretionary_on_arterials = true;
 }
 
 fn multicruise_in(mode: Mode) -> MultiCruise {
@@ -287,6 +311,7 @@ impl<P: Planner> VariedLoop<P> {
                 distance_m: s - self.ego.s_m,
                 lane,
             }),
+            road_kind: RoadKind::Highway,
         }
     }
 
@@ -471,6 +496,7 @@ fn random_observation(rng: &mut Rng, time_s: f64) -> Observation {
         road_preview,
         signals,
         navigation,
+        road_kind: RoadKind::Highway,
     };
     if rng.chance(0.02) {
         o.ego.v_mps = -1.0;
@@ -495,7 +521,8 @@ fn check(mode: Mode, name: &str, digest: Digest, tally: &Tally) {
 fn golden(mode: Mode, name: &str) -> u64 {
     match mode {
         Mode::Recorded => GOLDEN,
-        Mode::Current => GOLDEN_MANDATORY_YIELD,
+        Mode::MandatoryYield => GOLDEN_MANDATORY_YIELD,
+        Mode::Current => GOLDEN_CURRENT,
     }
     .iter()
     .find(|(n, _)| *n == name)
@@ -515,8 +542,9 @@ const GOLDEN: &[(&str, u64)] = &[
     ("varied/lane_following", 0x73017e4b08e61c40),
 ];
 
-/// The planner with the mandatory yield (`src/mandatory.rs`); groups without a blocked mandatory
-/// change keep the recorded digest (see `changes_start_only_at_a_blocked_mandatory_change`).
+/// The recorded planner plus the mandatory yield (`src/mandatory.rs`); groups without a blocked
+/// mandatory change keep the recorded digest (see
+/// `changes_start_only_at_a_blocked_mandatory_change`).
 const GOLDEN_MANDATORY_YIELD: &[(&str, u64)] = &[
     ("heavy", 0x7bbd0715541ed61b),
     ("simple/multicruise", 0x4c655ba91a3d0dc7),
@@ -526,6 +554,29 @@ const GOLDEN_MANDATORY_YIELD: &[(&str, u64)] = &[
     ("random/sequence", 0x7cb17aada3a9514e),
     ("varied/multicruise", 0x8bd3731aace2c3cc),
     ("varied/lane_following", 0xb4a1dbd158efbdee),
+];
+
+/// The planner as it is now (defaults), re-recorded for issue 9. Which fix changes which group
+/// (each fix alone on top of [`Mode::MandatoryYield`], digests compared when re-recording):
+/// - (a) lead-aware terminal cost: all eight groups (Eco-Cruise now prices vehicle leads
+///   beyond the horizon, under both protocols);
+/// - (b) keep-right sized by `Γ_free`: every MultiCruise group (`heavy`, `simple/multicruise`,
+///   `platoon_braking_red`, `random/*`, `varied/multicruise`; the explanation reports `k_r`),
+///   not the lane-following ones;
+/// - (c) origin lead dropped once the ego has cleared the origin lane: the groups with changes
+///   that get past that point (`simple/multicruise`, `platoon_braking_red`,
+///   `varied/multicruise`), not `heavy` or `random/*` (their changes never get that far);
+/// - (d) discretionary changes on highways only: none (every observation here is on a
+///   highway; `tests/lane_selection.rs` covers arterials).
+const GOLDEN_CURRENT: &[(&str, u64)] = &[
+    ("heavy", 0x1ff25ff9b7efce94),
+    ("simple/multicruise", 0xa1f09e55248c24c7),
+    ("simple/lane_following", 0xbd2cb418aab3ee13),
+    ("platoon_braking_red", 0xdf0aec2fa5615e8c),
+    ("random/fresh", 0xe6f6c83b4d967668),
+    ("random/sequence", 0xbee7ffa2ba36b5c3),
+    ("varied/multicruise", 0x4ae061abfa679102),
+    ("varied/lane_following", 0x4e529cf37c78631e),
 ];
 
 fn paper_scenario_closed_loops(mode: Mode) {
@@ -697,6 +748,11 @@ fn paper_scenario_closed_loops_with_the_mandatory_yield_off_as_recorded() {
 }
 
 #[test]
+fn paper_scenario_closed_loops_with_the_mandatory_yield_only_as_recorded() {
+    paper_scenario_closed_loops(Mode::MandatoryYield);
+}
+
+#[test]
 fn varied_closed_loops_are_unchanged() {
     varied_closed_loops(Mode::Current);
 }
@@ -704,6 +760,11 @@ fn varied_closed_loops_are_unchanged() {
 #[test]
 fn varied_closed_loops_with_the_mandatory_yield_off_as_recorded() {
     varied_closed_loops(Mode::Recorded);
+}
+
+#[test]
+fn varied_closed_loops_with_the_mandatory_yield_only_as_recorded() {
+    varied_closed_loops(Mode::MandatoryYield);
 }
 
 #[test]
@@ -717,6 +778,11 @@ fn random_observations_with_the_mandatory_yield_off_as_recorded() {
 }
 
 #[test]
+fn random_observations_with_the_mandatory_yield_only_as_recorded() {
+    random_observations(Mode::MandatoryYield);
+}
+
+#[test]
 fn heavy_bench_observations_are_unchanged() {
     heavy_bench_observations(Mode::Current);
 }
@@ -724,6 +790,11 @@ fn heavy_bench_observations_are_unchanged() {
 #[test]
 fn heavy_bench_observations_with_the_mandatory_yield_off_as_recorded() {
     heavy_bench_observations(Mode::Recorded);
+}
+
+#[test]
+fn heavy_bench_observations_with_the_mandatory_yield_only_as_recorded() {
+    heavy_bench_observations(Mode::MandatoryYield);
 }
 
 /// Digest of one decision.
@@ -766,8 +837,11 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
     let mut rng = Rng(0x0123_4567_89ab_cdef);
     let (mut fresh_differing, mut fresh_blocked) = (0, 0);
     let (mut mc, mut lf) = (
-        [multicruise_in(Recorded), multicruise_in(Current)],
-        [lane_following_in(Recorded), lane_following_in(Current)],
+        [multicruise_in(Recorded), multicruise_in(MandatoryYield)],
+        [
+            lane_following_in(Recorded),
+            lane_following_in(MandatoryYield),
+        ],
     );
     let (mut mc_diverged, mut lf_diverged) = (None, None);
     for k in 0..1500 {
@@ -775,11 +849,11 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
         for (old, new) in [
             (
                 multicruise_in(Recorded).plan(&obs),
-                multicruise_in(Current).plan(&obs),
+                multicruise_in(MandatoryYield).plan(&obs),
             ),
             (
                 lane_following_in(Recorded).plan(&obs),
-                lane_following_in(Current).plan(&obs),
+                lane_following_in(MandatoryYield).plan(&obs),
             ),
         ] {
             fresh_blocked += usize::from(blocked_mandatory(&old));
@@ -827,12 +901,12 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
     for seed in 0..24u64 {
         let mc = first_divergence(
             varied_loop(multicruise_in(Recorded), seed),
-            varied_loop(multicruise_in(Current), seed),
+            varied_loop(multicruise_in(MandatoryYield), seed),
             250,
         );
         let lf = first_divergence(
             varied_loop(lane_following_in(Recorded), seed),
-            varied_loop(lane_following_in(Current), seed),
+            varied_loop(lane_following_in(MandatoryYield), seed),
             250,
         );
         for (name, first) in [("multicruise", mc), ("lane_following", lf)] {

@@ -5,10 +5,11 @@
 //! `preview_m`, signals within `sensor_ahead_m`, and the next navigation deadline.
 
 use multicruise_planner::observation::{
-    EgoState, LaneObservation, NavigationGoal, Observation, PreviewPoint, SignalObservation,
-    SignalState, VehicleObservation,
+    EgoState, LaneObservation, NavigationGoal, Observation, PreviewPoint, RoadKind,
+    SignalObservation, SignalState, VehicleObservation,
 };
 use multicruise_world::World;
+use multicruise_world::map::SegmentKind;
 use multicruise_world::map::SignalState as WorldSignal;
 use multicruise_world::traffic::Neighbour;
 
@@ -58,6 +59,15 @@ fn lane_observation(
             .behind(lane, ego.s_m, p.ego_length_m, p.sensor_behind_m)
             .first()
             .map(vehicle),
+    }
+}
+
+/// The planner's road kind of a map segment kind.
+fn road_kind(kind: SegmentKind) -> RoadKind {
+    match kind {
+        SegmentKind::Highway => RoadKind::Highway,
+        SegmentKind::Arterial => RoadKind::Arterial,
+        SegmentKind::OnRamp | SegmentKind::OffRamp => RoadKind::Ramp,
     }
 }
 
@@ -122,5 +132,6 @@ pub fn observe(world: &World, ego: &EgoKinematics, p: &CoSimParams) -> Observati
         road_preview,
         signals,
         navigation,
+        road_kind: road_kind(road.kind),
     }
 }
