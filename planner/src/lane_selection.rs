@@ -75,6 +75,19 @@ pub fn keep_right_adjustment_g(
     }
 }
 
+/// The hysteresis margin [g] a change toward a lane of this role must beat: `hysteresis_g`,
+/// toward the right `hysteresis_right_g` (default 0: the keep-right preference alone decides,
+/// a tie goes right).
+/// Leaving needs `G > k_r + hysteresis + P`, returning `G < k_r − P` (`G` = how much more
+/// the right lane costs without the preference): disjoint, so the ego does not weave, and a
+/// small `k_r` neither blocks overtakes nor strands the ego in the left lane.
+pub fn hysteresis_toward_g(role: LaneRole, params: &LaneSelectionParams) -> f64 {
+    match role {
+        LaneRole::Right => params.hysteresis_right_g,
+        LaneRole::Current | LaneRole::Left => params.hysteresis_g,
+    }
+}
+
 /// Whether discretionary changes may be considered on a road of this kind: on highways always,
 /// elsewhere only with `discretionary_on_arterials`.
 pub fn discretionary_on_road(road_kind: RoadKind, params: &LaneSelectionParams) -> bool {
@@ -136,7 +149,9 @@ pub fn select_discretionary(
             .filter(|o| o.role != LaneRole::Current && o.penalty_g > 0.0)
             .filter_map(|o| o.cost_without_penalty_g().map(|c| (c, o)))
             .min_by(|a, b| a.0.total_cmp(&b.0));
-        if let Some((_, o)) = unpenalised.filter(|(c, _)| *c < c_cf - params.hysteresis_g) {
+        if let Some((_, o)) =
+            unpenalised.filter(|(c, o)| *c < c_cf - hysteresis_toward_g(o.role, params))
+        {
             return LaneIntent::Stay(DecisionReason::PenaltyBlocks {
                 target: o.lane,
                 penalty_g: o.penalty_g,
@@ -148,9 +163,10 @@ pub fn select_discretionary(
             DecisionReason::NoFeasibleLane
         });
     };
-    if c_cf.is_finite() && c_theta >= c_cf - params.hysteresis_g {
+    let margin_g = hysteresis_toward_g(theta.role, params);
+    if c_cf.is_finite() && c_theta >= c_cf - margin_g {
         // Penalty or hysteresis: report the penalty when it is what makes the difference.
-        if theta.penalty_g > 0.0 && c_theta - theta.penalty_g < c_cf - params.hysteresis_g {
+        if theta.penalty_g > 0.0 && c_theta - theta.penalty_g < c_cf - margin_g {
             return LaneIntent::Stay(DecisionReason::PenaltyBlocks {
                 target: theta.lane,
                 penalty_g: theta.penalty_g,
@@ -159,7 +175,7 @@ pub fn select_discretionary(
         return LaneIntent::Stay(DecisionReason::WithinHysteresis {
             target: theta.lane,
             gain_g: c_cf - c_theta,
-            margin_g: params.hysteresis_g,
+            margin_g,
         });
     }
     LaneIntent::Change {

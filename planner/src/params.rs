@@ -249,16 +249,16 @@ pub struct LaneSelectionParams {
     /// `keep_right_fraction = 0` restores it.
     pub keep_right_g: f64,
     /// Keep-right preference as a fraction [-] of `Γ_free = w_f · F(v_lim, 0) · H`, the cruise
-    /// cost of the horizon at the speed limit at the ego on a free flat lane, default 0.12.
+    /// cost of the horizon at the speed limit at the ego on a free flat lane, default 0.07.
     ///
     /// Γ of a lane is mostly fuel and progress over the horizon, and both scale with `Γ_free`:
     /// a lane slower by a fraction `δ` of the limit costs about `(k_p − 1)·δ·Γ_free` more
     /// (progress weighted `k_p = 3` times the fuel it saves). Sized against `Γ_free`, the bias
-    /// means the same at 50 km/h as at 112 km/h: 0.12·Γ_free (≈1.3 g at 112 km/h with the
-    /// bundled sedan) plus the hysteresis stays below the gain of passing a lane ≈10 % slower
-    /// than the limit (`tests/lane_selection.rs` checks a lead 3 m/s below the limit is
-    /// passed), while the return right after an overtake still happens once `P < k_r −
-    /// hysteresis`.
+    /// means the same at 50 km/h as at 112 km/h. 0.07·Γ_free plus the hysteresis stays below
+    /// the gain of passing a lane 3 m/s (≈10 %) below the 105 km/h limit of Map A's highway
+    /// (1.39 g with the synthetic test table, `Γ_free` = 11.9 g there, k_r = 0.83 g;
+    /// `tests/lane_selection.rs`), while the return right after an overtake happens once
+    /// `P < k_r` (see `hysteresis_right_g`).
     pub keep_right_fraction: f64,
     /// Whether discretionary changes are allowed on arterials (and ramps), default false: the
     /// paper evaluates MultiCruise on highway segments (Sec. V: "MultiCruise focuses on the
@@ -267,8 +267,16 @@ pub struct LaneSelectionParams {
     pub discretionary_on_arterials: bool,
     /// Hysteresis margin [g], default 0.5 g: a lane must be cheaper than the current one by
     /// more than this to be chosen, so that near-ties (numerical noise, a lead 0.1 m/s faster)
-    /// do not trigger changes.
+    /// do not trigger changes (changes to the right: `hysteresis_right_g`).
     pub hysteresis_g: f64,
+    /// Hysteresis margin [g] of a change to the right, default 0 g: the keep-right preference
+    /// alone decides (a tie goes right). Leaving right then needs a gain `G > k_r + hysteresis
+    /// + P`, returning `G < k_r − P` (`G`: how much more the right lane costs without the
+    /// preference), so the two never hold at once and the ego does not weave, while a small
+    /// `k_r` neither blocks overtakes nor keeps the ego in the left lane for minutes (with the
+    /// 0.5 g margin on both sides, a return needs `P < k_r − 0.5 g`). 0.5 restores the
+    /// earlier symmetric margin.
+    pub hysteresis_right_g: f64,
 }
 
 impl Default for LaneSelectionParams {
@@ -278,9 +286,10 @@ impl Default for LaneSelectionParams {
             cost_threshold_g: 0.0,
             nav_threshold_m: 800.0,
             keep_right_g: 0.0,
-            keep_right_fraction: 0.12,
+            keep_right_fraction: 0.07,
             discretionary_on_arterials: false,
             hysteresis_g: 0.5,
+            hysteresis_right_g: 0.0,
         }
     }
 }
@@ -600,6 +609,12 @@ impl PlannerParams {
             "lane_selection.hysteresis_g",
             s.hysteresis_g,
             s.hysteresis_g >= 0.0,
+            "must be ≥ 0 g",
+        )?;
+        check(
+            "lane_selection.hysteresis_right_g",
+            s.hysteresis_right_g,
+            s.hysteresis_right_g >= 0.0,
             "must be ≥ 0 g",
         )?;
         let k = &self.space_checker;

@@ -152,6 +152,7 @@ fn recorded_params(p: &mut PlannerParams) {
     // Issue 9 (b): a fixed 3 g keep-right preference.
     p.lane_selection.keep_right_g = 3.0;
     p.lane_selection.keep_right_fraction = 0.0;
+    p.lane_selection.hysteresis_right_g = 0.5;
     // Issue 9 (c): the origin lane's lead constrains until the change completes.
     p.lane_change.origin_clear_fraction = 1.0;
     // Issue 9 (d): every observation here is on a highway, so this changes nothing either way.
@@ -560,7 +561,7 @@ const GOLDEN_MANDATORY_YIELD: &[(&str, u64)] = &[
 /// (each fix alone on top of [`Mode::MandatoryYield`], digests compared when re-recording):
 /// - (a) lead-aware terminal cost: all eight groups (Eco-Cruise now prices vehicle leads
 ///   beyond the horizon, under both protocols);
-/// - (b) keep-right sized by `Γ_free`: every MultiCruise group (`heavy`, `simple/multicruise`,
+/// - (b) keep-right sized by `Γ_free`, no hysteresis toward the right: every MultiCruise group (`heavy`, `simple/multicruise`,
 ///   `platoon_braking_red`, `random/*`, `varied/multicruise`; the explanation reports `k_r`),
 ///   not the lane-following ones;
 /// - (c) origin lead dropped once the ego has cleared the origin lane: the groups with changes
@@ -569,13 +570,13 @@ const GOLDEN_MANDATORY_YIELD: &[(&str, u64)] = &[
 /// - (d) discretionary changes on highways only: none (every observation here is on a
 ///   highway; `tests/lane_selection.rs` covers arterials).
 const GOLDEN_CURRENT: &[(&str, u64)] = &[
-    ("heavy", 0x1ff25ff9b7efce94),
-    ("simple/multicruise", 0xa1f09e55248c24c7),
+    ("heavy", 0x15dd4b04abd604f2),
+    ("simple/multicruise", 0x8f051a5f599dfcc9),
     ("simple/lane_following", 0xbd2cb418aab3ee13),
-    ("platoon_braking_red", 0xdf0aec2fa5615e8c),
-    ("random/fresh", 0xe6f6c83b4d967668),
-    ("random/sequence", 0xbee7ffa2ba36b5c3),
-    ("varied/multicruise", 0x4ae061abfa679102),
+    ("platoon_braking_red", 0xcb435aafb74721c1),
+    ("random/fresh", 0xa137e3cfea0c84c2),
+    ("random/sequence", 0x708d87b484c73f90),
+    ("varied/multicruise", 0xe196ca14d7a59a4a),
     ("varied/lane_following", 0x4e529cf37c78631e),
 ];
 

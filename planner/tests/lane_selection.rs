@@ -36,8 +36,8 @@ fn slower_lead_and_free_left_lane_multicruise_changes_baseline_stays() {
 fn penalty_blocks_a_change_right_after_one_but_not_a_while_later() {
     let mut p = multicruise();
     let t_done = complete_change_0_to_1(&mut p, 100.0);
-    // One second later, the same kind of situation again, now in lane 1.
-    let d = p.plan(&middle_lane_left_free(t_done + 1.0));
+    // Half a second later (P ≈ 62 g), the same kind of situation again, now in lane 1.
+    let d = p.plan(&middle_lane_left_free(t_done + 0.5));
     assert_eq!(started(&d), None, "{}", d.explanation.reason_text);
     assert!(
         matches!(
@@ -214,4 +214,84 @@ fn abort_when_the_target_fills_during_the_first_half() {
         d.lane_change,
         multicruise_planner::LaneChangeState::Aborting { origin: 0, .. }
     ));
+}
+
+/// Map A's highway (105 km/h): the ego follows a lead 3 m/s below the limit at its time gap,
+/// the left lane is free.
+fn following_a_lead_3_mps_below_the_limit() -> multicruise_planner::Observation {
+    let limit = kmh(105.0);
+    let v = limit - 3.0;
+    let mut o = multicruise_planner::testing::empty_road(3, 0, v, limit);
+    o.time_s = 100.0;
+    o.current_lane.lead = car(2.0 + 1.5 * v, v);
+    o
+}
+
+/// Issue 9 (b): the keep-right preference, sized by the free-lane cruise cost, does not block
+/// passing a lane running 3 m/s (≈10 %) below the limit; the earlier fixed 3 g did.
+#[test]
+fn keep_right_does_not_block_passing_a_clearly_slower_lane() {
+    let obs = following_a_lead_3_mps_below_the_limit();
+    let d = multicruise().plan(&obs);
+    let left = d.explanation.lanes.iter().find(|l| l.lane == 1).unwrap();
+    for l in &d.explanation.lanes {
+        eprintln!(
+            "lane {} Γ {:?} C {:?}",
+            l.lane,
+            l.gamma.map(|g| g.total_g),
+            l.cost_g
+        );
+    }
+    eprintln!(
+        "{} (k_r = {:.2} g)",
+        d.explanation.reason_text, left.keep_right_g
+    );
+    assert_eq!(
+        started(&d),
+        Some((0, 1, false)),
+        "{}",
+        d.explanation.reason_text
+    );
+    assert!(left.keep_right_g > 0.5, "{}", left.keep_right_g);
+    let fixed = multicruise_with(|p| {
+        p.lane_selection.keep_right_g = 3.0;
+        p.lane_selection.keep_right_fraction = 0.0;
+    })
+    .plan(&obs);
+    eprintln!("fixed 3 g: {}", fixed.explanation.reason_text);
+    assert_eq!(started(&fixed), None, "{}", fixed.explanation.reason_text);
+}
+
+/// Issue 9 (d): on an arterial the same situation is no reason to change lanes, unless
+/// `discretionary_on_arterials`; mandatory changes still happen there.
+#[test]
+fn discretionary_changes_on_highways_only_unless_allowed() {
+    use multicruise_planner::observation::RoadKind;
+    for kind in [RoadKind::Arterial, RoadKind::Ramp] {
+        let mut obs = slow_lead(0, 90.0, 100.0);
+        obs.road_kind = kind;
+        let d = multicruise().plan(&obs);
+        assert_eq!(started(&d), None, "{}", d.explanation.reason_text);
+        assert_eq!(
+            d.explanation.reason,
+            DecisionReason::NotOnHighway { road_kind: kind }
+        );
+        let d = multicruise_with(|p| p.lane_selection.discretionary_on_arterials = true).plan(&obs);
+        assert_eq!(
+            started(&d),
+            Some((0, 1, false)),
+            "{}",
+            d.explanation.reason_text
+        );
+        // A mandatory change toward the route's lane is not affected.
+        let mut nav = with_navigation(slow_lead(1, 90.0, 100.0), 500.0, 0);
+        nav.road_kind = kind;
+        let d = multicruise().plan(&nav);
+        assert_eq!(
+            started(&d),
+            Some((1, 0, true)),
+            "{}",
+            d.explanation.reason_text
+        );
+    }
 }

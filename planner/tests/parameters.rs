@@ -12,7 +12,10 @@ fn penalty_scale_s_sets_how_long_a_change_blocks_the_next() {
     for (s, blocked) in [(0.0, false), (1.0, true), (100.0, true)] {
         let mut p = multicruise_with(|p| p.lane_selection.penalty_scale_g_s2_per_m = s);
         let t_done = complete_change_0_to_1(&mut p, 100.0);
-        let d = p.plan(&middle_lane_left_free(t_done + 1.0));
+        // Half a second after the change: P = s·31 g/0.5 s (62 g at s = 1, more than the
+        // ≈35 g gain of leaving this lane; at 1 s it is 31 g, which no longer blocks since
+        // the keep-right preference is ≈1.6 g here instead of a fixed 3 g).
+        let d = p.plan(&middle_lane_left_free(t_done + 0.5));
         assert_eq!(
             started(&d).is_none(),
             blocked,
@@ -66,7 +69,11 @@ fn keep_right_preference_returns_the_ego_to_the_right() {
         "{}",
         d.explanation.reason_text
     );
-    let d = multicruise_with(|p| p.lane_selection.keep_right_g = 0.0).plan(&obs);
+    let d = multicruise_with(|p| {
+        p.lane_selection.keep_right_g = 0.0;
+        p.lane_selection.keep_right_fraction = 0.0;
+    })
+    .plan(&obs);
     assert_eq!(started(&d), None, "{}", d.explanation.reason_text);
     // And a large preference makes the ego stay right behind a lead it would otherwise pass.
     let obs = slow_lead(0, 90.0, 100.0);
@@ -84,6 +91,7 @@ fn hysteresis_margin_ignores_small_gains() {
     let free = |h: f64| {
         multicruise_with(|p| {
             p.lane_selection.keep_right_g = 0.0;
+            p.lane_selection.keep_right_fraction = 0.0;
             p.lane_selection.hysteresis_g = h;
         })
         .plan(&obs)
