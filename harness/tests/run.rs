@@ -3,7 +3,7 @@
 //! package in the project's venv).
 
 mod common;
-use common::multicruise;
+use common::{multicruise, text};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -157,6 +157,50 @@ fn simple_scenario_multicruise_overtakes_with_two_lane_changes_and_arrives_earli
     assert!(mc["end_speed_mps"].as_f64().unwrap() > 29.0);
     assert!(lf["end_speed_mps"].as_f64().unwrap() < mc["end_speed_mps"].as_f64().unwrap() - 3.0);
     assert_mcap_matches_summary(&d.path().join("mc"), &mc);
+}
+
+/// Issue 9 (a), (c): with the lead-aware terminal cost the lane-following Eco-Cruise slows for
+/// the slow lead from far away instead of braking late, and MultiCruise's overtake is no longer
+/// braked by the origin lane's lead once the ego has left that lane. Compared with the same
+/// runs with those fixes (and the keep-right sizing) switched off by `--planner-params`.
+#[test]
+fn simple_scenario_brakes_less_with_the_issue_9_planner_fixes() {
+    let d = tmp();
+    let earlier = d.path().join("earlier.toml");
+    std::fs::write(
+        &earlier,
+        "[cost]\nlead_anticipation_decel_mps2 = 0.0\n\
+         [lane_selection]\nkeep_right_g = 3.0\nkeep_right_fraction = 0.0\nhysteresis_right_g = 0.5\n\
+         [lane_change]\norigin_clear_fraction = 1.0\n",
+    )
+    .unwrap();
+    let earlier = earlier.to_str().unwrap();
+    let brake_kj = |protocol: &str, extra: &[&str], name: &str| {
+        let (o, s) = scenario(
+            "maps/simple.toml",
+            "moderate",
+            protocol,
+            1,
+            &d.path().join(name),
+            extra,
+        );
+        assert!(o.status.success(), "{}", text(&o));
+        assert_eq!(s["collisions"], 0);
+        (s["brake_energy_j"].as_f64().unwrap() / 1000.0, s)
+    };
+    let (lf_now, lf) = brake_kj("lane-following", &[], "lf");
+    let (lf_before, _) = brake_kj("lane-following", &["--planner-params", earlier], "lf0");
+    let (mc_now, mc) = brake_kj("multicruise", &[], "mc");
+    let (mc_before, mc0) = brake_kj("multicruise", &["--planner-params", earlier], "mc0");
+    eprintln!(
+        "brake energy: lane-following {lf_before:.1} → {lf_now:.1} kJ, multicruise {mc_before:.1} → {mc_now:.1} kJ"
+    );
+    assert!(lf_now < 0.5 * lf_before, "{lf_now} vs {lf_before} kJ");
+    assert!(mc_before > 10.0, "{mc_before} kJ");
+    assert!(mc_now < 1.0, "{mc_now} kJ");
+    assert_eq!(mc["lane_changes"], 2, "out and back: {mc}");
+    assert_eq!(mc0["lane_changes"], 2);
+    assert_eq!(lf["lane_changes"], 0);
 }
 
 #[test]

@@ -270,9 +270,9 @@ pub struct LaneSelectionParams {
     /// do not trigger changes (changes to the right: `hysteresis_right_g`).
     pub hysteresis_g: f64,
     /// Hysteresis margin [g] of a change to the right, default 0 g: the keep-right preference
-    /// alone decides (a tie goes right). Leaving right then needs a gain `G > k_r + hysteresis
-    /// + P`, returning `G < k_r − P` (`G`: how much more the right lane costs without the
-    /// preference), so the two never hold at once and the ego does not weave, while a small
+    /// alone decides (a tie goes right). Leaving right then needs a gain
+    /// `G > k_r + hysteresis + P`, returning `G < k_r − P` (`G`: how much more the right lane
+    /// costs without the preference), so the two never hold at once and the ego does not weave, while a small
     /// `k_r` neither blocks overtakes nor keeps the ego in the left lane for minutes (with the
     /// 0.5 g margin on both sides, a return needs `P < k_r − 0.5 g`). 0.5 restores the
     /// earlier symmetric margin.
