@@ -219,8 +219,8 @@ pub struct LaneSelectionParams {
     /// At 31 m/s (112 km/h) this gives P ≈ 31 g / t_Δ[s]: 31 g one second after a change —
     /// about the whole gain of leaving a lane behind a 70 km/h truck (≈15–40 g with the
     /// terminal cost) —, 6 g after 5 s, 2.5 g after 12 s. Back-to-back changes are thus
-    /// blocked, while the return to the right after an overtake (keep-right preference 3 g,
-    /// typically 12–20 s after the change out) is not.
+    /// blocked, while the return to the right after an overtake is not (it needs `P < k_r`,
+    /// ≈0.8 g at highway speed: ≈40 s after the change out).
     pub penalty_scale_g_s2_per_m: f64,
     /// Cost threshold `C_Thr` [g], default 0 g: the current lane's cost `C_CF` must exceed it
     /// before any discretionary change is considered.
@@ -254,7 +254,8 @@ pub struct LaneSelectionParams {
     /// Γ of a lane is mostly fuel and progress over the horizon, and both scale with `Γ_free`:
     /// a lane slower by a fraction `δ` of the limit costs about `(k_p − 1)·δ·Γ_free` more
     /// (progress weighted `k_p = 3` times the fuel it saves). Sized against `Γ_free`, the bias
-    /// means the same at 50 km/h as at 112 km/h. 0.07·Γ_free plus the hysteresis stays below
+    /// means the same at 50 km/h as at 112 km/h (0.71 g at 105 km/h, 0.82 g at 112 km/h with the
+    /// bundled sedan's table, as `keep_right_g` in `/ego/plan`). 0.07·Γ_free plus the hysteresis stays below
     /// the gain of passing a lane 3 m/s (≈10 %) below the 105 km/h limit of Map A's highway
     /// (1.39 g with the synthetic test table, `Γ_free` = 11.9 g there, k_r = 0.83 g;
     /// `tests/lane_selection.rs`), while the return right after an overtake happens once
