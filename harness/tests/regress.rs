@@ -119,10 +119,11 @@ fn a_planner_that_stops_overtaking_regresses_and_an_unchanged_build_passes() {
         .lines()
         .find(|l| l.starts_with("REGRESSED simple_moderate_multicruise_s1"))
         .unwrap_or_else(|| panic!("no regression line for the MultiCruise run: {out}"));
-    // Without overtaking the ego follows the 70 km/h lead: it arrives much later, and ends
-    // slower, so the KE-corrected fuel (the default metric) rises too.
+    // Without overtaking the ego follows the 70 km/h lead: it arrives much later. Since the
+    // lead-aware terminal cost (issue 9 a) it slows for the lead without braking, and following
+    // costs about as much KE-corrected fuel as overtaking (59.2 vs 60.0 g, seed 1): the travel
+    // time is what regresses.
     assert!(line.contains("travel time"), "{line}");
-    assert!(line.contains("fuel (fuel_g_ke_corrected)"), "{line}");
     assert!(
         out.contains("planner params: default →") && out.contains("FAILS the gate"),
         "the changed input is named and fails the gate: {out}"
