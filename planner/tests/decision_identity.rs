@@ -19,8 +19,8 @@
 //! -- --nocapture`).
 
 use multicruise_planner::observation::{
-    EgoState, LaneObservation, NavigationGoal, Observation, PreviewPoint, SignalObservation,
-    SignalState, VehicleObservation,
+    EgoState, LaneObservation, NavigationGoal, Observation, PreviewPoint, RoadKind,
+    SignalObservation, SignalState, VehicleObservation,
 };
 use multicruise_planner::testing::{ClosedLoop, ScriptedVehicle, kmh, synthetic_fuel_table};
 use multicruise_planner::{
@@ -119,20 +119,45 @@ impl Rng {
     }
 }
 
-/// The planner as recorded (blocked mandatory changes do not constrain the current lane) or
-/// as it is now.
+/// The planner as recorded, with the mandatory yield only, or as it is now.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Mode {
-    /// `mandatory.enabled = false`: must reproduce the recorded digests bit for bit.
+    /// Every later change switched off ([`recorded_params`]): must reproduce the recorded
+    /// digests bit for bit.
     Recorded,
-    /// Defaults, with the mandatory yield of `src/mandatory.rs`.
+    /// As recorded plus the mandatory yield of `src/mandatory.rs` (`mandatory.enabled`).
+    MandatoryYield,
+    /// Defaults: the mandatory yield and the planner fixes of issue 9 (a)–(d).
     Current,
 }
 
 fn params(mode: Mode) -> PlannerParams {
     let mut p = PlannerParams::default();
-    p.mandatory.enabled = mode == Mode::Current;
+    match mode {
+        Mode::Recorded => recorded_params(&mut p),
+        Mode::MandatoryYield => {
+            recorded_params(&mut p);
+            p.mandatory.enabled = true;
+        }
+        Mode::Current => {}
+    }
     p
+}
+
+/// The planner as recorded: every later fix switched off by its parameter.
+fn recorded_params(p: &mut PlannerParams) {
+    // src/mandatory.rs: a blocked mandatory change does not constrain the current lane.
+    p.mandatory.enabled = false;
+    // Issue 9 (a): no lead-aware terminal cost.
+    p.cost.lead_anticipation_decel_mps2 = 0.0;
+    // Issue 9 (b): a fixed 3 g keep-right preference.
+    p.lane_selection.keep_right_g = 3.0;
+    p.lane_selection.keep_right_fraction = 0.0;
+    p.lane_selection.hysteresis_right_g = 0.5;
+    // Issue 9 (c): the origin lane's lead constrains until the change completes.
+    p.lane_change.origin_clear_fraction = 1.0;
+    // Issue 9 (d): every observation here is on a highway, so this changes nothing either way.
+    p.lane_selection.discretionary_on_arterials = true;
 }
 
 fn multicruise_in(mode: Mode) -> MultiCruise {
@@ -288,6 +313,7 @@ impl<P: Planner> VariedLoop<P> {
                 distance_m: s - self.ego.s_m,
                 lane,
             }),
+            road_kind: RoadKind::Highway,
         }
     }
 
@@ -472,6 +498,7 @@ fn random_observation(rng: &mut Rng, time_s: f64) -> Observation {
         road_preview,
         signals,
         navigation,
+        road_kind: RoadKind::Highway,
     };
     if rng.chance(0.02) {
         o.ego.v_mps = -1.0;
@@ -496,7 +523,8 @@ fn check(mode: Mode, name: &str, digest: Digest, tally: &Tally) {
 fn golden(mode: Mode, name: &str) -> u64 {
     match mode {
         Mode::Recorded => GOLDEN,
-        Mode::Current => GOLDEN_MANDATORY_YIELD,
+        Mode::MandatoryYield => GOLDEN_MANDATORY_YIELD,
+        Mode::Current => GOLDEN_CURRENT,
     }
     .iter()
     .find(|(n, _)| *n == name)
@@ -519,8 +547,9 @@ const GOLDEN: &[(&str, u64)] = &[
     ("varied/lane_following", 0x4e7f225c2a4ca487),
 ];
 
-/// The planner with the mandatory yield (`src/mandatory.rs`); groups without a blocked mandatory
-/// change keep the recorded digest (see `changes_start_only_at_a_blocked_mandatory_change`).
+/// The recorded planner plus the mandatory yield (`src/mandatory.rs`); groups without a blocked
+/// mandatory change keep the recorded digest (see
+/// `changes_start_only_at_a_blocked_mandatory_change`).
 const GOLDEN_MANDATORY_YIELD: &[(&str, u64)] = &[
     ("heavy", 0x7bbd0715541ed61b),
     ("simple/multicruise", 0x4c655ba91a3d0dc7),
@@ -530,6 +559,29 @@ const GOLDEN_MANDATORY_YIELD: &[(&str, u64)] = &[
     ("random/sequence", 0x8dbb857906e6f14e),
     ("varied/multicruise", 0xe728e82bffd6e17c),
     ("varied/lane_following", 0x4e7f225c2a4ca487),
+];
+
+/// The planner as it is now (defaults), re-recorded for issue 9. Which fix changes which group
+/// (each fix alone on top of [`Mode::MandatoryYield`], digests compared when re-recording):
+/// - (a) lead-aware terminal cost: all eight groups (Eco-Cruise now prices vehicle leads
+///   beyond the horizon, under both protocols);
+/// - (b) keep-right sized by `Γ_free`, no hysteresis toward the right: every MultiCruise group (`heavy`, `simple/multicruise`,
+///   `platoon_braking_red`, `random/*`, `varied/multicruise`; the explanation reports `k_r`),
+///   not the lane-following ones;
+/// - (c) origin lead dropped once the ego has cleared the origin lane: the groups with changes
+///   that get past that point (`simple/multicruise`, `platoon_braking_red`,
+///   `varied/multicruise`), not `heavy` or `random/*` (their changes never get that far);
+/// - (d) discretionary changes on highways only: none (every observation here is on a
+///   highway; `tests/lane_selection.rs` covers arterials).
+const GOLDEN_CURRENT: &[(&str, u64)] = &[
+    ("heavy", 0x15dd4b04abd604f2),
+    ("simple/multicruise", 0x8f051a5f599dfcc9),
+    ("simple/lane_following", 0xbd2cb418aab3ee13),
+    ("platoon_braking_red", 0xcb435aafb74721c1),
+    ("random/fresh", 0xa137e3cfea0c84c2),
+    ("random/sequence", 0x708d87b484c73f90),
+    ("varied/multicruise", 0xe196ca14d7a59a4a),
+    ("varied/lane_following", 0x4e529cf37c78631e),
 ];
 
 fn paper_scenario_closed_loops(mode: Mode) {
@@ -701,6 +753,11 @@ fn paper_scenario_closed_loops_with_the_mandatory_yield_off_as_recorded() {
 }
 
 #[test]
+fn paper_scenario_closed_loops_with_the_mandatory_yield_only_as_recorded() {
+    paper_scenario_closed_loops(Mode::MandatoryYield);
+}
+
+#[test]
 fn varied_closed_loops_are_unchanged() {
     varied_closed_loops(Mode::Current);
 }
@@ -708,6 +765,11 @@ fn varied_closed_loops_are_unchanged() {
 #[test]
 fn varied_closed_loops_with_the_mandatory_yield_off_as_recorded() {
     varied_closed_loops(Mode::Recorded);
+}
+
+#[test]
+fn varied_closed_loops_with_the_mandatory_yield_only_as_recorded() {
+    varied_closed_loops(Mode::MandatoryYield);
 }
 
 #[test]
@@ -721,6 +783,11 @@ fn random_observations_with_the_mandatory_yield_off_as_recorded() {
 }
 
 #[test]
+fn random_observations_with_the_mandatory_yield_only_as_recorded() {
+    random_observations(Mode::MandatoryYield);
+}
+
+#[test]
 fn heavy_bench_observations_are_unchanged() {
     heavy_bench_observations(Mode::Current);
 }
@@ -728,6 +795,11 @@ fn heavy_bench_observations_are_unchanged() {
 #[test]
 fn heavy_bench_observations_with_the_mandatory_yield_off_as_recorded() {
     heavy_bench_observations(Mode::Recorded);
+}
+
+#[test]
+fn heavy_bench_observations_with_the_mandatory_yield_only_as_recorded() {
+    heavy_bench_observations(Mode::MandatoryYield);
 }
 
 /// Digest of one decision.
@@ -770,8 +842,11 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
     let mut rng = Rng(0x0123_4567_89ab_cdef);
     let (mut fresh_differing, mut fresh_blocked) = (0, 0);
     let (mut mc, mut lf) = (
-        [multicruise_in(Recorded), multicruise_in(Current)],
-        [lane_following_in(Recorded), lane_following_in(Current)],
+        [multicruise_in(Recorded), multicruise_in(MandatoryYield)],
+        [
+            lane_following_in(Recorded),
+            lane_following_in(MandatoryYield),
+        ],
     );
     let (mut mc_diverged, mut lf_diverged) = (None, None);
     for k in 0..1500 {
@@ -779,11 +854,11 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
         for (old, new) in [
             (
                 multicruise_in(Recorded).plan(&obs),
-                multicruise_in(Current).plan(&obs),
+                multicruise_in(MandatoryYield).plan(&obs),
             ),
             (
                 lane_following_in(Recorded).plan(&obs),
-                lane_following_in(Current).plan(&obs),
+                lane_following_in(MandatoryYield).plan(&obs),
             ),
         ] {
             fresh_blocked += usize::from(blocked_mandatory(&old));
@@ -831,12 +906,12 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
     for seed in 0..24u64 {
         let mc = first_divergence(
             varied_loop(multicruise_in(Recorded), seed),
-            varied_loop(multicruise_in(Current), seed),
+            varied_loop(multicruise_in(MandatoryYield), seed),
             250,
         );
         let lf = first_divergence(
             varied_loop(lane_following_in(Recorded), seed),
-            varied_loop(lane_following_in(Current), seed),
+            varied_loop(lane_following_in(MandatoryYield), seed),
             250,
         );
         for (name, first) in [("multicruise", mc), ("lane_following", lf)] {
