@@ -91,6 +91,19 @@ pub fn round_significant(x: f64, digits: u32) -> f64 {
     if !x.is_finite() || x == 0.0 || digits == 0 {
         return x;
     }
+    // The text fits a stack buffer for any sensible digit count (no allocation per number);
+    // a longer one takes the same text through a String.
+    let mut buf = [0u8; 48];
+    let mut cursor = std::io::Cursor::new(&mut buf[..]);
+    if std::io::Write::write_fmt(&mut cursor, format_args!("{:.*e}", (digits - 1) as usize, x))
+        .is_ok()
+    {
+        let n = cursor.position() as usize;
+        return std::str::from_utf8(&buf[..n])
+            .ok()
+            .and_then(|t| t.parse().ok())
+            .unwrap_or(x);
+    }
     let text = format!("{:.*e}", (digits - 1) as usize, x);
     text.parse().unwrap_or(x)
 }

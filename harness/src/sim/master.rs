@@ -366,8 +366,7 @@ impl CoSimulation<'_> {
             width_m: p.ego_width_m,
             v_mps: ego.v_mps,
         };
-        let moved = traffic.extrapolated(since_tick_s);
-        if safety.check(t, &ego_box, moved.iter().map(|(id, f)| (*id, f))) {
+        if safety.check(t, &ego_box, traffic.extrapolated(since_tick_s)) {
             let c = safety.collisions.last().cloned().expect("just recorded");
             fig.collisions = safety.collisions.clone();
             return Err(RunError::Collision {
@@ -472,7 +471,9 @@ impl CoSimulation<'_> {
         for s in &self.model.mapping().signals {
             if s.signal.direction() == crate::fmu::signal::Direction::Output {
                 let value = self.model.output(s.signal)?;
-                check_finite(t, &self.variable_of(s.signal), value)?;
+                if !value.is_finite() {
+                    check_finite(t, &self.variable_of(s.signal), value)?;
+                }
                 signals.insert(s.signal.name(), value);
             }
         }

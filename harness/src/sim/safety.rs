@@ -76,14 +76,15 @@ impl Default for SafetyMonitor {
 impl SafetyMonitor {
     /// Checks the ego against the other vehicles `(id, footprint)` at `time_s`; returns whether a
     /// new collision happened. A collision with the same vehicle is recorded once.
-    pub fn check<'a>(
+    pub fn check<B: std::borrow::Borrow<Footprint>>(
         &mut self,
         time_s: f64,
         ego: &Footprint,
-        others: impl IntoIterator<Item = (u64, &'a Footprint)>,
+        others: impl IntoIterator<Item = (u64, B)>,
     ) -> bool {
         let mut new_collision = false;
         for (id, other) in others {
+            let other = other.borrow();
             if collides(ego, other) {
                 if !self.collisions.iter().any(|c| c.other_vehicle == id) {
                     self.collisions.push(Collision {

@@ -33,19 +33,16 @@ impl TrafficSnapshot {
     }
 
     /// The footprints `since_tick_s` after the capture, each vehicle at constant speed.
-    pub fn extrapolated(&self, since_tick_s: f64) -> Vec<(u64, Footprint)> {
-        self.vehicles
-            .iter()
-            .map(|(id, f)| {
-                (
-                    *id,
-                    Footprint {
-                        front_m: extrapolate_front_m(f.front_m, f.v_mps, since_tick_s),
-                        ..*f
-                    },
-                )
-            })
-            .collect()
+    pub fn extrapolated(&self, since_tick_s: f64) -> impl Iterator<Item = (u64, Footprint)> + '_ {
+        self.vehicles.iter().map(move |(id, f)| {
+            (
+                *id,
+                Footprint {
+                    front_m: extrapolate_front_m(f.front_m, f.v_mps, since_tick_s),
+                    ..*f
+                },
+            )
+        })
     }
 }
 

@@ -8,6 +8,7 @@
 
 mod boundary;
 mod model;
+mod prune;
 mod queries;
 mod ramps;
 mod script;

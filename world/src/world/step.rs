@@ -174,7 +174,7 @@ impl World {
     }
 
     /// The agent's acceleration this step (traffic: as computed; ego: as given).
-    fn agent_acc_now(&self, a: Agent) -> f64 {
+    pub(super) fn agent_acc_now(&self, a: Agent) -> f64 {
         match a {
             Agent::Traffic(i) => self.acc[i],
             Agent::Ego => self.ego.map_or(0.0, |e| e.a_mps2),
@@ -258,6 +258,12 @@ impl World {
         let v0 = self.v0[i];
         let own_now = self.acc[i];
         let (old_leader, old_follower) = self.neighbours(lane, v.s_m, i);
+        let bias = if v.kind == crate::map::VehicleKind::Truck {
+            p.truck_keep_right_bias_mps2
+        } else {
+            p.mobil.keep_right_bias_mps2
+        };
+        let own_bound = self.free_accel_bound(v, v0);
         let mut best: Option<(u8, f64)> = None;
         for dir in [Direction::Right, Direction::Left] {
             let target = match dir {
@@ -265,6 +271,10 @@ impl World {
                 Direction::Left if (lane as usize) + 1 < self.lanes.len() => lane + 1,
                 _ => continue,
             };
+            // Work skipped, decisions unchanged: see `prune.rs`.
+            if !mandatory && self.surely_no_incentive(i, dir, own_bound, old_follower, bias) {
+                continue;
+            }
             if !mandatory && v.kind == crate::map::VehicleKind::Truck && target > p.truck_max_lane {
                 continue;
             }
@@ -315,11 +325,6 @@ impl World {
                 mobil::is_safe(&p.mobil, &acc)
                     .then_some(1.0e3 + mobil::incentive(&p.mobil, &acc, dir, 0.0))
             } else {
-                let bias = if v.kind == crate::map::VehicleKind::Truck {
-                    p.truck_keep_right_bias_mps2
-                } else {
-                    p.mobil.keep_right_bias_mps2
-                };
                 let inc = mobil::incentive(&p.mobil, &acc, dir, bias);
                 (mobil::is_safe(&p.mobil, &acc) && inc > 0.0).then_some(inc)
             };

@@ -1,0 +1,80 @@
+//! Upper bounds of MOBIL's incentive that need no neighbour search: a discretionary lane change
+//! whose incentive cannot be positive is rejected before the target lane is searched.
+//!
+//! The bounds only use that IDM's interaction term `(s*/s)²` is never negative, so an IDM
+//! acceleration is at most its free-road value `a·(1 − (v/v0)^δ)`, and that lane slowdowns only
+//! lower `v0`. They skip work and never change a decision: a direction is skipped only when its
+//! bound is below zero by [`PRUNE_MARGIN_MPS2`], far more than any rounding in the incentive.
+
+use super::World;
+use super::step::Agent;
+use crate::traffic::Vehicle;
+use crate::traffic::idm;
+use crate::traffic::mobil::Direction;
+
+/// How far below zero \[m/s²\] a bound must be for the direction to be skipped (rounding of
+/// the incentive's few operations is below 1e-12 m/s²).
+const PRUNE_MARGIN_MPS2: f64 = 1e-6;
+
+impl World {
+    /// The largest acceleration \[m/s²\] traffic vehicle `v` (not scripted) with desired speed
+    /// `v0` can get behind any leader in any lane (`World::follow_accel` without the leader).
+    pub(super) fn free_accel_bound(&self, v: &Vehicle, v0: f64) -> f64 {
+        let free = v.idm.max_accel_mps2 * idm::free_road_term(&v.idm, v.v_mps, v0.max(0.1));
+        free.max(-self.params.max_decel_mps2)
+    }
+
+    /// The largest acceleration \[m/s²\] `follower` can get behind any leader (as
+    /// `World::agent_acc_behind`), or `None` when no cheap bound holds (a scripted vehicle).
+    pub(super) fn follower_accel_bound(&self, follower: Agent) -> Option<f64> {
+        match follower {
+            Agent::Traffic(i) => {
+                let v = &self.vehicles[i];
+                v.scripted
+                    .is_none()
+                    .then(|| self.free_accel_bound(v, self.v0[i]))
+            }
+            Agent::Ego => {
+                let e = self.ego?;
+                let p = &self.params.car_idm;
+                let v0 = self.map.road_at(e.s_m).speed_limit_mps;
+                Some(p.max_accel_mps2 * idm::free_road_term(p, e.v_mps, v0.max(0.1)))
+            }
+        }
+    }
+
+    /// Whether a discretionary change of vehicle `i` in `dir` surely has no positive incentive.
+    /// `own_bound`: [`Self::free_accel_bound`] of the vehicle; `old_follower`: its follower in
+    /// its own lane now; `bias`: its keep-right bias \[m/s²\].
+    pub(super) fn surely_no_incentive(
+        &self,
+        i: usize,
+        dir: Direction,
+        own_bound: f64,
+        old_follower: Option<Agent>,
+        bias: f64,
+    ) -> bool {
+        let p = &self.params.mobil;
+        if p.politeness < 0.0 || !own_bound.is_finite() {
+            return false;
+        }
+        let own = own_bound - self.acc[i];
+        // Left: the new follower's term is `min(now, after) − now <= 0`. Right: the old
+        // follower's after-change acceleration is at most its bound.
+        let (other, bias) = match dir {
+            Direction::Left => (0.0, -bias),
+            Direction::Right => {
+                let other = match old_follower {
+                    None => 0.0,
+                    Some(o) => match self.follower_accel_bound(o) {
+                        Some(b) => b - self.agent_acc_now(o),
+                        None => return false,
+                    },
+                };
+                (other, bias)
+            }
+        };
+        let bound = own + p.politeness * other + bias - p.threshold_mps2;
+        bound < -PRUNE_MARGIN_MPS2
+    }
+}
