@@ -95,8 +95,11 @@ pub fn round_significant(x: f64, digits: u32) -> f64 {
     // a longer one takes the same text through a String.
     let mut buf = [0u8; 48];
     let mut cursor = std::io::Cursor::new(&mut buf[..]);
-    if std::io::Write::write_fmt(&mut cursor, format_args!("{:.*e}", (digits - 1) as usize, x))
-        .is_ok()
+    if std::io::Write::write_fmt(
+        &mut cursor,
+        format_args!("{:.*e}", (digits - 1) as usize, x),
+    )
+    .is_ok()
     {
         let n = cursor.position() as usize;
         return std::str::from_utf8(&buf[..n])

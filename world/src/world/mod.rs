@@ -106,6 +106,10 @@ pub struct World {
     /// mirrored while lane changes are decided so that the neighbour searches read one
     /// contiguous array instead of the vehicles.
     lane_s: Vec<Vec<f64>>,
+    /// Scratch: per vehicle, where its front position falls in `lane_s` of the lane to its
+    /// right, its own lane and the lane to its left (`partition_point(x < s)` when mirrored),
+    /// the starting guess of its neighbour searches (`step::partition_point_from`).
+    lane_hint: Vec<[u32; 3]>,
     /// Scratch: vehicles to remove this step.
     remove: Vec<bool>,
 }
@@ -154,6 +158,7 @@ impl World {
             acc: Vec::new(),
             v0: Vec::new(),
             lane_s: Vec::new(),
+            lane_hint: Vec::new(),
             remove: Vec::new(),
         };
         w.build_boundaries();

@@ -127,15 +127,17 @@ impl World {
     /// Leader (first at or ahead of `s`) and follower (last behind `s`) in `lane`, skipping
     /// vehicle `skip`, the ego included if it occupies the lane. Reads the position mirror
     /// `lane_s`, so only while lane changes are decided.
+    /// `hint` is a guess of the split index (any value gives the same answer).
     pub(crate) fn neighbours(
         &self,
         lane: u8,
         s: f64,
         skip: usize,
+        hint: u32,
     ) -> (Option<Agent>, Option<Agent>) {
         let list = &self.lanes[lane as usize];
         debug_assert_eq!(self.lane_s[lane as usize].len(), list.len());
-        let p = self.lane_s[lane as usize].partition_point(|&x| x < s);
+        let p = partition_point_from(&self.lane_s[lane as usize], s, hint as usize);
         let mut leader = list[p..]
             .iter()
             .map(|&j| j as usize)
@@ -238,12 +240,38 @@ impl World {
 
     /// Fills `lane_s` from `lanes` (positions do not change while lane changes are decided;
     /// [`Self::begin_lane_change`] keeps both in step).
+    /// Also fills `lane_hint` by one merge sweep per pair of neighbouring lanes.
     fn mirror_lane_positions(&mut self) {
         let vs = &self.vehicles;
         self.lane_s.resize_with(self.lanes.len(), Vec::new);
         for (keys, list) in self.lane_s.iter_mut().zip(&self.lanes) {
             keys.clear();
             keys.extend(list.iter().map(|&j| vs[j as usize].s_m));
+        }
+        self.lane_hint.clear();
+        self.lane_hint.resize(vs.len(), [0; 3]);
+        let n = self.lanes.len();
+        for lane in 0..n {
+            let list = &self.lanes[lane];
+            let keys = &self.lane_s[lane];
+            for (slot, other) in [lane.checked_sub(1), Some(lane), Some(lane + 1)]
+                .into_iter()
+                .enumerate()
+            {
+                let Some(other) = other.filter(|&o| o < n) else {
+                    continue;
+                };
+                let other_keys = &self.lane_s[other];
+                let mut q = 0;
+                for (&j, &s) in list.iter().zip(keys) {
+                    while q < other_keys.len() && other_keys[q] < s {
+                        q += 1;
+                    }
+                    if vs[j as usize].lane as usize == lane {
+                        self.lane_hint[j as usize][slot] = q as u32;
+                    }
+                }
+            }
         }
     }
 
@@ -257,7 +285,8 @@ impl World {
             here.end == LaneEnd::Drop && here.end_m - v.s_m < p.mandatory_lane_change_distance_m;
         let v0 = self.v0[i];
         let own_now = self.acc[i];
-        let (old_leader, old_follower) = self.neighbours(lane, v.s_m, i);
+        let hint = self.lane_hint[i];
+        let (old_leader, old_follower) = self.neighbours(lane, v.s_m, i, hint[1]);
         let bias = if v.kind == crate::map::VehicleKind::Truck {
             p.truck_keep_right_bias_mps2
         } else {
@@ -291,7 +320,8 @@ impl World {
             if mandatory && tiv.end_m <= here.end_m {
                 continue;
             }
-            let (new_leader, new_follower) = self.neighbours(target, v.s_m, i);
+            let slot = if target < lane { 0 } else { 2 };
+            let (new_leader, new_follower) = self.neighbours(target, v.s_m, i, hint[slot]);
             let lead_after = self.lead_for(new_leader, v.s_m);
             if lead_after.is_some_and(|l| l.gap_m <= 0.0) {
                 continue;
@@ -437,5 +467,55 @@ pub(super) fn integrate_one(v: &mut Vehicle, a: f64, dt: f64) {
         v.s_m += v.v_mps * dt + 0.5 * a * dt * dt;
         v.v_mps = v_new;
         v.a_mps2 = a;
+    }
+}
+
+/// `keys.partition_point(|&x| x < s)` for sorted `keys`, tried first at `hint` and the few
+/// indices after it (lane changes begun earlier in the step only move the split up), then by
+/// binary search: the split of a sorted slice is unique, so the answer never depends on `hint`.
+pub(crate) fn partition_point_from(keys: &[f64], s: f64, hint: usize) -> usize {
+    let n = keys.len();
+    let mut h = hint.min(n);
+    if h == 0 || keys[h - 1] < s {
+        for _ in 0..4 {
+            if h == n || keys[h] >= s {
+                return h;
+            }
+            h += 1;
+        }
+    }
+    keys.partition_point(|&x| x < s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::partition_point_from;
+
+    #[test]
+    fn partition_from_any_hint_equals_the_binary_search() {
+        // Sorted keys with ties (positions on a 0.5 m grid), every split value and every hint.
+        let mut x = 0x2545_f491_4f6c_dd1d_u64;
+        for len in 0..40 {
+            let mut keys: Vec<f64> = (0..len)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    (x % 30) as f64 * 0.5
+                })
+                .collect();
+            keys.sort_by(f64::total_cmp);
+            for s2 in -1..32 {
+                let s = s2 as f64 * 0.5;
+                let want = keys.partition_point(|&k| k < s);
+                for hint in 0..len + 3 {
+                    assert_eq!(
+                        partition_point_from(&keys, s, hint),
+                        want,
+                        "{keys:?} {s} {hint}"
+                    );
+                }
+            }
+        }
     }
 }
