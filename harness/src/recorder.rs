@@ -388,6 +388,13 @@ mod tests {
         assert_eq!(round_significant(16_872.534_218_7, 7), 16_872.53);
         assert_eq!(round_significant(-0.000_123_456_789, 3), -0.000_123);
         assert_eq!(round_significant(0.0, 7), 0.0);
+        // The stack buffer and the String path give the same value (60 digits do not fit it).
+        for x in [1.0 / 3.0, -2.5e-300, 6.02e23, 16_872.534_218_7] {
+            for digits in [1, 7, 17, 30, 60] {
+                let text = format!("{:.*e}", (digits - 1) as usize, x);
+                assert_eq!(round_significant(x, digits), text.parse::<f64>().unwrap());
+            }
+        }
         let json = encode(&serde_json::json!({"v": 1.0 / 3.0, "n": 7}), Some(4)).unwrap();
         assert_eq!(String::from_utf8(json).unwrap(), r#"{"n":7,"v":0.3333}"#);
     }
