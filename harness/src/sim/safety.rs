@@ -140,15 +140,16 @@ impl Default for SafetyMonitor {
 impl SafetyMonitor {
     /// Checks the ego against the other vehicles `(id, footprint)` at `time_s`; returns whether a
     /// new collision happened. A collision with the same vehicle is recorded once.
-    pub fn check<'a>(
+    pub fn check<B: std::borrow::Borrow<Footprint>>(
         &mut self,
         time_s: f64,
         ego: &Footprint,
-        others: impl IntoIterator<Item = (u64, &'a Footprint)>,
+        others: impl IntoIterator<Item = (u64, B)>,
     ) -> bool {
         let mut new_collision = false;
         let e_ego = ego.road_extents();
         for (id, other) in others {
+            let other = other.borrow();
             let e_other = other.road_extents();
             if collides_with(ego, &e_ego, other, &e_other) {
                 if !self.collisions.iter().any(|c| c.other_vehicle == id) {
