@@ -100,6 +100,9 @@ pub struct RunSummary {
     pub collisions: usize,
     #[serde(default)]
     pub collision_events: Vec<crate::sim::safety::Collision>,
+    /// Stop lines crossed on red (a run with any is failed, with the first as its error).
+    #[serde(default)]
+    pub red_lights_run: u32,
     #[serde(default)]
     pub min_gap_m: Option<f64>,
     #[serde(default)]
@@ -343,6 +346,7 @@ impl RunSummary {
             min_time_between_lane_changes_s: None,
             collisions: 0,
             collision_events: Vec::new(),
+            red_lights_run: 0,
             min_gap_m: None,
             min_ttc_s: None,
             fallback_ticks: 0,
@@ -583,6 +587,7 @@ fn fill(s: &mut RunSummary, f: &RunFigures, p: &CoSimParams) {
     s.min_time_between_lane_changes_s = f.min_time_between_lane_changes_s;
     s.collisions = f.collisions.len();
     s.collision_events = f.collisions.clone();
+    s.red_lights_run = f.red_lights_run;
     s.min_gap_m = f.min_gap_m;
     s.min_ttc_s = f.min_ttc_s;
     s.fallback_ticks = f.fallback_ticks;

@@ -362,3 +362,93 @@ fn the_rules_flag_fuel_safety_failure_and_missing_runs_and_nothing_else() {
     std::fs::write(&file, xml).unwrap();
     assert_eq!(junit_counts(&file).1, 1);
 }
+
+/// A run through the short amber of tests/fixtures/maps/short_amber.toml: the suite records
+/// the red light in results.json, results.csv and the aggregates, and the gate's red-light rule
+/// names it against a baseline with fewer.
+#[test]
+fn a_red_light_run_is_counted_in_the_results_and_fails_the_gate_against_fewer() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("amber");
+    let o = multicruise(&[
+        "suite",
+        "--protocols",
+        "multicruise",
+        "--maps",
+        "tests/fixtures/maps/short_amber.toml",
+        "--seeds",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success(),
+        "a failed run fails the suite: {}",
+        text(&o)
+    );
+    let new = load(&out);
+    let id = "short_amber_moderate_multicruise_s1";
+    let run = new.runs.iter().find(|r| r.id == id).unwrap();
+    assert_eq!(run.status, "failed");
+    assert!(
+        run.error
+            .as_deref()
+            .unwrap()
+            .contains("ran the red light short amber"),
+        "{:?}",
+        run.error
+    );
+    let m = run
+        .metrics
+        .as_ref()
+        .expect("a failed run keeps its figures");
+    assert_eq!(m.red_lights_run, 1);
+    assert!(m.travel_time_s.is_some(), "the run goes on to the end");
+    assert_eq!(new.aggregates[0].red_lights_run_sum, 1);
+    assert_eq!(new.aggregates[0].multicruise.red_lights_run_sum, 1);
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let mut rows = csv::Reader::from_reader(csv.as_bytes());
+    let col = rows
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == "red_lights_run")
+        .expect("results.csv has red_lights_run");
+    let row = rows.records().next().unwrap().unwrap();
+    assert_eq!(&row[col], "1");
+    let agg = std::fs::read_to_string(out.join("aggregates.csv")).unwrap();
+    assert!(agg.lines().next().unwrap().contains("red_lights_run_sum"));
+
+    let p = RegressParams::default();
+    let reasons = |old: &Results| {
+        let c = compare(old, &new, &p);
+        let r = c.runs.iter().find(|r| r.id == id).unwrap().clone();
+        (r.verdict, r.reasons.join("; "))
+    };
+    // Against itself: still failed, but no more red lights than before.
+    let (v, why) = reasons(&new);
+    assert_eq!(v, Verdict::StillFailed);
+    assert!(!why.contains("red lights run"), "{why}");
+    // Against a failed baseline without the red light, and an ok one.
+    let fewer = with(new.clone(), id, |r| {
+        r.metrics.as_mut().unwrap().red_lights_run = 0
+    });
+    let (v, why) = reasons(&fewer);
+    assert_eq!(v, Verdict::StillFailed);
+    assert!(why.contains("red lights run 0 → 1"), "{why}");
+    let ok = with(fewer, id, |r| {
+        r.status = "ok".into();
+        r.error = None;
+    });
+    let (v, why) = reasons(&ok);
+    assert_eq!(v, Verdict::Regressed);
+    assert!(
+        why.contains("was ok, now failed: ran the red light")
+            && why.contains("red lights run 0 → 1"),
+        "{why}"
+    );
+    // The printed table has the column.
+    let c = compare(&ok, &new, &p);
+    let table = multicruise::regress::render_table(&c);
+    assert!(table.contains(" red "), "{table}");
+}

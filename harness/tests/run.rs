@@ -256,3 +256,48 @@ fn an_fmu_failing_midway_still_leaves_a_summary_and_a_finished_mcap() {
         "start and error events"
     );
 }
+
+#[test]
+fn a_red_light_run_is_counted_and_fails_the_run_which_still_drives_to_the_end() {
+    let d = tmp();
+    let out = d.path().join("run");
+    let (o, s) = scenario(
+        "tests/fixtures/maps/short_amber.toml",
+        "moderate",
+        "multicruise",
+        1,
+        &out,
+        &[],
+    );
+    assert!(!o.status.success(), "a red light fails the run");
+    assert_eq!(s["status"], "failed");
+    assert_eq!(s["red_lights_run"], 1, "{s}");
+    assert_eq!(s["collisions"], 0);
+    let e = s["error"].as_str().unwrap();
+    assert!(
+        e.contains("ran the red light short amber (stop line at s = 100.0 m)"),
+        "{e}"
+    );
+    assert!(
+        s["travel_time_s"].as_f64().is_some(),
+        "the run goes on to the end so that every crossing is counted"
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("1 red lights run"));
+    let r = read_mcap(&out.join("run.mcap"));
+    let events: Vec<&str> = r["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|e| e.as_str())
+        .collect();
+    let red: Vec<_> = events
+        .iter()
+        .filter(|e| e.starts_with("ran the red light"))
+        .collect();
+    // One at the crossing, one as the run's error at its end.
+    assert_eq!(red.len(), 2, "{events:?}");
+    assert!(
+        events.iter().any(|e| e.starts_with("destination reached")),
+        "{events:?}"
+    );
+}

@@ -321,6 +321,7 @@ fn record(
             mandatory_lane_changes: 0,
             aborted_lane_changes: 1,
             collisions: 0,
+            red_lights_run: 0,
             min_gap_m: Some(10.0 + seed as f64),
             min_ttc_s: Some(3.0 * seed as f64),
             fallback_ticks: seed,

@@ -159,7 +159,7 @@ fn worker(args: RunArgs) -> Result<ExitCode, CliError> {
     })?;
     progress::finish(bar);
     println!(
-        "{} {} {} seed {}: {} — fuel {:.1} g ({:.2} L/100 km), {:.0} m in {} s, {} lane changes, {} collisions",
+        "{} {} {} seed {}: {} — fuel {:.1} g ({:.2} L/100 km), {:.0} m in {} s, {} lane changes, {} collisions, {} red lights run",
         summary.map,
         summary.traffic,
         summary.protocol,
@@ -173,6 +173,7 @@ fn worker(args: RunArgs) -> Result<ExitCode, CliError> {
             .map_or("—".into(), |t| format!("{t:.1}")),
         summary.lane_changes,
         summary.collisions,
+        summary.red_lights_run,
     );
     match summary.error {
         None => Ok(ExitCode::SUCCESS),

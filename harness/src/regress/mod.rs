@@ -12,7 +12,9 @@
 //!   reaches the end. Fuel alone cannot judge a planner: driving slower always burns less, so a
 //!   change that stops overtaking (e.g. `cost_threshold_g = 1e9`) *saves* fuel on the simple
 //!   scenario while arriving ≈80 % later — a regression this rule catches;
-//! - a safety figure got worse: more collisions; more fallback ticks; the min gap [m] or min
+//! - a safety figure got worse: more collisions; more red lights run (stop lines crossed on
+//!   red, judged whenever both records have figures, also for runs failed in both, and
+//!   against 0 for a new run); more fallback ticks; the min gap [m] or min
 //!   TTC [s] fell below its floor (2 m, 1.5 s) from above it (or fell further below it), or
 //!   fell by more than `--safety-margin-pct` (20 %) while below its relevance limit (10 m, 4 s) —
 //!   a gap going from 116 m to 38 m behind a lead is not a safety regression, 8 m to 5 m is.
@@ -307,6 +309,7 @@ fn compare_metrics(p: &RegressParams, o: &RunMetrics, n: &RunMetrics) -> Vec<Str
     if n.collisions > o.collisions {
         reasons.push(format!("collisions {} → {}", o.collisions, n.collisions));
     }
+    reasons.extend(red_lights_reason(o.red_lights_run, n.red_lights_run));
     if n.fallback_ticks > o.fallback_ticks {
         reasons.push(format!(
             "fallback ticks {} → {}",
@@ -334,6 +337,17 @@ fn compare_metrics(p: &RegressParams, o: &RunMetrics, n: &RunMetrics) -> Vec<Str
     reasons
 }
 
+/// The red-light rule: more stop lines crossed on red than in the baseline (`old`; 0 for a
+/// new run).
+fn red_lights_reason(old: u64, new: u64) -> Option<String> {
+    (new > old).then(|| format!("red lights run {old} → {new}"))
+}
+
+/// Red lights of a record (0 without figures).
+fn red_lights_of(r: &RunRecord) -> u64 {
+    r.metrics.as_ref().map_or(0, |m| m.red_lights_run)
+}
+
 fn compare_run(
     p: &RegressParams,
     old: Option<&RunRecord>,
@@ -342,10 +356,12 @@ fn compare_run(
     match (old, new) {
         (None, Some(n)) if !n.is_ok() => (
             Verdict::StillFailed,
-            vec![format!(
+            std::iter::once(format!(
                 "new run failed: {}",
                 n.error.as_deref().unwrap_or("unknown error")
-            )],
+            ))
+            .chain(red_lights_reason(0, red_lights_of(n)))
+            .collect(),
         ),
         (None, _) => (Verdict::New, Vec::new()),
         (Some(o), None) if o.is_ok() => (
@@ -356,18 +372,22 @@ fn compare_run(
         (Some(o), Some(n)) => match (o.is_ok(), n.is_ok()) {
             (true, false) => (
                 Verdict::Regressed,
-                vec![format!(
+                std::iter::once(format!(
                     "was ok, now failed: {}",
                     n.error.as_deref().unwrap_or("unknown error")
-                )],
+                ))
+                .chain(red_lights_reason(red_lights_of(o), red_lights_of(n)))
+                .collect(),
             ),
             (false, true) => (Verdict::Fixed, Vec::new()),
             (false, false) => (
                 Verdict::StillFailed,
-                vec![format!(
+                std::iter::once(format!(
                     "failed in the baseline and still failed: {}",
                     n.error.as_deref().unwrap_or("unknown error")
-                )],
+                ))
+                .chain(red_lights_reason(red_lights_of(o), red_lights_of(n)))
+                .collect(),
             ),
             (true, true) => {
                 let reasons = match (&o.metrics, &n.metrics) {

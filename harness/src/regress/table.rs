@@ -46,13 +46,14 @@ pub fn render_table(c: &Comparison) -> String {
     }
     let _ = writeln!(
         s,
-        "{:<42} {:>19} {:>8} {:>17} {:>8} {:>7} {:>15} {:>13} {:>9}  verdict",
+        "{:<42} {:>19} {:>8} {:>17} {:>8} {:>7} {:>7} {:>15} {:>13} {:>9}  verdict",
         format!("run (fuel: {})", p.fuel_metric.name()),
         "fuel g old → new",
         "Δ%",
         "time s old → new",
         "Δ%",
         "coll",
+        "red",
         "min gap m",
         "min TTC s",
         "fallback"
@@ -63,6 +64,11 @@ pub fn render_table(c: &Comparison) -> String {
             metric(&r.new, |m| Some(m.collisions as f64)),
             0,
         );
+        let red = pair(
+            metric(&r.old, |m| Some(m.red_lights_run as f64)),
+            metric(&r.new, |m| Some(m.red_lights_run as f64)),
+            0,
+        );
         let fb = pair(
             metric(&r.old, |m| Some(m.fallback_ticks as f64)),
             metric(&r.new, |m| Some(m.fallback_ticks as f64)),
@@ -70,13 +76,14 @@ pub fn render_table(c: &Comparison) -> String {
         );
         let _ = writeln!(
             s,
-            "{:<42} {:>19} {:>8} {:>17} {:>8} {:>7} {:>15} {:>13} {:>9}  {}",
+            "{:<42} {:>19} {:>8} {:>17} {:>8} {:>7} {:>7} {:>15} {:>13} {:>9}  {}",
             r.id,
             pair(fuel(&r.old), fuel(&r.new), 2),
             delta(fuel(&r.old), fuel(&r.new)),
             pair(time(&r.old), time(&r.new), 1),
             delta(time(&r.old), time(&r.new)),
             coll,
+            red,
             pair(
                 metric(&r.old, |m| m.min_gap_m),
                 metric(&r.new, |m| m.min_gap_m),

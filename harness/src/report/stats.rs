@@ -158,6 +158,9 @@ pub struct SafetyRow {
     pub failed: usize,
     /// Collisions summed over the runs.
     pub collisions: usize,
+    /// Stop lines crossed on red, summed over the runs (failed ones included: such a run is
+    /// failed).
+    pub red_lights_run: u64,
     /// Smallest gap to a vehicle ahead over the runs [m].
     pub min_gap_m: Option<f64>,
     /// Smallest time to collision over the runs [s].
@@ -182,6 +185,7 @@ pub fn safety(data: &SuiteData) -> Vec<SafetyRow> {
             runs: 0,
             failed: 0,
             collisions: 0,
+            red_lights_run: 0,
             min_gap_m: None,
             min_ttc_s: None,
             fallback_ticks: 0,
@@ -192,6 +196,7 @@ pub fn safety(data: &SuiteData) -> Vec<SafetyRow> {
         row.runs += 1;
         row.failed += usize::from(!r.ok());
         row.collisions += r.collisions;
+        row.red_lights_run += u64::from(r.red_lights_run);
         row.min_gap_m =
             min_present([row.min_gap_m, r.min_gap_m.filter(|g| g.is_finite())].into_iter());
         row.min_ttc_s =

@@ -4,7 +4,9 @@
 //!   past the point where the route drops it is a *missed exit* (the lane diverges onto another
 //!   road) or *driving past a lane's end* (a lane drop).
 //! - **Signals**: the front bumper does not cross a stop line while its signal is red (yellow is
-//!   legal).
+//!   legal). Running a red light is also a safety event: the master loop does not stop there
+//!   but counts every crossing (`RunFigures::red_lights_run`, `red_lights_run` in
+//!   summary.json, results and the regress rules) and fails the run at its end with the first.
 //! - **Physical plausibility of the FMU's outputs**: every mapped output finite; speed ≥ 0 and
 //!   below a limit; the speed change per step bounded by an acceleration limit; fuel rate ≥ 0;
 //!   cumulative fuel and distance never decreasing; the distance output consistent with the

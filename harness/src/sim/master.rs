@@ -89,6 +89,10 @@ pub struct RunFigures {
     pub fallback_ticks: u64,
     pub planner_ticks: u64,
     pub collisions: Vec<super::safety::Collision>,
+    /// Stop lines the ego's front bumper crossed while their signal was red (a safety event:
+    /// the run goes on to the end so that every crossing is counted, and then fails with the
+    /// first one).
+    pub red_lights_run: u32,
     pub min_gap_m: Option<f64>,
     pub min_ttc_s: Option<f64>,
     /// Messages written per MCAP topic.
@@ -179,6 +183,7 @@ impl CoSimulation<'_> {
         fig.start_speed_mps = odometer.start_speed_mps();
         check_start(self.world.map(), fig.start_speed_mps, &p.plausibility)?;
         let mut s_prev_m = self.world.map().ego_start.s_m;
+        let mut first_red_light: Option<Violation> = None;
         let (mut accel_cmd, mut logs) = (0.0, LogSchedule::default());
         let mut traffic = TrafficSnapshot::default();
         let start = format!(
@@ -229,7 +234,11 @@ impl CoSimulation<'_> {
             let (lateral_m, lateral_rate) =
                 ego_lateral(&lat, usize::from(lanes.lane), self.world.map().lane_width_m);
             check_on_route(self.world.map(), t, ego.s_m, lateral_m)?;
-            check_signals(self.world.map(), t, s_prev_m, ego.s_m, ego.v_mps)?;
+            if let Err(red) = check_signals(self.world.map(), t, s_prev_m, ego.s_m, ego.v_mps) {
+                fig.red_lights_run += 1;
+                events.emit(rec, t, "red_light", red.to_string())?;
+                first_red_light.get_or_insert(red);
+            }
             s_prev_m = ego.s_m;
             // 4. Safety monitor: traffic extrapolated from the last tick at constant speed.
             let since_tick_s = (k % steps_per_tick) as f64 * h;
@@ -259,7 +268,10 @@ impl CoSimulation<'_> {
         }
         fig.collisions = safety.collisions.clone();
         self.model.terminate()?;
-        Ok(())
+        match first_red_light {
+            Some(red) => Err(red.into()),
+            None => Ok(()),
+        }
     }
 
     /// Step 1: the ego's position, speed, acceleration and lanes from the FMU outputs.

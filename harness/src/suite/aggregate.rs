@@ -31,6 +31,10 @@ pub struct ProtocolStats {
     pub aborted_lane_changes_mean: Option<f64>,
     /// Σ collisions, min gap [m], min TTC [s], Σ fallback ticks over ok runs.
     pub collisions_sum: u64,
+    /// Σ stop lines crossed on red over *all* runs with figures: a run that ran a red light is
+    /// failed, so a sum over ok runs would always be 0.
+    #[serde(default)]
+    pub red_lights_run_sum: u64,
     pub min_gap_m: Option<f64>,
     pub min_ttc_s: Option<f64>,
     pub fallback_ticks_sum: u64,
@@ -60,6 +64,9 @@ pub struct Aggregate {
     pub protocols: std::collections::BTreeMap<String, ProtocolStats>,
     /// Over every protocol's ok runs: Σ collisions, min gap [m], min TTC [s], Σ fallback ticks.
     pub collisions_sum: u64,
+    /// Σ stop lines crossed on red over every protocol's runs, failed ones included.
+    #[serde(default)]
+    pub red_lights_run_sum: u64,
     pub min_gap_m: Option<f64>,
     pub min_ttc_s: Option<f64>,
     pub fallback_ticks_sum: u64,
@@ -83,6 +90,11 @@ fn protocol_stats(runs: &[&RunRecord]) -> ProtocolStats {
         mandatory_lane_changes_mean: mean(ok.iter().map(|m| f64::from(m.mandatory_lane_changes))),
         aborted_lane_changes_mean: mean(ok.iter().map(|m| f64::from(m.aborted_lane_changes))),
         collisions_sum: ok.iter().map(|m| m.collisions).sum(),
+        red_lights_run_sum: runs
+            .iter()
+            .filter_map(|r| r.metrics.as_ref())
+            .map(|m| m.red_lights_run)
+            .sum(),
         min_gap_m: min_opt(ok.iter().map(|m| m.min_gap_m)),
         min_ttc_s: min_opt(ok.iter().map(|m| m.min_ttc_s)),
         fallback_ticks_sum: ok.iter().map(|m| m.fallback_ticks).sum(),
@@ -182,6 +194,7 @@ pub fn aggregate(runs: &[RunRecord]) -> Vec<Aggregate> {
                 rel_fuel_ke_pct: lf.rel_fuel_ke_pct,
                 travel_time_diff_s: lf.travel_time_diff_s,
                 collisions_sum: all().map(|s| s.collisions_sum).sum(),
+                red_lights_run_sum: all().map(|s| s.red_lights_run_sum).sum(),
                 min_gap_m: min_opt(all().map(|s| s.min_gap_m)),
                 min_ttc_s: min_opt(all().map(|s| s.min_ttc_s)),
                 fallback_ticks_sum: all().map(|s| s.fallback_ticks_sum).sum(),

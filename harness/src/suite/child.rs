@@ -154,6 +154,7 @@ pub fn read_summary(dir: &Path) -> Option<(RunMetrics, String, Option<String>, O
         mandatory_lane_changes: u32::try_from(u("mandatory_lane_changes")?).ok()?,
         aborted_lane_changes: u32::try_from(u("aborted_lane_changes")?).ok()?,
         collisions: u("collisions")?,
+        red_lights_run: u("red_lights_run").unwrap_or(0),
         min_gap_m: f("min_gap_m"),
         min_ttc_s: f("min_ttc_s"),
         fallback_ticks: u("fallback_ticks")?,

@@ -59,7 +59,7 @@
 //!       metrics: { fuel_g, fuel_g_ke_corrected, fuel_l, l_per_100km, distance_m,
 //!                  travel_time_s|null, start_speed_mps, end_speed_mps, lane_changes,
 //!                  mandatory_lane_changes, aborted_lane_changes, collisions,
-//!                  min_gap_m|null, min_ttc_s|null, fallback_ticks, planner_ticks,
+//!                  red_lights_run, min_gap_m|null, min_ttc_s|null, fallback_ticks, planner_ticks,
 //!                  sim_time_s } | null } ],
 //!   "failed_runs": n,
 //!   "aggregates": [ sorted by (map, traffic)
@@ -69,9 +69,9 @@
 //!       multicruise, lane_following:
 //!           { ok_runs, failed_runs, fuel_g_mean, fuel_g_ke_corrected_mean,
 //!             travel_time_s_mean, lane_changes_mean, mandatory_lane_changes_mean,
-//!             aborted_lane_changes_mean, collisions_sum, min_gap_m, min_ttc_s,
-//!             fallback_ticks_sum },
-//!       collisions_sum, min_gap_m, min_ttc_s, fallback_ticks_sum, ok_runs, failed_runs } ],
+//!             aborted_lane_changes_mean, collisions_sum, red_lights_run_sum (over all
+//!             runs, failed included), min_gap_m, min_ttc_s, fallback_ticks_sum },
+//!       collisions_sum, red_lights_run_sum, min_gap_m, min_ttc_s, fallback_ticks_sum, ok_runs, failed_runs } ],
 //!   "timing": { jobs, suite_wall_time_s, sum_run_wall_time_s, parallel_efficiency,
 //!               runs_executed, runs_skipped,
 //!               runs: [{ id, skipped, wall_time_s, summary_wall_time_s|null }] }

@@ -67,6 +67,10 @@ pub struct RunMetrics {
     pub aborted_lane_changes: u32,
     /// Collisions of the ego.
     pub collisions: u64,
+    /// Stop lines the ego crossed on red (such a run is failed); 0 in results of older
+    /// versions.
+    #[serde(default)]
+    pub red_lights_run: u64,
     /// Smallest bumper-to-bumper gap to the vehicle ahead [m]; `null` if never one ahead.
     pub min_gap_m: Option<f64>,
     /// Smallest time to collision [s]; `null` if never closing in.
@@ -229,7 +233,7 @@ fn opt(v: Option<f64>) -> String {
 }
 
 /// Column names of results.csv.
-pub const RUNS_CSV_HEADER: [&str; 23] = [
+pub const RUNS_CSV_HEADER: [&str; 24] = [
     "map",
     "traffic",
     "protocol",
@@ -247,6 +251,7 @@ pub const RUNS_CSV_HEADER: [&str; 23] = [
     "mandatory_lane_changes",
     "aborted_lane_changes",
     "collisions",
+    "red_lights_run",
     "min_gap_m",
     "min_ttc_s",
     "fallback_ticks",
@@ -281,13 +286,14 @@ fn runs_csv(runs: &[RunRecord]) -> Vec<u8> {
                 m.mandatory_lane_changes.to_string(),
                 m.aborted_lane_changes.to_string(),
                 m.collisions.to_string(),
+                m.red_lights_run.to_string(),
                 opt(m.min_gap_m),
                 opt(m.min_ttc_s),
                 m.fallback_ticks.to_string(),
                 m.planner_ticks.to_string(),
                 opt(m.brake_energy_j),
             ]),
-            None => row.extend(std::iter::repeat_n(String::new(), 17)),
+            None => row.extend(std::iter::repeat_n(String::new(), 18)),
         }
         row.push(r.error.clone().unwrap_or_default());
         let _ = w.write_record(&row);
@@ -296,7 +302,7 @@ fn runs_csv(runs: &[RunRecord]) -> Vec<u8> {
 }
 
 /// Column names of aggregates.csv (relative figures in %, times in s, gaps in m).
-pub const AGGREGATES_CSV_HEADER: [&str; 27] = [
+pub const AGGREGATES_CSV_HEADER: [&str; 28] = [
     "map",
     "traffic",
     "paired_seeds",
@@ -319,6 +325,7 @@ pub const AGGREGATES_CSV_HEADER: [&str; 27] = [
     "mc_mandatory_lane_changes_mean",
     "mc_aborted_lane_changes_mean",
     "collisions_sum",
+    "red_lights_run_sum",
     "min_gap_m",
     "min_ttc_s",
     "fallback_ticks_sum",
@@ -355,6 +362,7 @@ fn aggregates_csv(aggs: &[Aggregate]) -> Vec<u8> {
             opt(mc.mandatory_lane_changes_mean),
             opt(mc.aborted_lane_changes_mean),
             a.collisions_sum.to_string(),
+            a.red_lights_run_sum.to_string(),
             opt(a.min_gap_m),
             opt(a.min_ttc_s),
             a.fallback_ticks_sum.to_string(),

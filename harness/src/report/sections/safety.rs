@@ -1,4 +1,4 @@
-//! Safety per map × traffic × protocol (collisions, smallest gap and time to collision,
+//! Safety per map × traffic × protocol (collisions, red lights run, smallest gap and time to collision,
 //! fallback ticks, lane changes) and the list of failed runs with their errors.
 
 use super::{map_label, protocol_label};
@@ -7,7 +7,7 @@ use crate::report::paper::PaperResults;
 use crate::report::stats;
 use crate::report::table::{Cell, Col, Table};
 
-const NOTE: &str = "<p class=\"note\">Over the seeds of each row: collisions, fallback ticks and lane changes summed; \
+const NOTE: &str = "<p class=\"note\">Over the seeds of each row: collisions, red lights run (stop lines crossed on red; such a run is failed), fallback ticks and lane changes summed; \
      min gap (to the vehicle ahead) and min TTC (time to collision) the smallest of any run; “—” = never a vehicle \
      ahead closing in.</p>\n";
 
@@ -37,6 +37,7 @@ fn safety_table(data: &SuiteData, paper: &PaperResults) -> Table {
         Col::num("runs", "–"),
         Col::num("failed runs", "–"),
         Col::num("collisions", "–"),
+        Col::num("red lights run", "–"),
         Col::num("min gap", "m"),
         Col::num("min TTC", "s"),
         Col::num("fallback ticks", "–").second_line("(of planner ticks)"),
@@ -52,6 +53,7 @@ fn safety_table(data: &SuiteData, paper: &PaperResults) -> Table {
             Cell::count(r.runs),
             Cell::flagged(r.failed as u64),
             Cell::flagged(r.collisions as u64),
+            Cell::flagged(r.red_lights_run),
             Cell::opt(r.min_gap_m, 1),
             Cell::opt(r.min_ttc_s, 1),
             Cell::text(&format!("{} ({})", r.fallback_ticks, r.planner_ticks)).right(),
