@@ -56,7 +56,7 @@ fn smoke_mapped(
     archive: &FmuArchive,
     mapping: &fmu::ResolvedMapping,
     backend: Backend,
-) -> Result<Vec<f64>, fmu::FmuError> {
+) -> Result<Vec<f64>, SmokeError> {
     let mut m =
         fmu::FmuModel::instantiate(archive, mapping.clone(), backend, &ModelStart::default())?;
     let outputs: Vec<Signal> = mapping
@@ -65,7 +65,9 @@ fn smoke_mapped(
         .collect();
     let steps = (SMOKE_TIME_S / SMOKE_STEP_S).round() as u64;
     let mut values = Vec::new();
+    let limits = crate::sim::invariants::PlausibilityParams::default();
     for k in 0..steps {
+        let before = StepState::of(&m, mapping)?;
         match mapping.interface {
             InterfaceKind::Acceleration => m.set_input(Signal::AccelDemand, 0.5)?,
             InterfaceKind::Pedal => {
@@ -77,9 +79,60 @@ fn smoke_mapped(
         for &s in &outputs {
             values.push(m.output(s)?);
         }
+        let after = StepState::of(&m, mapping)?;
+        let step = crate::sim::invariants::StepOutputs {
+            time_s: (k + 1) as f64 * SMOKE_STEP_S,
+            h_s: SMOKE_STEP_S,
+            v0_mps: before.v_mps,
+            v1_mps: after.v_mps,
+            fuel_rate_gps: after.fuel_rate_gps,
+            fuel_mass_g: before.fuel_mass_g.zip(after.fuel_mass_g),
+            distance_m: before.distance_m.zip(after.distance_m),
+        };
+        let name = |s: Signal| match mapping.get(s) {
+            Some(r) => format!("{} ({})", r.variable, s.name()),
+            None => s.name().to_owned(),
+        };
+        crate::sim::invariants::check_step(&step, &limits, &name)?;
     }
     m.terminate()?;
     Ok(values)
+}
+
+/// Why a smoke run failed: the FMU itself, or an output that broke a plausibility check of a
+/// run (`crate::sim::invariants::check_step`: fuel rate ≥ 0, distance consistent with speed …).
+#[derive(Debug, thiserror::Error)]
+enum SmokeError {
+    #[error(transparent)]
+    Fmu(#[from] fmu::FmuError),
+    #[error(transparent)]
+    Implausible(#[from] crate::sim::invariants::Violation),
+}
+
+/// The mapped outputs a step's plausibility is judged on (0 / `None` when unmapped).
+struct StepState {
+    v_mps: f64,
+    fuel_rate_gps: f64,
+    fuel_mass_g: Option<f64>,
+    distance_m: Option<f64>,
+}
+
+impl StepState {
+    fn of(m: &fmu::FmuModel, mapping: &fmu::ResolvedMapping) -> Result<Self, fmu::FmuError> {
+        let opt = |s: Signal| -> Result<Option<f64>, fmu::FmuError> {
+            Ok(if mapping.get(s).is_some() {
+                Some(m.output(s)?)
+            } else {
+                None
+            })
+        };
+        Ok(StepState {
+            v_mps: opt(Signal::VehicleSpeed)?.unwrap_or(0.0),
+            fuel_rate_gps: opt(Signal::FuelRate)?.unwrap_or(0.0),
+            fuel_mass_g: opt(Signal::FuelMass)?,
+            distance_m: opt(Signal::Distance)?,
+        })
+    }
 }
 
 /// Every Real (Float64) output at every step of a short run with inputs at their start values.
@@ -295,7 +348,7 @@ pub fn check(path: &Path, mapping: Option<&Mapping>) -> CheckReport {
         let name = format!("smoke run ({})", backend.as_str());
         let result = match &resolved {
             Some(m) => smoke_mapped(&archive, m, backend),
-            None => smoke_unmapped(&archive, backend),
+            None => smoke_unmapped(&archive, backend).map_err(SmokeError::from),
         };
         match result {
             Ok(v) => {

@@ -4,9 +4,11 @@
 //! `mcap` package) or trace.csv with everything up to at least the last whole simulated second
 //! before the fault, and no temporary folder is left behind.
 //!
-//! Faults whose detection needs plausibility checks that do not exist yet are not in the
-//! table: a negative fuel rate (today the run ends "ok" with negative fuel) and stuck outputs
-//! (today the run fails only through the route time limit, naming the wrong cause).
+//! Bad outputs that stay finite are caught by the plausibility checks
+//! (`harness/src/sim/invariants.rs`), in `run` and `cycle` alike: a negative fuel rate names
+//! `fuel_rate`, stuck outputs (nothing moves any more while the commands go on) name
+//! `distance`, which no longer advances with the speed output; `fmu check`'s smoke run applies
+//! the same checks.
 
 mod common;
 
@@ -35,6 +37,15 @@ enum Fault {
     Nan = 8,
     PosInf = 9,
     NegInf = 10,
+    NegFuel = 11,
+    Stuck = 12,
+}
+
+/// The command a fault goes through (the stuck outputs' frozen distance differs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Cmd {
+    Run,
+    Cycle,
 }
 
 /// The documented outcome of a fault: exit code, summary status, the cause text's pieces.
@@ -44,8 +55,10 @@ struct Expected {
     cause: Vec<String>,
 }
 
-fn expected(f: Fault) -> Expected {
+fn expected(f: Fault, cmd: Cmd) -> Expected {
     let at = format!("in doStep at t = {FAULT_TIME_S:.2} s");
+    // The first step that starts at or after the fault time ends 10 ms later.
+    let after = FAULT_TIME_S + 0.01;
     let cause: Vec<String> = match f {
         Fault::Segfault => vec![format!("FMU crashed: signal 11 (SIGSEGV) {at}")],
         Fault::Abort => vec![format!("FMU crashed: signal 6 (SIGABRT) {at}")],
@@ -69,6 +82,20 @@ fn expected(f: Fault) -> Expected {
         }
         Fault::NegInf => {
             vec!["output vehicle_speed (FMU variable \"vehicle_speed\") is -inf".into()]
+        }
+        Fault::NegFuel => vec![format!(
+            "implausible FMU output fuel_rate (fuel_rate) = -1 at t = {after:.2} s: fuel rate must be finite, ≥ 0"
+        )],
+        Fault::Stuck => {
+            // The frozen distance: 1.5 s at 30 m/s on the tiny map, 2.8 m into the cycle's
+            // ramp to 5 m/s.
+            let (value, expected_m) = match cmd {
+                Cmd::Run => ("45.000000000000945", "0.3000"),
+                Cmd::Cycle => ("2.802782127882613", "0.0375"),
+            };
+            vec![format!(
+                "implausible FMU output distance (distance) = {value} at t = {after:.2} s: distance advanced 0.0000 m in 0.01 s while the speed output gives {expected_m} m"
+            )]
         }
     };
     Expected {
@@ -181,7 +208,7 @@ fn run_case(fault: Fault, backend: &str) {
         "--out".as_ref(),
         out.as_os_str(),
     ]);
-    let e = expected(fault);
+    let e = expected(fault, Cmd::Run);
     let s = json(&out.join("summary.json"));
     check_cause(&s, &e, &o);
     let r = read_mcap(&out.join("run.mcap"));
@@ -241,7 +268,7 @@ fn cycle_case(fault: Fault, backend: &str) {
         "--out".as_ref(),
         out.as_os_str(),
     ]);
-    let e = expected(fault);
+    let e = expected(fault, Cmd::Cycle);
     let s = json(&out.join("summary.json"));
     check_cause(&s, &e, &o);
     let csv = std::fs::read_to_string(out.join("trace.csv")).expect("a trace.csv");
@@ -312,6 +339,14 @@ table! {
     cycle_fmpy_sleep_hang: SleepHang, cycle_case, "fmpy";
     cycle_native_fmi2_error: StatusError, cycle_case, "native";
     cycle_fmpy_fmi2_fatal: StatusFatal, cycle_case, "fmpy";
+    run_native_negative_fuel: NegFuel, run_case, "native";
+    run_fmpy_negative_fuel: NegFuel, run_case, "fmpy";
+    run_native_stuck_outputs: Stuck, run_case, "native";
+    run_fmpy_stuck_outputs: Stuck, run_case, "fmpy";
+    cycle_native_negative_fuel: NegFuel, cycle_case, "native";
+    cycle_fmpy_negative_fuel: NegFuel, cycle_case, "fmpy";
+    cycle_native_stuck_outputs: Stuck, cycle_case, "native";
+    cycle_fmpy_stuck_outputs: Stuck, cycle_case, "fmpy";
 }
 
 #[test]
@@ -530,4 +565,41 @@ fn suite_native_carries_on_past_a_crashed_run() {
 #[test]
 fn suite_fmpy_carries_on_past_a_crashed_run() {
     suite_case("fmpy");
+}
+
+/// `fmu check` with the fault at 1.5 s, inside its 2 s smoke run: both backends' smoke runs
+/// FAIL naming the variable, the time and the value, and the command exits 1.
+fn check_case(fault: Fault, expected_line: &str) {
+    let d = tempfile::tempdir().unwrap();
+    let map = mapping(d.path(), fault as i32, FAULT_TIME_S);
+    let fmu = fixture("fault");
+    let o = multicruise(&[
+        "fmu".as_ref(),
+        "check".as_ref(),
+        fmu.as_os_str(),
+        "--fmu-map".as_ref(),
+        map.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    for backend in ["native", "fmpy"] {
+        let line = format!("FAIL smoke run ({backend}): {expected_line}");
+        assert!(text(&o).contains(&line), "no {line:?} in {}", text(&o));
+    }
+}
+
+#[test]
+fn check_negative_fuel() {
+    check_case(
+        Fault::NegFuel,
+        "implausible FMU output fuel_rate (fuel_rate) = -1 at t = 1.51 s: fuel rate must be finite, ≥ 0",
+    );
+}
+
+#[test]
+fn check_stuck_outputs() {
+    // Stuck at 0.5625 m, 1.5 s into the smoke run's 0.5 m/s² from standstill.
+    check_case(
+        Fault::Stuck,
+        "implausible FMU output distance (distance) = 0.5624999999999934 at t = 1.51 s: distance advanced 0.0000 m in 0.01 s while the speed output gives 0.0075 m",
+    );
 }

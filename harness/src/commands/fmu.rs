@@ -28,7 +28,7 @@ pub enum FmuCommand {
     ///
     /// Errors (cannot run): the archive (zip-slip, links, sizes), the model description, the
     /// interface and a binary for this platform, the mapping against the model description, a
-    /// 2 s smoke run on both backends that must give finite, bit-identical outputs. Warnings
+    /// 2 s smoke run on both backends that must give finite, bit-identical outputs that pass the run's plausibility checks (fuel rate ≥ 0, distance consistent with speed, …). Warnings
     /// (runs, not strictly conformant): FMPy's validate_fmu problems, a missing
     /// ModelStructure/InitialUnknowns, FMPy reading other variables than the runtime.
     Check {

@@ -22,6 +22,9 @@ pub enum CycleError {
     Write { path: PathBuf, message: String },
     #[error(transparent)]
     Fmu(#[from] FmuError),
+    /// An FMU output broke a plausibility check (the same as in a run).
+    #[error(transparent)]
+    Implausible(#[from] crate::sim::invariants::Violation),
     #[error("interrupted by {signal} at t = {time_s:.2} s")]
     Interrupted { signal: String, time_s: f64 },
 }

@@ -13,7 +13,7 @@ use super::trace::SpeedTrace;
 use crate::stats::units::{self, TWO_MPH_MPS};
 
 /// Parameters of a drive-cycle run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct CycleParams {
     /// Communication step of the FMU, s. Default 0.01.
     pub step_s: f64,
@@ -35,6 +35,11 @@ pub struct CycleParams {
     /// not follow (its mpg would describe another drive). A cycle over it fails
     /// (`status: "failed"`), unless the caller accepts it (`--allow-trace-deviation`).
     pub max_time_outside_tolerance_s: f64,
+    /// Limits of the FMU's outputs, checked after every step as in a run
+    /// ([`crate::sim::invariants::check_step`]: speed, acceleration, fuel rate ≥ 0, cumulative
+    /// fuel and distance never decreasing, distance consistent with speed). A step that breaks
+    /// one fails the cycle naming the variable, the time and the value.
+    pub plausibility: crate::sim::invariants::PlausibilityParams,
 }
 
 impl Default for CycleParams {
@@ -48,6 +53,7 @@ impl Default for CycleParams {
             tolerance_time_s: 1.0,
             min_idle_time_s: 10.0,
             max_time_outside_tolerance_s: 2.0,
+            plausibility: crate::sim::invariants::PlausibilityParams::default(),
         }
     }
 }
@@ -219,8 +225,10 @@ pub fn run_cycle_streaming(
             model.set_input(s, x)?;
         }
         v_prev = v;
+        let before = step_state(model)?;
         model.do_step(t, h)?;
         let t1 = t0 + (k + 1) as f64 * h;
+        check_outputs(model, &before, t1, h, &params.plausibility)?;
         let row = record(model, t1, a_cmd, &inputs);
         sink(&row)?;
         rows.push(row);
@@ -242,6 +250,60 @@ pub fn run_cycle_streaming(
         signals,
         rows,
     })
+}
+
+/// The outputs [`check_outputs`] compares across a step: speed, cumulative fuel and distance
+/// (the last two when mapped).
+struct StepState {
+    v_mps: f64,
+    fuel_mass_g: Option<f64>,
+    distance_m: Option<f64>,
+}
+
+fn step_state(model: &dyn VehicleModel) -> Result<StepState, CycleError> {
+    let opt = |s: Signal| -> Result<Option<f64>, CycleError> {
+        Ok(if model.has(s) {
+            Some(model.output(s)?)
+        } else {
+            None
+        })
+    };
+    Ok(StepState {
+        v_mps: model.output(Signal::VehicleSpeed)?,
+        fuel_mass_g: opt(Signal::FuelMass)?,
+        distance_m: opt(Signal::Distance)?,
+    })
+}
+
+/// The run's plausibility checks of one step's outputs (see [`CycleParams::plausibility`]).
+fn check_outputs(
+    model: &dyn VehicleModel,
+    before: &StepState,
+    t1: f64,
+    h: f64,
+    p: &crate::sim::invariants::PlausibilityParams,
+) -> Result<(), CycleError> {
+    let after = step_state(model)?;
+    let fuel_rate_gps = if model.has(Signal::FuelRate) {
+        model.output(Signal::FuelRate)?
+    } else {
+        0.0
+    };
+    let o = crate::sim::invariants::StepOutputs {
+        time_s: t1,
+        h_s: h,
+        v0_mps: before.v_mps,
+        v1_mps: after.v_mps,
+        fuel_rate_gps,
+        fuel_mass_g: before.fuel_mass_g.zip(after.fuel_mass_g),
+        distance_m: before.distance_m.zip(after.distance_m),
+    };
+    let name = |s: Signal| match model.mapping().get(s) {
+        Some(r) => format!("{} ({})", r.variable, s.name()),
+        None => s.name().to_owned(),
+    };
+    crate::sim::invariants::check_step(&o, p, &name)?;
+    Ok(())
 }
 
 fn summarize(

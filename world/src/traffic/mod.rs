@@ -1,5 +1,6 @@
 //! Traffic models: IDM car-following, MOBIL lane changes, vehicles, presets, parameters.
 
+pub mod courtesy;
 pub mod idm;
 pub mod merge;
 pub mod mobil;
@@ -9,6 +10,7 @@ pub mod power;
 mod preset;
 mod vehicle;
 
+pub use courtesy::CourtesyParams;
 pub use idm::IdmParams;
 pub use merge::RampMergeParams;
 pub use mobil::MobilParams;
