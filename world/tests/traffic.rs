@@ -371,3 +371,53 @@ fn bad_step_and_ego_are_errors_not_panics() {
     );
     assert!(w.spawn(car(3, 10.0, 1.0)).is_err());
 }
+
+/// Courtesy yield (world/src/traffic/courtesy.rs): a car far enough behind a stopped ego that
+/// waits with its indicator on stops behind it, `s0 + clearance` clear of its rear, and lets it
+/// in; without the request, or when it is too close to stop comfortably, it drives by.
+#[test]
+fn traffic_lets_a_waiting_ego_in_when_it_can_stop_comfortably() {
+    let map = highway(3000.0, 2, 105.0, false);
+    let p = multicruise_world::traffic::CourtesyParams::default();
+    let run = |request: Option<u8>, car_s_m: f64, ego_v_mps: f64| {
+        let mut w = World::new(&map, &TrafficPreset::none(), 1);
+        let id = w.spawn(car(0, car_s_m, 15.0)).unwrap();
+        let mut ego = Ego {
+            s_m: 800.0,
+            v_mps: ego_v_mps,
+            a_mps2: 0.0,
+            lane: 1,
+            target_lane: None,
+            length_m: 4.9,
+            width_m: 1.84,
+            merge_request: request,
+        };
+        let mut min_gap = f64::INFINITY;
+        for _ in 0..400 {
+            w.step(DT, Some(&ego)).unwrap();
+            ego.s_m += ego.v_mps * DT;
+            let v = w.vehicles().find(|v| v.id == id).unwrap();
+            if v.lane == 0 && v.s_m < ego.rear_m() {
+                min_gap = min_gap.min(ego.rear_m() - v.s_m);
+            }
+        }
+        let v = w.vehicles().find(|v| v.id == id).unwrap();
+        (v.s_m > ego.s_m, v.v_mps, min_gap, v.lane)
+    };
+    // 145 m behind the ego's rear at 15 m/s: it needs 56 m + 8 m at 2 m/s², so it yields.
+    let (passed, v, gap, lane) = run(Some(0), 650.0, 0.0);
+    assert!(
+        !passed && v < 0.1 && lane == 0,
+        "stopped behind the ego in its lane (v = {v} m/s, lane {lane})"
+    );
+    assert!(
+        gap >= p.s0_m + p.clearance_m - 0.1 && gap < p.s0_m + p.clearance_m + 3.0,
+        "keeps s0 + clearance: {gap} m"
+    );
+    // No request: it drives by.
+    assert!(run(None, 650.0, 0.0).0);
+    // 30 m behind at 15 m/s: it could not stop at 2 m/s², so it drives by.
+    assert!(run(Some(0), 765.0, 0.0).0);
+    // A moving ego (10 m/s) is not waited for.
+    assert!(run(Some(0), 650.0, 10.0).0);
+}
