@@ -523,12 +523,9 @@ const GOLDEN_MANDATORY_YIELD: &[(&str, u64)] = &[
     ("simple/lane_following", 0xc8bea0a75efc634f),
     ("platoon_braking_red", 0xe89d579a38e8d391),
     ("random/fresh", 0x660d2a302aedb12f),
-    // Re-recorded for the stop point during a change (src/pipeline.rs,
-    // `mandatory_stop_while_changing`): these three groups contain lane changes under way while
-    // a mandatory change is due; the other groups are unchanged.
-    ("random/sequence", 0x2efa70291c9ae111),
-    ("varied/multicruise", 0x14863ba619ec59c0),
-    ("varied/lane_following", 0xd0b24ca1f77fefb2),
+    ("random/sequence", 0x7cb17aada3a9514e),
+    ("varied/multicruise", 0x8bd3731aace2c3cc),
+    ("varied/lane_following", 0xb4a1dbd158efbdee),
 ];
 
 fn paper_scenario_closed_loops(mode: Mode) {
@@ -745,17 +742,6 @@ fn blocked_mandatory(d: &Decision) -> bool {
     )
 }
 
-/// A decision during a lane change or its abort: the virtual stop point of a due mandatory
-/// change now also holds there (`mandatory_stop_while_changing` in src/pipeline.rs), so the
-/// current planner may first differ at such a tick too. (Weaker than the check above: the
-/// decision does not say whether a mandatory change was due.)
-fn during_a_change(d: &Decision) -> bool {
-    matches!(
-        d.explanation.reason,
-        DecisionReason::LaneChangeInProgress { .. } | DecisionReason::Aborting { .. }
-    )
-}
-
 /// The first tick at which two planners fed the same inputs decide differently, with the
 /// recorded planner's decision there.
 fn first_divergence<P: Planner>(
@@ -810,7 +796,7 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
             let (old, new) = (mc[0].plan(&obs), mc[1].plan(&obs));
             if digest_of(&old) != digest_of(&new) {
                 assert!(
-                    blocked_mandatory(&old) || during_a_change(&old),
+                    blocked_mandatory(&old),
                     "sequence {k}: {:?}",
                     old.explanation.reason
                 );
@@ -821,7 +807,7 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
             let (old, new) = (lf[0].plan(&obs), lf[1].plan(&obs));
             if digest_of(&old) != digest_of(&new) {
                 assert!(
-                    blocked_mandatory(&old) || during_a_change(&old),
+                    blocked_mandatory(&old),
                     "sequence {k}: {:?}",
                     old.explanation.reason
                 );
@@ -852,7 +838,7 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
         for (name, first) in [("multicruise", mc), ("lane_following", lf)] {
             if let Some((k, old)) = first {
                 assert!(
-                    blocked_mandatory(&old) || during_a_change(&old),
+                    blocked_mandatory(&old),
                     "varied/{name} seed {seed} tick {k}: {:?}",
                     old.explanation.reason
                 );

@@ -173,20 +173,7 @@ fn a_free_target_lane_gives_the_same_decisions_as_without_the_concept() {
             let mut changes = 0;
             for _ in 0..300 {
                 let (a, b) = (on.tick(), off.tick());
-                // The same commands and lane-change states, bit for bit. During the change the
-                // stop point before the deadline is one more (non-binding) lead of the origin
-                // lane, which only adds following candidates to that lane's count.
-                assert_eq!(
-                    a.accel_cmd_mps2.to_bits(),
-                    b.accel_cmd_mps2.to_bits(),
-                    "{protocol}"
-                );
-                assert_eq!(
-                    format!("{:?} {:?} {}", a.lane_change, a.events, a.fallback),
-                    format!("{:?} {:?} {}", b.lane_change, b.events, b.fallback),
-                    "{protocol}"
-                );
-                assert_eq!(a.explanation.reason, b.explanation.reason, "{protocol}");
+                assert_eq!(format!("{a:?}"), format!("{b:?}"), "{protocol}");
                 assert!(
                     !matches!(
                         a.explanation.reason,

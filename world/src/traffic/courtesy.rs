@@ -11,21 +11,12 @@
 //! ```text
 //! every vehicle in that lane whose front is behind the ego's rear and within range_m of it,
 //! with gap g = ego rear − vehicle front > s0_m and closing speed Δv = v − v_ego, yields if
-//!     Δv < 0.5 m/s  (already stopped or creeping behind it)  or
-//!     g > s0_m + clearance_m  and  Δv² / (2 · (g − s0_m − clearance_m)) ≤ max_decel_mps2
-//!                                             (it can stop in time, comfortably)
-//! and then follows the ego as an extra leader placed clearance_m behind the ego's rear (IDM,
-//! the minimum with its other constraints): it stops at least s0 + clearance_m behind it, which
-//! leaves the gap the ego's space checker asks of a standing follower.
+//!     Δv⁺² / (2 · (g − s0_m)) ≤ max_decel_mps2          (it can stop behind the ego comfortably)
+//! and then follows the ego as an extra leader (IDM, the minimum with its other constraints).
 //! ```
-//! A yielding vehicle holds its lane (no MOBIL change while it yields: otherwise the braking
-//! it accepts would make the lane beside look better, and it would pass the ego there).
 //! Vehicles that cannot yield comfortably drive on (the ego is not in their lane); the next
 //! ones, farther back, can. No state: the rule is re-evaluated every step, so it is
 //! deterministic and vanishes as soon as the ego's request does.
-
-/// Closing speed [m/s] below which a follower counts as stopped behind the ego.
-pub const CRAWL_MPS: f64 = 0.5;
 
 /// Courtesy-yield parameters, SI.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,14 +33,8 @@ pub struct CourtesyParams {
     /// Largest braking [m/s²] a yielding driver accepts. Default 2 m/s², the upper end of the
     /// cars' comfortable deceleration b (1.5–2 m/s²), well below MOBIL's b_safe (4 m/s²).
     pub max_decel_mps2: f64,
-    /// Standstill gap [m] of the yielding driver (its IDM s0). Default 2 m.
+    /// Gap [m] the yielding driver keeps behind the ego's rear when stopped. Default 2 m (s0).
     pub s0_m: f64,
-    /// Extra room [m] the yielding driver leaves behind the ego's rear on top of `s0_m`.
-    /// Default 6 m: the planner's space checker asks of a standing new follower `s0` plus the
-    /// IDM term of its speed (2.0–2.5 m measured on map_d heavy seed 2, where traffic stopped
-    /// exactly at s0 left the ego waiting), so 8 m in all passes it with margin and is still
-    /// less than one car length plus s0 of lost queue room.
-    pub clearance_m: f64,
 }
 
 impl Default for CourtesyParams {
@@ -60,24 +45,18 @@ impl Default for CourtesyParams {
             range_m: 150.0,
             max_decel_mps2: 2.0,
             s0_m: 2.0,
-            clearance_m: 6.0,
         }
     }
 }
 
 /// Braking [m/s²] a follower at `v_mps` needs to stop its closing speed on an ego at
-/// `ego_v_mps` within `gap_m − keep_m`: `Δv⁺² / (2 (g − keep))`, infinite when `g ≤ keep`.
-/// Closing in at less than [`CRAWL_MPS`]: 0 (a driver already stopped or creeping behind the
-/// ego keeps yielding; IDM leaves it creeping at a few mm/s at its standstill gap).
-pub fn required_decel_mps2(gap_m: f64, v_mps: f64, ego_v_mps: f64, keep_m: f64) -> f64 {
-    let closing = (v_mps - ego_v_mps).max(0.0);
-    if closing < CRAWL_MPS {
-        return 0.0;
-    }
-    let room_m = gap_m - keep_m;
+/// `ego_v_mps` within `gap_m − s0_m`: `Δv⁺² / (2 (g − s0))`, infinite when `g ≤ s0`.
+pub fn required_decel_mps2(gap_m: f64, v_mps: f64, ego_v_mps: f64, s0_m: f64) -> f64 {
+    let room_m = gap_m - s0_m;
     if room_m <= 0.0 {
         return f64::INFINITY;
     }
+    let closing = (v_mps - ego_v_mps).max(0.0);
     closing * closing / (2.0 * room_m)
 }
 
@@ -86,15 +65,8 @@ pub fn required_decel_mps2(gap_m: f64, v_mps: f64, ego_v_mps: f64, keep_m: f64) 
 pub fn yields(gap_m: f64, v_mps: f64, ego_v_mps: f64, p: &CourtesyParams) -> bool {
     p.enabled
         && ego_v_mps <= p.max_ego_speed_mps
-        && gap_m > p.s0_m
         && gap_m <= p.range_m
-        && required_decel_mps2(gap_m, v_mps, ego_v_mps, p.s0_m + p.clearance_m) <= p.max_decel_mps2
-}
-
-/// The gap [m] at which the yielding driver sees the ego as its leader: `clearance_m` less than
-/// the real one.
-pub fn virtual_gap_m(gap_m: f64, p: &CourtesyParams) -> f64 {
-    gap_m - p.clearance_m
+        && required_decel_mps2(gap_m, v_mps, ego_v_mps, p.s0_m) <= p.max_decel_mps2
 }
 
 #[cfg(test)]
@@ -104,25 +76,21 @@ mod tests {
     #[test]
     fn a_driver_far_enough_back_yields_a_close_or_far_one_does_not() {
         let p = CourtesyParams::default();
-        // 25 m/s towards a stopped ego: 156 m + 8 m of room at 2 m/s², beyond the range.
+        // 25 m/s towards a stopped ego: 156 m of room at 2 m/s², beyond the range.
         assert!(!yields(150.0, 25.0, 0.0, &p));
-        // 15 m/s: 56 m + 8 m of room needed.
-        assert!(yields(66.0, 15.0, 0.0, &p));
-        assert!(!yields(60.0, 15.0, 0.0, &p));
+        // 15 m/s: 56 m of room needed.
+        assert!(yields(60.0, 15.0, 0.0, &p));
+        assert!(!yields(50.0, 15.0, 0.0, &p));
         // Standing or slow traffic right behind.
-        assert!(yields(8.5, 0.5, 0.0, &p));
-        assert!(!yields(8.0, 0.5, 0.0, &p), "no room at s0 + clearance");
-        // Once stopped behind the ego it keeps yielding; right behind at s0 it does not.
-        assert!(yields(7.9, 0.0, 0.0, &p));
-        assert!(!yields(2.0, 0.0, 0.0, &p));
+        assert!(yields(2.5, 0.0, 0.0, &p));
+        assert!(!yields(2.0, 0.0, 0.0, &p), "no room at s0");
         // A moving ego, or the concept off: nobody yields.
-        assert!(!yields(66.0, 15.0, 5.0, &p));
+        assert!(!yields(60.0, 15.0, 5.0, &p));
         let off = CourtesyParams {
             enabled: false,
             ..p
         };
-        assert!(!yields(66.0, 15.0, 0.0, &off));
+        assert!(!yields(60.0, 15.0, 0.0, &off));
         assert_eq!(required_decel_mps2(52.0, 10.0, 0.0, 2.0), 1.0);
-        assert_eq!(virtual_gap_m(20.0, &p), 14.0);
     }
 }

@@ -32,7 +32,7 @@ fn courtesy_lead(
     }
     let gap_m = e.rear_m() - v.s_m;
     courtesy::yields(gap_m, v.v_mps, e.v_mps, &p.courtesy).then_some(Lead {
-        gap_m: courtesy::virtual_gap_m(gap_m, &p.courtesy),
+        gap_m,
         v_mps: e.v_mps,
     })
 }
@@ -250,10 +250,6 @@ impl World {
         for i in 0..self.vehicles.len() {
             let v = &self.vehicles[i];
             if v.scripted.is_some() || v.lane_change.is_some() || v.cooldown_s > 0.0 {
-                continue;
-            }
-            // A driver letting the waiting ego in holds its lane (courtesy.rs).
-            if courtesy_lead(self.ego.as_ref(), v.lane, v, &self.params).is_some() {
                 continue;
             }
             if let Some(target) = self.choose_lane_change(i) {
