@@ -51,15 +51,6 @@ pub fn virtual_stop_gap_m(nav_distance_m: f64, stop_margin_m: f64) -> f64 {
     (nav_distance_m - stop_margin_m).max(0.0)
 }
 
-/// The virtual stop point before the deadline as a stopped lead (spaced like a red stop line).
-/// It also holds while a change out of the lane is under way or aborting (`crate::pipeline`).
-pub fn stop_point(navigation: &NavigationGoal, params: &MandatoryParams) -> LeadPrediction {
-    LeadPrediction::stopped(
-        virtual_stop_gap_m(navigation.distance_m, params.stop_margin_m),
-        LeadSource::StopLine,
-    )
-}
-
 /// Speed [m/s] of the target-lane vehicle to drop behind: the lead when it is inside the
 /// box, a rear vehicle alongside (negative gap) that is at least as fast as the ego when the rear
 /// side fails (a slower one falls back by itself). `None`: nothing to yield to (closed lane,
@@ -121,7 +112,10 @@ pub fn mandatory_yield(
     if !params.enabled {
         return None;
     }
-    let stop = stop_point(navigation, params);
+    let stop = LeadPrediction::stopped(
+        virtual_stop_gap_m(navigation.distance_m, params.stop_margin_m),
+        LeadSource::StopLine,
+    );
     let blocker_v_mps = target_lane.and_then(|l| blocker_speed_mps(ego, l, &failure));
     let yield_lead = blocker_v_mps.map(|v_b| {
         let v_y = yield_speed_mps(v_b, params.yield_speed_margin_mps);

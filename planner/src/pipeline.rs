@@ -108,18 +108,11 @@ impl PlannerCore {
             (LaneChangeState::Idle, _) => blocked_mandatory(p, obs, &ctx),
             _ => None,
         };
-        // During a change (or its abort) the stop point stays: a change that is aborted, or
-        // still short of the lane boundary, must not carry the ego past the deadline.
-        let stop_while_changing = match self.machine.state() {
-            LaneChangeState::Idle => None,
-            _ => mandatory_stop_while_changing(p, obs),
-        };
         let current_leads = || {
             let mut leads = ctx.lane_leads(&obs.current_lane);
             if let Some(y) = &yielding {
                 leads.extend(y.leads());
             }
-            leads.extend(stop_while_changing);
             leads
         };
 
@@ -212,14 +205,6 @@ impl PlannerCore {
                     .collect(),
                 _ => Vec::new(),
             };
-            let extra: Vec<AccLead> = extra
-                .into_iter()
-                .chain(stop_while_changing.map(|l| AccLead {
-                    gap_m: l.gap0_m,
-                    v_mps: l.v_mps,
-                    a_mps2: l.a_mps2,
-                }))
-                .collect();
             let acc_cmd = acc_command(&p.acc, obs, lanes, &extra, ctx.speed_limit_here_mps());
             let reason = match reason {
                 DecisionReason::LaneFollowing => DecisionReason::LaneFollowingAcc {
@@ -440,21 +425,6 @@ fn blocked_mandatory(
         &p.following,
         &p.mandatory,
     )
-}
-
-/// While a change is under way or aborting (`obs.ego.lane` is its origin until it completes):
-/// the virtual stop point of a due mandatory change out of the ego's lane, so that neither an
-/// abort nor a change still short of the lane boundary carries the ego past the deadline.
-/// `None` when no mandatory change is due from the ego's lane or the concept is off.
-fn mandatory_stop_while_changing(p: &PlannerParams, obs: &Observation) -> Option<LeadPrediction> {
-    let nav = obs.navigation.as_ref()?;
-    if !p.mandatory.enabled || discretionary_allowed(Some(nav), &p.lane_selection) {
-        return None;
-    }
-    match select_mandatory(obs.ego.lane, nav) {
-        LaneIntent::Change { .. } => Some(crate::mandatory::stop_point(nav, &p.mandatory)),
-        LaneIntent::Stay(_) => None,
-    }
 }
 
 /// Lane selection while idle: Algorithm 1 (MultiCruise) or nothing (baseline) above `D_Thr`,

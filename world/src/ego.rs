@@ -19,10 +19,6 @@ pub struct Ego {
     pub length_m: f64,
     /// Width \[m\].
     pub width_m: f64,
-    /// The lane the ego waits to enter with its indicator on (a mandatory change the planner
-    /// cannot start yet), if any: traffic there may let it in
-    /// ([`crate::traffic::courtesy`]).
-    pub merge_request: Option<u8>,
 }
 
 impl Ego {

@@ -15,7 +15,7 @@
 //! let map = Map::load("maps/map_a.toml")?;
 //! let preset = TrafficPresets::load("maps/traffic.toml")?.get("moderate")?;
 //! let mut world = World::new(&map, &preset, 42);
-//! let ego = Ego { s_m: 0.0, v_mps: 20.0, a_mps2: 0.0, lane: 0, target_lane: None, length_m: 4.9, width_m: 1.84, merge_request: None };
+//! let ego = Ego { s_m: 0.0, v_mps: 20.0, a_mps2: 0.0, lane: 0, target_lane: None, length_m: 4.9, width_m: 1.84 };
 //! world.step(0.1, Some(&ego))?;
 //! let lead = world.ahead(ego.lane, ego.s_m, 250.0).first().copied();
 //! # Ok::<(), Box<dyn std::error::Error>>(())

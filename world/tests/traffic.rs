@@ -248,7 +248,6 @@ fn traffic_follows_and_yields_to_the_ego() {
         target_lane: None,
         length_m: 4.9,
         width_m: 1.84,
-        merge_request: None,
     };
     let id = w.spawn(car(0, 500.0, 20.0)).unwrap();
     for _ in 0..600 {
@@ -286,7 +285,6 @@ fn traffic_does_not_cut_in_front_of_the_ego_unsafely() {
         target_lane: None,
         length_m: 4.9,
         width_m: 1.84,
-        merge_request: None,
     };
     w.step(DT, Some(&ego)).unwrap();
     assert_eq!(w.vehicles().find(|v| v.id == me).unwrap().lane, 0);
@@ -306,7 +304,6 @@ fn history(seed: u64, steps: usize) -> Vec<u64> {
             target_lane: None,
             length_m: 4.9,
             width_m: 1.84,
-            merge_request: None,
         };
         w.step(DT, Some(&ego)).unwrap();
         for v in w.vehicles() {
@@ -350,7 +347,6 @@ fn bad_step_and_ego_are_errors_not_panics() {
         target_lane: None,
         length_m: 4.9,
         width_m: 1.84,
-        merge_request: None,
     };
     assert!(
         w.step(DT, Some(&ego))

@@ -112,9 +112,6 @@ pub struct CoSimulation<'a> {
 struct LaneTrack {
     lane: u8,
     last_change_end_s: Option<f64>,
-    /// The lane the last decision waits to enter (a blocked mandatory change): the ego's
-    /// indicator, which the world's traffic may honour (`world::traffic::courtesy`).
-    merge_request: Option<u8>,
 }
 
 /// When the sparse channels (`/traffic`, `/scene`) are next due [s].
@@ -181,7 +178,6 @@ impl CoSimulation<'_> {
         let mut lanes = LaneTrack {
             lane: self.world.map().ego_start.lane,
             last_change_end_s: None,
-            merge_request: None,
         };
         let mut odometer = Odometer::start(self.model)?;
         fig.start_speed_mps = odometer.start_speed_mps();
@@ -322,12 +318,10 @@ impl CoSimulation<'_> {
     ) -> Result<f64, RunError> {
         let p = &self.params;
         if k > 0 {
-            let e = world_ego(ego, lanes.merge_request, p);
-            self.world.step(p.plan_step_s, Some(&e))?;
+            self.world.step(p.plan_step_s, Some(&world_ego(ego, p)))?;
         }
         let obs = observe(&self.world, ego, p);
         let d = self.planner.plan(&obs);
-        lanes.merge_request = merge_request(&d);
         fig.planner_ticks += 1;
         if d.fallback {
             fig.fallback_ticks += 1;
@@ -621,19 +615,8 @@ impl CoSimulation<'_> {
     }
 }
 
-/// The lane a decision waits to enter: the target of a blocked mandatory change.
-fn merge_request(d: &multicruise_planner::Decision) -> Option<u8> {
-    match d.explanation.reason {
-        multicruise_planner::DecisionReason::MandatoryYield { target, .. } => {
-            u8::try_from(target).ok()
-        }
-        _ => None,
-    }
-}
-
-fn world_ego(e: &EgoKinematics, merge_request: Option<u8>, p: &CoSimParams) -> Ego {
+fn world_ego(e: &EgoKinematics, p: &CoSimParams) -> Ego {
     Ego {
-        merge_request,
         s_m: e.s_m,
         v_mps: e.v_mps.max(0.0),
         a_mps2: e.a_mps2,

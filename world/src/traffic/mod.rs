@@ -1,6 +1,5 @@
 //! Traffic models: IDM car-following, MOBIL lane changes, vehicles, presets, parameters.
 
-pub mod courtesy;
 pub mod idm;
 pub mod merge;
 pub mod mobil;
@@ -10,7 +9,6 @@ pub mod power;
 mod preset;
 mod vehicle;
 
-pub use courtesy::CourtesyParams;
 pub use idm::IdmParams;
 pub use merge::RampMergeParams;
 pub use mobil::MobilParams;

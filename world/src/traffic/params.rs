@@ -1,6 +1,6 @@
 //! All traffic-model parameters in one place, with documented defaults and units.
 
-use super::{CourtesyParams, IdmParams, MobilParams};
+use super::{IdmParams, MobilParams};
 
 /// Parameters of the traffic model. `Default` gives the values used by the harness.
 #[derive(Debug, Clone, PartialEq)]
@@ -58,8 +58,6 @@ pub struct TrafficParams {
     /// Relative jitter of inflow and initial spacings (uniform in ±jitter × spacing).
     /// Default 0.3.
     pub spacing_jitter: f64,
-    /// Traffic letting a waiting ego in (see [`crate::traffic::courtesy`]).
-    pub courtesy: CourtesyParams,
 }
 
 impl Default for TrafficParams {
@@ -92,7 +90,6 @@ impl Default for TrafficParams {
             ego_clearance_ahead_m: 80.0,
             ego_clearance_side_m: 20.0,
             spacing_jitter: 0.3,
-            courtesy: CourtesyParams::default(),
         }
     }
 }

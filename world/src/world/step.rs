@@ -6,7 +6,7 @@ use super::{World, WorldError};
 use crate::Ego;
 use crate::map::LaneEnd;
 use crate::traffic::mobil::{self, Direction, LaneChangeAccels};
-use crate::traffic::{LaneChange, Vehicle, courtesy, idm};
+use crate::traffic::{LaneChange, Vehicle, idm};
 
 /// Largest step accepted \[s\].
 pub const MAX_STEP_S: f64 = 1.0;
@@ -16,25 +16,6 @@ pub const MAX_STEP_S: f64 = 1.0;
 pub(crate) enum Agent {
     Traffic(usize),
     Ego,
-}
-
-/// The ego as an extra leader of `v` in `lane` when `v` yields to its merge request
-/// ([`crate::traffic::courtesy`]).
-fn courtesy_lead(
-    ego: Option<&Ego>,
-    lane: u8,
-    v: &Vehicle,
-    p: &crate::traffic::TrafficParams,
-) -> Option<Lead> {
-    let e = ego?;
-    if e.merge_request != Some(lane) || e.occupies(lane) {
-        return None;
-    }
-    let gap_m = e.rear_m() - v.s_m;
-    courtesy::yields(gap_m, v.v_mps, e.v_mps, &p.courtesy).then_some(Lead {
-        gap_m,
-        v_mps: e.v_mps,
-    })
 }
 
 impl World {
@@ -123,10 +104,7 @@ impl World {
                     }),
                 };
                 let v0 = self.v0[i as usize];
-                let mut a = self.accel_in_lane(v, v0, lane as u8, lead);
-                if let Some(l) = courtesy_lead(self.ego.as_ref(), lane as u8, v, &self.params) {
-                    a = a.min(self.follow_accel(v, v0, Some(l)));
-                }
+                let a = self.accel_in_lane(v, v0, lane as u8, lead);
                 let slot = &mut acc[i as usize];
                 if a < *slot {
                     *slot = a;

@@ -62,7 +62,6 @@ pub fn digest_run(
         target_lane: None,
         length_m: 4.9,
         width_m: 1.84,
-        merge_request: None,
     };
     for _ in 0..steps {
         if with_ego {
