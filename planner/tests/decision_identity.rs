@@ -572,16 +572,18 @@ const GOLDEN_MANDATORY_YIELD: &[(&str, u64)] = &[
 ///   that get past that point (`simple/multicruise`, `platoon_braking_red`,
 ///   `varied/multicruise`), not `heavy` or `random/*` (their changes never get that far);
 /// - (d) discretionary changes on highways only: none (every observation here is on a
-///   highway; `tests/lane_selection.rs` covers arterials).
+///   highway; `tests/lane_selection.rs` covers arterials);
+/// - and, merged afterwards, the road table's running-minimum cap (see [`GOLDEN`]): the groups
+///   whose cap rises ahead (`random/*`, `varied/*`).
 const GOLDEN_CURRENT: &[(&str, u64)] = &[
     ("heavy", 0x15dd4b04abd604f2),
     ("simple/multicruise", 0x8f051a5f599dfcc9),
     ("simple/lane_following", 0xbd2cb418aab3ee13),
     ("platoon_braking_red", 0xcb435aafb74721c1),
-    ("random/fresh", 0xa137e3cfea0c84c2),
-    ("random/sequence", 0x708d87b484c73f90),
-    ("varied/multicruise", 0xe196ca14d7a59a4a),
-    ("varied/lane_following", 0x4e529cf37c78631e),
+    ("random/fresh", 0x7855718e95912c07),
+    ("random/sequence", 0xcc88b25812b2ce83),
+    ("varied/multicruise", 0xf5eddb6fba676950),
+    ("varied/lane_following", 0xffd1d79a3ced86a2),
 ];
 
 fn paper_scenario_closed_loops(mode: Mode) {
