@@ -4,8 +4,13 @@
 //! on past the deadline in a lane the route leaves, the ego
 //!
 //! 1. **stops before the deadline if no gap comes**: a virtual stop point
-//!    [`virtual_stop_gap_m`] `= D_NAV − stop_margin` in the current lane, treated as a red stop
-//!    line (spacing `s0 + v²/(2·b_stop)`, see [`crate::feasibility::required_gap_m`]);
+//!    [`virtual_stop_gap_m`] `= D_NAV − stop_margin · n` in the current lane, `n` the lanes
+//!    still to cross ([`lanes_to_cross`]), treated as a red stop line (spacing
+//!    `s0 + v²/(2·b_stop)`, see [`crate::feasibility::required_gap_m`]): each lane still to
+//!    cross keeps `stop_margin` of its own before the deadline, so that after one change the
+//!    next one has room (lanes that all end at the deadline). The stop point also holds while
+//!    a change out of the lane is under way or aborting ([`crate::pipeline`]), so that an abort
+//!    never carries the ego past it;
 //! 2. **drops behind the vehicle that blocks the gap** (the target lane's lead inside the box,
 //!    or a rear vehicle alongside that is not slower than the ego): a virtual lead
 //!    [`yield_lead`] at exactly the vehicle spacing `s0 + τ·v_ego` ahead that brakes at
@@ -46,9 +51,31 @@ impl MandatoryYield {
     }
 }
 
-/// Gap [m] from the ego's front bumper to the virtual stop point: `max(D_NAV − margin, 0)`.
-pub fn virtual_stop_gap_m(nav_distance_m: f64, stop_margin_m: f64) -> f64 {
-    (nav_distance_m - stop_margin_m).max(0.0)
+/// Lanes [-] between `lane` and the route's lane `navigation.lane` (0: already in it).
+pub fn lanes_to_cross(lane: usize, navigation: &NavigationGoal) -> usize {
+    lane.abs_diff(navigation.lane)
+}
+
+/// Gap [m] from the ego's front bumper to the virtual stop point of an ego with `lanes` lanes
+/// still to cross: `max(D_NAV − margin · lanes, 0)`.
+pub fn virtual_stop_gap_m(nav_distance_m: f64, stop_margin_m: f64, lanes: usize) -> f64 {
+    (nav_distance_m - stop_margin_m * lanes as f64).max(0.0)
+}
+
+/// The virtual stop point of an ego in `lane` as a stopped lead (spaced like a red stop line).
+pub fn stop_point(
+    lane: usize,
+    navigation: &NavigationGoal,
+    params: &MandatoryParams,
+) -> LeadPrediction {
+    LeadPrediction::stopped(
+        virtual_stop_gap_m(
+            navigation.distance_m,
+            params.stop_margin_m,
+            lanes_to_cross(lane, navigation),
+        ),
+        LeadSource::StopLine,
+    )
 }
 
 /// Speed [m/s] of the target-lane vehicle to drop behind: the lead when it is inside the
@@ -112,10 +139,7 @@ pub fn mandatory_yield(
     if !params.enabled {
         return None;
     }
-    let stop = LeadPrediction::stopped(
-        virtual_stop_gap_m(navigation.distance_m, params.stop_margin_m),
-        LeadSource::StopLine,
-    );
+    let stop = stop_point(ego.lane, navigation, params);
     let blocker_v_mps = target_lane.and_then(|l| blocker_speed_mps(ego, l, &failure));
     let yield_lead = blocker_v_mps.map(|v_b| {
         let v_y = yield_speed_mps(v_b, params.yield_speed_margin_mps);
@@ -156,9 +180,22 @@ mod tests {
     }
 
     #[test]
-    fn stop_point_is_the_deadline_minus_the_margin_never_behind() {
-        assert_eq!(virtual_stop_gap_m(300.0, 10.0), 290.0);
-        assert_eq!(virtual_stop_gap_m(5.0, 10.0), 0.0);
+    fn stop_point_is_the_deadline_minus_the_margin_per_lane_never_behind() {
+        assert_eq!(virtual_stop_gap_m(300.0, 10.0, 1), 290.0);
+        assert_eq!(virtual_stop_gap_m(300.0, 10.0, 2), 280.0);
+        assert_eq!(virtual_stop_gap_m(5.0, 10.0, 1), 0.0);
+        let nav = NavigationGoal {
+            distance_m: 300.0,
+            lane: 0,
+        };
+        let p = MandatoryParams::default();
+        assert_eq!(lanes_to_cross(2, &nav), 2);
+        assert_eq!(
+            stop_point(2, &nav, &p).gap0_m,
+            300.0 - 2.0 * p.stop_margin_m
+        );
+        assert_eq!(stop_point(1, &nav, &p).gap0_m, 300.0 - p.stop_margin_m);
+        assert_eq!(stop_point(2, &nav, &p).source, LeadSource::StopLine);
     }
 
     #[test]

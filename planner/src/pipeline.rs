@@ -25,7 +25,7 @@ use crate::lane_selection::{
     LaneIntent, LaneOption, discretionary_allowed, discretionary_on_road, keep_right_adjustment_g,
     select_discretionary, select_mandatory,
 };
-use crate::mandatory::{MandatoryYield, mandatory_yield};
+use crate::mandatory::{MandatoryYield, mandatory_yield, stop_point};
 use crate::observation::{LaneRole, Observation};
 use crate::params::{ParamsError, PlannerParams};
 use crate::penalty::lane_change_penalty_g;
@@ -187,6 +187,20 @@ impl PlannerCore {
             },
         };
 
+        // While the ego straddles two lanes: the stop point of a due mandatory change out of
+        // the lane it may still end up in (the origin until the abort window closes or after
+        // an abort, the target once the change is bound to complete), so that neither an
+        // abort nor a change still short of the boundary carries the ego past it.
+        let straddle_stop = match (self.machine.state(), completed) {
+            (LaneChangeState::Changing { origin, .. }, _) if self.machine.in_abort_window() => {
+                mandatory_stop(p, obs, origin)
+            }
+            (LaneChangeState::Changing { target, .. }, _) => mandatory_stop(p, obs, target),
+            (LaneChangeState::Aborting { origin, .. }, _) => mandatory_stop(p, obs, origin),
+            (_, Some(LaneChangeEvent::Completed { target, .. })) => mandatory_stop(p, obs, target),
+            _ => None,
+        };
+
         // The command.
         let straddled = match (self.machine.state(), completed) {
             (LaneChangeState::Changing { origin, target, .. }, _)
@@ -205,6 +219,14 @@ impl PlannerCore {
             let extra: Vec<AccLead> = match (&yielding, straddled) {
                 (Some(y), None) => y
                     .leads()
+                    .map(|l| AccLead {
+                        gap_m: l.gap0_m,
+                        v_mps: l.v_mps,
+                        a_mps2: l.a_mps2,
+                    })
+                    .collect(),
+                (_, Some(_)) => straddle_stop
+                    .iter()
                     .map(|l| AccLead {
                         gap_m: l.gap0_m,
                         v_mps: l.v_mps,
@@ -267,6 +289,7 @@ impl PlannerCore {
                     }
                 }
                 leads.extend(ctx.stop_line());
+                leads.extend(straddle_stop);
                 (ctx.plan(vk, &leads), leads)
             }
             None => {
@@ -438,6 +461,19 @@ fn blocked_mandatory(
         &p.following,
         &p.mandatory,
     )
+}
+
+/// The virtual stop point of a due mandatory change out of `lane` (`None` when the route's
+/// lane is `lane`, no mandatory change is due, or [`crate::params::MandatoryParams`] is off).
+fn mandatory_stop(p: &PlannerParams, obs: &Observation, lane: usize) -> Option<LeadPrediction> {
+    let nav = obs.navigation.as_ref()?;
+    if !p.mandatory.enabled || discretionary_allowed(Some(nav), &p.lane_selection) {
+        return None;
+    }
+    match select_mandatory(lane, nav) {
+        LaneIntent::Change { .. } => Some(stop_point(lane, nav, &p.mandatory)),
+        LaneIntent::Stay(_) => None,
+    }
 }
 
 /// Lane selection while idle: Algorithm 1 (MultiCruise) or nothing (baseline) above `D_Thr`,
