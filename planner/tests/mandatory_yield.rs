@@ -1,11 +1,12 @@
 //! Blocked mandatory lane changes in closed loop (`src/mandatory.rs`): the ego slows to drop
 //! behind the target-lane vehicle that blocks the gap and changes before the deadline; with the
-//! target lane jammed it stops before the deadline in its own lane; with a free target lane
+//! target lane jammed it stops before the deadline in its own lane, `stop_margin` per lane still
+//! to cross, and an aborted change never carries it past that stop point; with a free target lane
 //! nothing changes. Each scenario also runs with `mandatory.enabled = false` to show that it
 //! exercises the concept (the old planner passes the deadline in the wrong lane).
 
 use multicruise_planner::testing::{ClosedLoop, ScriptedVehicle, kmh, synthetic_fuel_table};
-use multicruise_planner::{DecisionReason, Planner, PlannerParams, Protocol};
+use multicruise_planner::{DecisionReason, LaneChangeState, Planner, PlannerParams, Protocol};
 
 const LIMIT_KMH: f64 = 112.0;
 
@@ -191,5 +192,96 @@ fn a_free_target_lane_gives_the_same_decisions_as_without_the_concept() {
             assert_eq!(changes, 1, "{protocol}");
             assert_eq!(on.metrics.completed_changes.len(), 1);
         }
+    }
+}
+
+/// Dense traffic at the limit in `lane`, 20 m bumper to bumper (the space checker asks about
+/// 50 m at that speed): the ego never fits.
+fn dense_flow(lane: usize) -> Vec<ScriptedVehicle> {
+    (0..60)
+        .map(|k| ScriptedVehicle::constant(lane, -950.0 + 24.5 * k as f64, kmh(LIMIT_KMH)))
+        .collect()
+}
+
+/// Runs `sim` to `t_end_s`; the farthest front-bumper position [m] the ego reached while it
+/// could still end up in `lane`: idle in it, changing out of it within the abort window, or
+/// returning to it after an abort (a change past the window completes into the other lane).
+fn farthest_bound_to(sim: &mut ClosedLoop<Boxed>, lane: usize, t_end_s: f64) -> f64 {
+    let window = PlannerParams::default().lane_change.abort_window_progress;
+    let mut farthest_m = f64::NEG_INFINITY;
+    sim.run_until(t_end_s, |sim, d| {
+        let bound = match d.lane_change {
+            LaneChangeState::Idle => sim.ego.lane == lane,
+            LaneChangeState::Changing {
+                origin, progress, ..
+            } => origin == lane && progress < window,
+            LaneChangeState::Aborting { origin, .. } => origin == lane,
+        };
+        if bound {
+            farthest_m = farthest_m.max(sim.ego.s_m);
+        }
+    });
+    farthest_m
+}
+
+#[test]
+fn each_lane_still_to_cross_keeps_its_own_stop_margin() {
+    // Three lanes, the ego in lane 2, the route in lane 0: the change to lane 1 never finds a
+    // gap, so the ego creeps up to a stop `2 · stop_margin` (plus the stop-line spacing)
+    // before the deadline, leaving the change after it (1 → 0) room of its own.
+    let exit_m = 500.0;
+    let margin_m = PlannerParams::default().mandatory.stop_margin_m;
+    for protocol in Protocol::ALL {
+        let limit = kmh(LIMIT_KMH);
+        let mut sim = ClosedLoop::new(Boxed(planner(protocol, true)), 3, 2, limit, limit);
+        sim.vehicles = dense_flow(1);
+        sim.exit = Some((exit_m, 0));
+        let farthest_m = farthest_bound_to(&mut sim, 2, 40.0);
+        let m = &sim.metrics;
+        assert!(m.started_changes.is_empty(), "{protocol}: {m:?}");
+        assert_eq!(m.collisions, 0, "{protocol}");
+        assert!(
+            farthest_m <= exit_m - 2.0 * margin_m,
+            "{protocol}: reached {farthest_m:.2} m, stop point at {} m",
+            exit_m - 2.0 * margin_m
+        );
+        // … and not much earlier: it creeps up to the stop point.
+        assert!(
+            farthest_m > exit_m - 2.0 * margin_m - 15.0,
+            "{protocol}: {farthest_m:.2} m"
+        );
+    }
+}
+
+#[test]
+fn an_aborted_change_never_carries_the_ego_past_the_stop_point() {
+    // The ego at 10 m/s, 40 m before the deadline: the target lane is free, the change starts
+    // at once; a car from behind then closes in fast and the change is aborted in its first
+    // half. While the ego may still end up in lane 1 the stop point of lane 1 holds (without
+    // it, 1.3 s of change and 1 s of return at ~10 m/s leave too little room to stop).
+    let exit_m = 40.0;
+    let margin_m = PlannerParams::default().mandatory.stop_margin_m;
+    for protocol in Protocol::ALL {
+        let limit = kmh(LIMIT_KMH);
+        let mut sim = ClosedLoop::new(Boxed(planner(protocol, true)), 2, 1, 10.0, limit);
+        sim.vehicles = vec![ScriptedVehicle {
+            accel_mps2: 6.0,
+            accel_from_s: 0.2,
+            max_speed_mps: 40.0,
+            ..ScriptedVehicle::constant(0, -40.0, 10.0)
+        }];
+        sim.exit = Some((exit_m, 0));
+        let farthest_m = farthest_bound_to(&mut sim, 1, 30.0);
+        let m = &sim.metrics;
+        assert!(
+            !m.aborts.is_empty(),
+            "{protocol}: the scenario must abort: {m:?}"
+        );
+        assert_eq!(m.collisions, 0, "{protocol}");
+        assert!(
+            farthest_m <= exit_m - margin_m,
+            "{protocol}: reached {farthest_m:.2} m in lane 1, stop point at {} m",
+            exit_m - margin_m
+        );
     }
 }
