@@ -24,7 +24,8 @@ use multicruise_planner::observation::{
 };
 use multicruise_planner::testing::{ClosedLoop, ScriptedVehicle, kmh, synthetic_fuel_table};
 use multicruise_planner::{
-    Decision, DecisionReason, LaneChangeEvent, LaneFollowing, MultiCruise, Planner, PlannerParams,
+    Decision, DecisionReason, LaneChangeEvent, LaneChangeState, LaneFollowing, MultiCruise,
+    Planner, PlannerParams,
 };
 use serde_json::Value;
 
@@ -549,14 +550,18 @@ const GOLDEN: &[(&str, u64)] = &[
 
 /// The recorded planner plus the mandatory yield (`src/mandatory.rs`); groups without a blocked
 /// mandatory change keep the recorded digest (see
-/// `changes_start_only_at_a_blocked_mandatory_change`).
+/// `changes_start_only_at_a_blocked_mandatory_change`). Re-recorded for issue 8 (blocked
+/// mandatory changes in heavy traffic): `random/*` only, the groups with mandatory changes
+/// whose stop point now constrains: the stop margin per lane still to cross (a blocked change
+/// two lanes from the route's) and the stop point held while a mandatory change is under way
+/// or aborting each change both groups; the others keep theirs.
 const GOLDEN_MANDATORY_YIELD: &[(&str, u64)] = &[
     ("heavy", 0x7bbd0715541ed61b),
     ("simple/multicruise", 0x4c655ba91a3d0dc7),
     ("simple/lane_following", 0xc8bea0a75efc634f),
     ("platoon_braking_red", 0xe89d579a38e8d391),
-    ("random/fresh", 0x3917ccdd1cd509cc),
-    ("random/sequence", 0x8dbb857906e6f14e),
+    ("random/fresh", 0x55f75d6773441aac),
+    ("random/sequence", 0x04fad0e0ee3ae78f),
     ("varied/multicruise", 0xe728e82bffd6e17c),
     ("varied/lane_following", 0x4e7f225c2a4ca487),
 ];
@@ -573,15 +578,21 @@ const GOLDEN_MANDATORY_YIELD: &[(&str, u64)] = &[
 ///   `varied/multicruise`), not `heavy` or `random/*` (their changes never get that far);
 /// - (d) discretionary changes on highways only: none (every observation here is on a
 ///   highway; `tests/lane_selection.rs` covers arterials).
+///
+/// Re-recorded for issue 8: `random/*` change by the two mandatory mechanisms (as in
+/// [`GOLDEN_MANDATORY_YIELD`]); `varied/*` did not change with them (each mechanism alone, and
+/// main's planner at 236759f, give the same digests), their entries here were stale: main's
+/// planner at 236759f already failed `varied_closed_loops_are_unchanged` and
+/// `random_observations_are_unchanged` against this table.
 const GOLDEN_CURRENT: &[(&str, u64)] = &[
     ("heavy", 0x15dd4b04abd604f2),
     ("simple/multicruise", 0x8f051a5f599dfcc9),
     ("simple/lane_following", 0xbd2cb418aab3ee13),
     ("platoon_braking_red", 0xcb435aafb74721c1),
-    ("random/fresh", 0xa137e3cfea0c84c2),
-    ("random/sequence", 0x708d87b484c73f90),
-    ("varied/multicruise", 0xe196ca14d7a59a4a),
-    ("varied/lane_following", 0x4e529cf37c78631e),
+    ("random/fresh", 0xde996a4f616ee05d),
+    ("random/sequence", 0x807a07ce54b8f655),
+    ("varied/multicruise", 0xf5eddb6fba676950),
+    ("varied/lane_following", 0xffd1d79a3ced86a2),
 ];
 
 fn paper_scenario_closed_loops(mode: Mode) {
@@ -818,6 +829,32 @@ fn blocked_mandatory(d: &Decision) -> bool {
     )
 }
 
+/// Whether the ego straddles two lanes in a mandatory change (started, under way, aborting or
+/// completing this tick): the stop point holds there too (`src/pipeline.rs`).
+fn straddling_mandatory(d: &Decision) -> bool {
+    matches!(
+        d.lane_change,
+        LaneChangeState::Changing {
+            mandatory: true,
+            ..
+        } | LaneChangeState::Aborting { .. }
+    ) || d.events.iter().any(|e| {
+        matches!(
+            e,
+            LaneChangeEvent::Completed {
+                mandatory: true,
+                ..
+            }
+        )
+    })
+}
+
+/// Where the mandatory concept may change a decision: a blocked mandatory change, or a
+/// mandatory change under way.
+fn mandatory_may_differ(d: &Decision) -> bool {
+    blocked_mandatory(d) || straddling_mandatory(d)
+}
+
 /// The first tick at which two planners fed the same inputs decide differently, with the
 /// recorded planner's decision there.
 fn first_divergence<P: Planner>(
@@ -840,7 +877,7 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
     // Single observations, fresh planners; and one planner of each kind over the sequence, up
     // to its first divergence.
     let mut rng = Rng(0x0123_4567_89ab_cdef);
-    let (mut fresh_differing, mut fresh_blocked) = (0, 0);
+    let (mut fresh_differing, mut fresh_blocked, mut fresh_straddling) = (0, 0, 0);
     let (mut mc, mut lf) = (
         [multicruise_in(Recorded), multicruise_in(MandatoryYield)],
         [
@@ -864,18 +901,22 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
             fresh_blocked += usize::from(blocked_mandatory(&old));
             if digest_of(&old) != digest_of(&new) {
                 assert!(
-                    blocked_mandatory(&old),
+                    mandatory_may_differ(&old),
                     "observation {k}: {:?}",
                     old.explanation.reason
                 );
-                fresh_differing += 1;
+                if blocked_mandatory(&old) {
+                    fresh_differing += 1;
+                } else {
+                    fresh_straddling += 1;
+                }
             }
         }
         if mc_diverged.is_none() {
             let (old, new) = (mc[0].plan(&obs), mc[1].plan(&obs));
             if digest_of(&old) != digest_of(&new) {
                 assert!(
-                    blocked_mandatory(&old),
+                    mandatory_may_differ(&old),
                     "sequence {k}: {:?}",
                     old.explanation.reason
                 );
@@ -886,7 +927,7 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
             let (old, new) = (lf[0].plan(&obs), lf[1].plan(&obs));
             if digest_of(&old) != digest_of(&new) {
                 assert!(
-                    blocked_mandatory(&old),
+                    mandatory_may_differ(&old),
                     "sequence {k}: {:?}",
                     old.explanation.reason
                 );
@@ -895,10 +936,12 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
         }
     }
     eprintln!(
-        "random/fresh: {fresh_differing} of 3000 decisions differ, {fresh_blocked} blocked mandatory; \
+        "random/fresh: {fresh_differing} blocked-mandatory decisions of 3000 differ, of \
+         {fresh_blocked}, and {fresh_straddling} in a mandatory change under way; \
          random/sequence: first divergence multicruise {mc_diverged:?}, lane-following {lf_diverged:?}"
     );
-    // Every recorded blocked-mandatory decision changes: its reason is now `mandatory_yield`.
+    // Every recorded blocked-mandatory decision changes: its reason is now `mandatory_yield`;
+    // the others that change start a mandatory change (the stop point holds during it).
     assert_eq!(fresh_differing, fresh_blocked);
     assert!(fresh_blocked > 0);
     // The varied closed loops in lock step.
@@ -917,7 +960,7 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
         for (name, first) in [("multicruise", mc), ("lane_following", lf)] {
             if let Some((k, old)) = first {
                 assert!(
-                    blocked_mandatory(&old),
+                    mandatory_may_differ(&old),
                     "varied/{name} seed {seed} tick {k}: {:?}",
                     old.explanation.reason
                 );
