@@ -385,10 +385,17 @@ pub struct MandatoryParams {
     /// restores the earlier behaviour (the ego waits at its own speed and may pass the deadline
     /// in a lane the route leaves, which the harness fails as a missed exit).
     pub enabled: bool,
-    /// Distance [m] before the navigation deadline of the virtual stop point, default 10 m:
-    /// the ego stops (another `s0` before it) with its centre well inside the lane that
-    /// still exists, and a change started from standstill there crosses the lane boundary
-    /// (half of `T_lc` = 2 s at ≤ `a_max` = 2 m/s², ≤ 4 m) before the lane ends.
+    /// Distance [m] before the navigation deadline of the virtual stop point *per lane still
+    /// to cross*, default 10 m: an ego `n` lanes from the route's lane stops
+    /// `n · stop_margin` (another `s0` before it) before the deadline, so that lanes that all
+    /// end at the deadline leave each remaining change room of its own. With `n` = 1 the ego
+    /// stops with its centre well inside the lane that still exists, and a change started
+    /// from standstill there crosses the lane boundary (half of `T_lc` = 2 s at ≤ `a_max` =
+    /// 2 m/s², ≤ 4 m) before the lane ends; 10 m is also more than the harness's enterable
+    /// look-ahead of a standing ego (one car length, 4.9 m, beyond its front). The stop point
+    /// also holds while the ego straddles two lanes in a change that may still end in a lane
+    /// the route leaves (within the abort window, or aborting), so an abort never carries the
+    /// ego past it.
     pub stop_margin_m: f64,
     /// Deceleration [m/s²] of the virtual lead the ego follows to drop behind the vehicle that
     /// blocks the gap, default 1.5 m/s²: half of `|a_min|` (3 m/s²), a comfortable braking that
