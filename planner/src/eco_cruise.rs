@@ -17,7 +17,7 @@ use crate::feasibility::{
     within_dynamic_limits,
 };
 use crate::fuel_table::{FuelTable, equivalent_accel_mps2};
-use crate::lower_bound::{BoundContext, PowerSums, velocity_keeping_lower_bound_g};
+use crate::lower_bound::{BoundContext, MinorantMemo, PowerSums, velocity_keeping_lower_bound_g};
 use crate::observation::{LaneObservation, Observation};
 use crate::params::PlannerParams;
 use crate::trajectory::SpeedTrajectory;
@@ -83,14 +83,17 @@ pub struct LanePlan {
 pub struct VelocityKeepingSet {
     /// Dynamically feasible candidates, in generation order.
     entries: Vec<VkEntry>,
-    /// `(lower bound, index into entries)` by ascending lower bound (ties in generation order).
-    order: Vec<(f64, u32)>,
+    /// Indices into `entries` by ascending lower bound (ties in generation order), as
+    /// [`order_key`]s.
+    order: Vec<u128>,
     /// Terminal speeds of this tick [m/s] (buffer).
     speeds: Vec<f64>,
     /// Gap constraints of the lane being planned (buffer).
     gaps: GapTable,
     /// Power sums of the sample times, for the lower bounds.
     sums: PowerSums,
+    /// The fuel-table minorants of this tick's lower bounds.
+    minorants: MinorantMemo,
     /// `(v_T, cap, terminal cost)` per terminal speed (buffer).
     terminal_memo: Vec<(f64, f64, f64)>,
     /// Candidates generated [-].
@@ -377,13 +380,13 @@ impl<'a> CruiseContext<'a> {
             entries
                 .iter()
                 .enumerate()
-                .map(|(i, e)| (e.lower_bound_g, i as u32)),
+                .map(|(i, e)| order_key(e.lower_bound_g, i as u32)),
         );
-        set.order
-            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        set.order.sort_unstable();
         set.speeds = speeds;
         set.terminal_memo = terminal_memo;
         set.sums.prepare(p.sample_count(), p.horizon.sample_dt_s);
+        set.minorants.clear();
         set.generated = generated;
         set.costed = 0;
         set.samples = 0;
@@ -415,6 +418,7 @@ impl<'a> CruiseContext<'a> {
             order,
             gaps,
             sums,
+            minorants,
             generated: vk_generated,
             costed,
             samples,
@@ -465,8 +469,8 @@ impl<'a> CruiseContext<'a> {
             }
         }
         // Velocity keeping in ascending lower bound, until the bound passes the best Γ.
-        for &(_, idx) in order.iter() {
-            let e = &mut entries[idx as usize];
+        for &key in order.iter() {
+            let e = &mut entries[order_index(key)];
             if best
                 .as_ref()
                 .is_some_and(|b| e.lower_bound_g >= b.1.total_g)
@@ -498,6 +502,7 @@ impl<'a> CruiseContext<'a> {
                 if let VkCost::Partial(pc) = &mut e.cost
                     && let Some(lb) = velocity_keeping_lower_bound_g(
                         &bounds,
+                        minorants,
                         &e.trajectory,
                         e.terminal_g,
                         e.s_end_m,
@@ -846,6 +851,23 @@ impl<'a> CruiseContext<'a> {
     }
 }
 
+/// Sort key of a velocity-keeping candidate: its lower bound [g] in the order of
+/// [`f64::total_cmp`] in the high bits, its index in generation order in the low 32, so that
+/// sorting the keys as integers orders the candidates by ascending bound with ties in
+/// generation order (exactly the comparator sort it replaces, without a comparator).
+fn order_key(lower_bound_g: f64, index: u32) -> u128 {
+    // `total_cmp`'s transform to a signed integer of the same order, then to unsigned.
+    let bits = lower_bound_g.to_bits() as i64;
+    let signed = bits ^ ((((bits >> 63) as u64) >> 1) as i64);
+    let unsigned = (signed as u64) ^ (1 << 63);
+    (u128::from(unsigned) << 32) | u128::from(index)
+}
+
+/// The index into the entries of an [`order_key`].
+fn order_index(key: u128) -> usize {
+    (key & u128::from(u32::MAX)) as usize
+}
+
 /// O(1) necessary check of a velocity-keeping quartic's acceleration and jerk over `[0, T]`:
 /// its jerk is linear in `t` (extremes at the ends) and its acceleration quadratic (extremes at
 /// the ends or the vertex).
@@ -865,4 +887,43 @@ fn quartic_dynamics_ok(tr: &SpeedTrajectory, p: &PlannerParams) -> bool {
         return within_dynamic_limits(kv.a_mps2, 0.0, &p.limits);
     }
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn order_keys_sort_like_total_cmp_then_index() {
+        let values = [
+            3.5,
+            -0.0,
+            0.0,
+            f64::INFINITY,
+            -2.25,
+            3.5,
+            f64::NEG_INFINITY,
+            1e-300,
+            -1e-300,
+            f64::NAN,
+            -f64::NAN,
+            41.2,
+            -2.25,
+        ];
+        let mut by_cmp: Vec<(f64, u32)> = values
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| (v, i as u32))
+            .collect();
+        by_cmp.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut keys: Vec<u128> = values
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| order_key(v, i as u32))
+            .collect();
+        keys.sort_unstable();
+        let by_key: Vec<usize> = keys.into_iter().map(order_index).collect();
+        let expected: Vec<usize> = by_cmp.iter().map(|&(_, i)| i as usize).collect();
+        assert_eq!(by_key, expected);
+    }
 }

@@ -199,6 +199,19 @@ pub struct SpeedCell {
     fraction: f64,
 }
 
+/// The grid cells a box of [`FuelTable::bilinear_minorant`] covers: the cell at its centre
+/// (whose bilinear patch the minorant lowers) and the cells of its lowest and highest speed and
+/// acceleration (whose corners it is lowered against).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MinorantCells {
+    /// Speed and acceleration cell of the box's centre.
+    centre: [u32; 2],
+    /// Speed cells of `v_lo` and `v_hi`.
+    speed: [u32; 2],
+    /// Acceleration cells of `a_lo` and `a_hi`.
+    accel: [u32; 2],
+}
+
 /// Fuel rate `F(v, a)` [g/s] on a rectangular grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FuelTable {
@@ -474,6 +487,21 @@ impl FuelTable {
         a_lo: f64,
         a_hi: f64,
     ) -> Option<[f64; 4]> {
+        self.minorant_cells(v_lo, v_hi, a_lo, a_hi)
+            .and_then(|cells| self.minorant_of_cells(cells))
+    }
+
+    /// The grid cells that determine [`FuelTable::bilinear_minorant`] of a box, `None` if the
+    /// box leaves the grid. The minorant is a function of these cells alone
+    /// ([`FuelTable::minorant_of_cells`]), so boxes with the same cells share it bit for bit.
+    #[inline]
+    pub fn minorant_cells(
+        &self,
+        v_lo: f64,
+        v_hi: f64,
+        a_lo: f64,
+        a_hi: f64,
+    ) -> Option<MinorantCells> {
         let (sv, sa) = (&self.speeds.values, &self.accels.values);
         let inside = |x: f64, lo: f64, hi: f64, axis: &[f64]| {
             x.is_finite()
@@ -485,10 +513,25 @@ impl FuelTable {
         if !inside(v_lo, v_lo, v_hi, sv) || !inside(a_lo, a_lo, a_hi, sa) {
             return None;
         }
+        let cell = |axis: &Axis, x: f64| axis.locate(x).0 as u32;
+        Some(MinorantCells {
+            centre: [
+                cell(&self.speeds, 0.5 * (v_lo + v_hi)),
+                cell(&self.accels, 0.5 * (a_lo + a_hi)),
+            ],
+            speed: [cell(&self.speeds, v_lo), cell(&self.speeds, v_hi)],
+            accel: [cell(&self.accels, a_lo), cell(&self.accels, a_hi)],
+        })
+    }
+
+    /// [`FuelTable::bilinear_minorant`] of the box covering `cells`.
+    pub fn minorant_of_cells(&self, cells: MinorantCells) -> Option<[f64; 4]> {
+        let (sv, sa) = (&self.speeds.values, &self.accels.values);
         let na = sa.len();
         let r = &self.rates_gps;
-        let (ic, _) = self.speeds.locate(0.5 * (v_lo + v_hi));
-        let (jc, _) = self.accels.locate(0.5 * (a_lo + a_hi));
+        let [ic, jc] = cells.centre.map(|x| x as usize);
+        let [i_lo, i_hi] = cells.speed.map(|x| x as usize);
+        let [j_lo, j_hi] = cells.accel.map(|x| x as usize);
         let (v0, dv) = (sv[ic], sv[ic + 1] - sv[ic]);
         let (a0, da) = (sa[jc], sa[jc + 1] - sa[jc]);
         let r00 = r[ic * na + jc];
@@ -500,10 +543,6 @@ impl FuelTable {
         let p1 = gv - p3 * a0;
         let p2 = ga - p3 * v0;
         let mut p0 = r00 - gv * v0 - ga * a0 + p3 * v0 * a0;
-        let (i_lo, _) = self.speeds.locate(v_lo);
-        let (i_hi, _) = self.speeds.locate(v_hi);
-        let (j_lo, _) = self.accels.locate(a_lo);
-        let (j_hi, _) = self.accels.locate(a_hi);
         let mut excess = 0.0f64;
         for i in i_lo..=i_hi + 1 {
             for j in j_lo..=j_hi + 1 {

@@ -22,7 +22,7 @@
 
 use crate::cost::CostWeights;
 use crate::feasibility::RoadTable;
-use crate::fuel_table::FuelTable;
+use crate::fuel_table::{FuelTable, MinorantCells};
 use crate::params::GRAVITY_MPS2;
 use crate::trajectory::SpeedTrajectory;
 
@@ -65,6 +65,32 @@ impl PowerSums {
     }
 }
 
+/// The fuel-table minorants of one tick by the grid cells they cover
+/// ([`FuelTable::minorant_cells`]): candidates of a tick reach the same few boxes of cells, and
+/// a minorant costs a pass over every corner of its box. A minorant is a function of its cells
+/// alone, so a remembered one has the bits of one computed afresh.
+#[derive(Debug, Clone, Default)]
+pub struct MinorantMemo {
+    entries: Vec<(MinorantCells, Option<[f64; 4]>)>,
+}
+
+impl MinorantMemo {
+    /// Forgets every minorant (the buffer is kept).
+    pub fn clear(&mut self) {
+        self.entries.clear();
+    }
+
+    /// The minorant of `table` over `cells`, computed on first use.
+    fn get(&mut self, table: &FuelTable, cells: MinorantCells) -> Option<[f64; 4]> {
+        if let Some((_, m)) = self.entries.iter().find(|(c, _)| *c == cells) {
+            return *m;
+        }
+        let m = table.minorant_of_cells(cells);
+        self.entries.push((cells, m));
+        m
+    }
+}
+
 /// `Σ_p c_p·S_p` for a polynomial `Σ c_p t^p`.
 fn poly_sum(c: &[f64], s: &[f64; POWERS]) -> f64 {
     c.iter().zip(s).map(|(c, s)| c * s).sum()
@@ -96,9 +122,10 @@ pub struct BoundContext<'a> {
 /// The lower bound of the Γ of velocity-keeping candidate `tr` [g], given its exact terminal
 /// cost `terminal_g` [g] and its position after `N` samples `s_end_m` [m]; `None` when the
 /// candidate leaves the region where the bound is derived (speeds below zero, accelerations
-/// off the fuel grid).
+/// off the fuel grid). `minorants` remembers the fuel-table minorants of the tick.
 pub fn velocity_keeping_lower_bound_g(
     b: &BoundContext<'_>,
+    minorants: &mut MinorantMemo,
     tr: &SpeedTrajectory,
     terminal_g: f64,
     s_end_m: f64,
@@ -145,9 +172,10 @@ pub fn velocity_keeping_lower_bound_g(
     }
     let (sin_lo, sin_hi) = b.road.sin_range();
     let g = GRAVITY_MPS2;
-    let minorant = b
+    let cells = b
         .table
-        .bilinear_minorant(v_lo, v_hi, a_lo + g * sin_lo, a_hi + g * sin_hi)?;
+        .minorant_cells(v_lo, v_hi, a_lo + g * sin_lo, a_hi + g * sin_hi)?;
+    let minorant = minorants.get(b.table, cells)?;
     let [p0, p1, p2, p3] = minorant;
     let horizon_s = n as f64 * dt;
     // Σ sin θ_k·Δt within [N·Δt·sin_lo, N·Δt·sin_hi]; Σ v_k·sin θ_k·Δt within ∫ sin θ ds ± E.
@@ -337,7 +365,13 @@ mod tests {
             let (s_end, v_end) = tr.position_speed(n as f64 * dt);
             let (cap_end, _) = road.at(ego_s + s_end);
             let terminal = crate::cost::terminal_cost_g(&w, &table, v_end, cap_end);
-            let Some(lb) = velocity_keeping_lower_bound_g(&b, &tr, terminal, s_end) else {
+            let Some(lb) = velocity_keeping_lower_bound_g(
+                &b,
+                &mut MinorantMemo::default(),
+                &tr,
+                terminal,
+                s_end,
+            ) else {
                 continue;
             };
             let gamma = summed_gamma_g(&tr, &table, &road, &w, ego_s, n, dt);
