@@ -469,6 +469,9 @@ impl<'a> CruiseContext<'a> {
             }
         }
         // Velocity keeping in ascending lower bound, until the bound passes the best Γ.
+        // Neighbours in that order tend to violate a lane's gaps at the same sample: the
+        // sample at which the last violation was found is tried first.
+        let mut violated_k = p.sample_count();
         for &key in order.iter() {
             let e = &mut entries[order_index(key)];
             if best
@@ -487,11 +490,12 @@ impl<'a> CruiseContext<'a> {
                 VkCost::Partial(pc) if pc.lower_bound_g >= best_g => continue,
                 _ => {}
             }
-            // A gap violation at the end of the horizon (the usual one of a candidate faster
-            // than the lead): infeasible in this lane, as the full check below would find.
+            // A gap violation where the last candidate violated its gaps (at first the end of
+            // the horizon, the usual one of a candidate faster than the lead): infeasible in
+            // this lane, as the full check below would find.
             if !gaps.is_empty()
                 && !gaps.surely_satisfied(e.max_speed_mps)
-                && !self.gap_sample_ok(&e.trajectory, gaps, p.sample_count())
+                && !self.gap_sample_ok(&e.trajectory, gaps, violated_k)
             {
                 continue;
             }
@@ -516,7 +520,7 @@ impl<'a> CruiseContext<'a> {
             {
                 continue;
             }
-            if !self.gaps_ok(&e.trajectory, e.max_speed_mps, gaps) {
+            if !self.gaps_ok(&e.trajectory, e.max_speed_mps, gaps, &mut violated_k) {
                 continue;
             }
             let cost = match &mut e.cost {
@@ -719,6 +723,7 @@ impl<'a> CruiseContext<'a> {
     }
 
     /// Whether sample `k` (1…N) of a candidate keeps every gap.
+    #[inline(always)]
     fn gap_sample_ok(&self, tr: &SpeedTrajectory, gaps: &GapTable, k: usize) -> bool {
         let (s, v) = tr.position_speed(k as f64 * self.params.horizon.sample_dt_s);
         gaps.satisfied(k, s, v)
@@ -834,20 +839,40 @@ impl<'a> CruiseContext<'a> {
         Summation::Done(acc.finish(&self.weights, self.table, v_end, cap_end))
     }
 
-    /// Gap constraints only (for road-feasible velocity-keeping candidates).
-    fn gaps_ok(&self, tr: &SpeedTrajectory, max_speed_mps: f64, gaps: &GapTable) -> bool {
+    /// Gap constraints only (for road-feasible velocity-keeping candidates): whether every
+    /// sample keeps every gap. Sample `*violated_k` is tried first; when a sample violates a
+    /// gap, `*violated_k` becomes that sample. The outcome is that of checking every sample.
+    fn gaps_ok(
+        &self,
+        tr: &SpeedTrajectory,
+        max_speed_mps: f64,
+        gaps: &GapTable,
+        violated_k: &mut usize,
+    ) -> bool {
         if gaps.is_empty() || gaps.surely_satisfied(max_speed_mps) {
             return true;
         }
-        let p = self.params;
-        let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
-        let ok = |k: usize| {
-            let (s, v) = tr.position_speed(k as f64 * dt);
-            gaps.satisfied(k, s, v)
-        };
-        // Every sample is checked; every 8th from the end first, where a violation of a
-        // candidate faster than its lead shows first.
-        (1..=n).rev().step_by(8).all(ok) && (1..=n).all(ok)
+        let n = self.params.sample_count();
+        if !self.gap_sample_ok(tr, gaps, *violated_k) {
+            return false;
+        }
+        // Every 8th sample from the end first, where a violation of a candidate faster than
+        // its lead shows first, then every sample.
+        let mut k = n;
+        while k >= 1 {
+            if !self.gap_sample_ok(tr, gaps, k) {
+                *violated_k = k;
+                return false;
+            }
+            k = k.saturating_sub(8);
+        }
+        for k in 1..=n {
+            if !self.gap_sample_ok(tr, gaps, k) {
+                *violated_k = k;
+                return false;
+            }
+        }
+        true
     }
 }
 
