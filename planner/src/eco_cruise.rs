@@ -16,6 +16,7 @@ use crate::feasibility::{
     STANDSTILL_SPEED_TOLERANCE_MPS, TOLERANCE, relaxed_cap_mps, required_gap_m, stop_line_lead,
     within_dynamic_limits,
 };
+use crate::following_memo::{FollowingCost, FollowingMemo};
 use crate::fuel_table::{FuelTable, equivalent_accel_mps2};
 use crate::lower_bound::{BoundContext, MinorantMemo, PowerSums, velocity_keeping_lower_bound_g};
 use crate::observation::{LaneObservation, Observation};
@@ -94,6 +95,8 @@ pub struct VelocityKeepingSet {
     sums: PowerSums,
     /// The fuel-table minorants of this tick's lower bounds.
     minorants: MinorantMemo,
+    /// How far each following candidate of this tick got, for the lanes after the first.
+    following: FollowingMemo,
     /// `(v_T, cap, terminal cost)` per terminal speed (buffer).
     terminal_memo: Vec<(f64, f64, f64)>,
     /// Candidates generated [-].
@@ -142,6 +145,15 @@ struct PartialCost {
     cap_end_mps: f64,
     /// A lower bound of the complete Γ [g].
     lower_bound_g: f64,
+}
+
+/// Outcome of the checks of one sample.
+enum SampleCheck {
+    Feasible,
+    /// A road constraint (speed, cap, acceleration, jerk) fails: in every lane.
+    Road,
+    /// A gap constraint of this lane fails.
+    Gap,
 }
 
 /// Result of summing (part of) a candidate's Γ.
@@ -387,6 +399,7 @@ impl<'a> CruiseContext<'a> {
         set.terminal_memo = terminal_memo;
         set.sums.prepare(p.sample_count(), p.horizon.sample_dt_s);
         set.minorants.clear();
+        set.following.clear();
         set.generated = generated;
         set.costed = 0;
         set.samples = 0;
@@ -419,6 +432,7 @@ impl<'a> CruiseContext<'a> {
             gaps,
             sums,
             minorants,
+            following,
             generated: vk_generated,
             costed,
             samples,
@@ -446,16 +460,20 @@ impl<'a> CruiseContext<'a> {
         let mut checked = 0u32;
         let mut generated = *vk_generated;
         // Following first: in a lane with a lead they give the bound that prunes the rest.
+        let c = &p.candidates;
         for lead in leads {
-            for &t in &p.candidates.durations_s {
+            let memo = following.block(lead, c.durations_s.len() * c.following_offsets_m.len());
+            let mut memo = memo.iter_mut();
+            for &t in &c.durations_s {
                 let (lead_s, lead_v) = lead.at(t);
-                for &offset_m in &p.candidates.following_offsets_m {
+                for &offset_m in &c.following_offsets_m {
                     generated += 1;
                     checked += 1;
+                    let memo = memo.next().expect("one memo per following candidate");
                     let s1 = lead_s - required_gap_m(lead, lead_v, &p.following) + offset_m;
                     let tr = SpeedTrajectory::following(self.v0_mps, self.a0_mps2, s1, lead_v, t);
                     let bound = best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g);
-                    if let Some(cost) = self.evaluate_following(&tr, gaps, bound) {
+                    if let Some(cost) = self.evaluate_following(&tr, gaps, bound, memo) {
                         let cost = self.with_lead_terminal(cost, &tr, leads);
                         if best.as_ref().is_none_or(|b| cost.total_g < b.1.total_g) {
                             let kind = CandidateKind::Following {
@@ -638,16 +656,43 @@ impl<'a> CruiseContext<'a> {
     ///
     /// With a finite `bound_g` [g] the evaluation also stops (`None`) as soon as Γ can no longer
     /// come out below it: the partial sums only grow, and the terminal cost is known upfront.
+    ///
+    /// `memo` is how far the road part of this candidate's Γ got in an earlier lane of the
+    /// tick ([`crate::following_memo`]): the evaluation checks this lane's gaps over the samples
+    /// summed there and resumes the summation from where it stopped, and leaves in `memo` how
+    /// far it got. A candidate whose Γ can come out below `bound_g` gets the Γ of a single
+    /// pass, bit for bit; one returned although its Γ is not below `bound_g` (its sums were
+    /// already further than this lane's stop test looks) is never chosen either.
     fn evaluate_following(
         &self,
         tr: &SpeedTrajectory,
         gaps: &GapTable,
         bound_g: f64,
+        memo: &mut FollowingCost,
     ) -> Option<CostBreakdown> {
         let p = self.params;
         let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
         let ego_s = self.obs.ego.s_m;
-        let mut acc = CostAccumulator::default();
+        let (next_k, mut acc, mut v_end, mut cap_end) = match *memo {
+            FollowingCost::RoadInfeasible => return None,
+            FollowingCost::Done(cost) => {
+                return (1..=n)
+                    .all(|k| self.gap_sample_ok(tr, gaps, k))
+                    .then_some(cost);
+            }
+            FollowingCost::Partial { next_k: 1, .. } => (
+                1,
+                CostAccumulator::default(),
+                self.v0_mps,
+                self.cap_here_mps,
+            ),
+            FollowingCost::Partial {
+                next_k,
+                acc,
+                v_end_mps,
+                cap_end_mps,
+            } => (next_k, acc, v_end_mps, cap_end_mps),
+        };
         let terminal_lb_g = if bound_g.is_finite() {
             let (s_h, v_h) = tr.position_speed(n as f64 * dt);
             let (cap_h, _) = self.road.at(ego_s + s_h);
@@ -665,41 +710,63 @@ impl<'a> CruiseContext<'a> {
         // infeasible following candidates fail at a probe without summing anything.
         let k_poly = ((t_end / dt).floor().max(0.0) as usize).min(n);
         for k in [n, k_poly, k_poly / 2] {
-            if k >= 1 && !self.sample_feasible(tr, gaps, k) {
-                return None;
+            match self.sample_check(tr, gaps, k) {
+                SampleCheck::Feasible => {}
+                SampleCheck::Road => {
+                    *memo = FollowingCost::RoadInfeasible;
+                    return None;
+                }
+                SampleCheck::Gap => return None,
             }
         }
+        // This lane's gaps over the samples an earlier lane summed.
+        if !(1..next_k).all(|k| self.gap_sample_ok(tr, gaps, k)) {
+            return None;
+        }
         let hold_cell = self.table.speed_cell(v_t);
-        let (mut v_end, mut cap_end) = (self.v0_mps, self.cap_here_mps);
-        for k in 1..=n {
+        let stop = |k: usize, acc, v_end_mps, cap_end_mps| FollowingCost::Partial {
+            next_k: k,
+            acc,
+            v_end_mps,
+            cap_end_mps,
+        };
+        for k in next_k..=n {
             let t = k as f64 * dt;
-            let (s_m, v_mps, cap) = if t > t_end {
+            let (v_mps, cap) = if t > t_end {
                 if !hold_ok {
+                    *memo = FollowingCost::RoadInfeasible;
                     return None;
                 }
                 let (s_m, _) = tr.position_speed(t);
                 let (cap, sin_grade) = self.road.at(ego_s + s_m);
-                if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE
-                    || !gaps.satisfied(k, s_m, v_t)
-                {
+                if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                    *memo = FollowingCost::RoadInfeasible;
+                    return None;
+                }
+                if !gaps.satisfied(k, s_m, v_t) {
+                    *memo = stop(k, acc, v_end, cap_end);
                     return None;
                 }
                 let rate = self
                     .table
                     .rate_in_cell_gps(hold_cell, equivalent_accel_mps2(0.0, sin_grade));
                 acc.add_held(rate, dt, v_t, cap);
-                (s_m, v_t, cap)
+                (v_t, cap)
             } else {
                 let kin = tr.at(t);
                 if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
                     || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
                 {
+                    *memo = FollowingCost::RoadInfeasible;
                     return None;
                 }
                 let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
-                if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE
-                    || !gaps.satisfied(k, kin.s_m, kin.v_mps)
-                {
+                if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                    *memo = FollowingCost::RoadInfeasible;
+                    return None;
+                }
+                if !gaps.satisfied(k, kin.s_m, kin.v_mps) {
+                    *memo = stop(k, acc, v_end, cap_end);
                     return None;
                 }
                 acc.add(
@@ -711,15 +778,17 @@ impl<'a> CruiseContext<'a> {
                     sin_grade,
                     cap,
                 );
-                (kin.s_m, kin.v_mps, cap)
+                (kin.v_mps, cap)
             };
-            let _ = s_m;
+            (v_end, cap_end) = (v_mps, cap);
             if k % 8 == 0 && acc.partial_total_g(&self.weights) + terminal_lb_g >= bound_g {
+                *memo = stop(k + 1, acc, v_end, cap_end);
                 return None;
             }
-            (v_end, cap_end) = (v_mps, cap);
         }
-        Some(acc.finish(&self.weights, self.table, v_end, cap_end))
+        let cost = acc.finish(&self.weights, self.table, v_end, cap_end);
+        *memo = FollowingCost::Done(cost);
+        Some(cost)
     }
 
     /// Whether sample `k` (1…N) of a candidate keeps every gap.
@@ -729,19 +798,28 @@ impl<'a> CruiseContext<'a> {
         gaps.satisfied(k, s, v)
     }
 
-    /// Whether sample `k` (1…N) of a candidate passes every check of the summation loop.
-    fn sample_feasible(&self, tr: &SpeedTrajectory, gaps: &GapTable, k: usize) -> bool {
+    /// Whether sample `k` (1…N; none for 0) of a candidate passes every check of the
+    /// summation loop, and if not whether a road or a gap check fails.
+    fn sample_check(&self, tr: &SpeedTrajectory, gaps: &GapTable, k: usize) -> SampleCheck {
+        if k == 0 {
+            return SampleCheck::Feasible;
+        }
         let p = self.params;
         let t = k as f64 * p.horizon.sample_dt_s;
         let kin = tr.at(t);
         if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
             || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
         {
-            return false;
+            return SampleCheck::Road;
         }
         let (cap, _) = self.road.at(self.obs.ego.s_m + kin.s_m);
-        kin.v_mps <= relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE
-            && gaps.satisfied(k, kin.s_m, kin.v_mps)
+        if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+            SampleCheck::Road
+        } else if gaps.satisfied(k, kin.s_m, kin.v_mps) {
+            SampleCheck::Feasible
+        } else {
+            SampleCheck::Gap
+        }
     }
 
     /// Sums a velocity-keeping candidate's Γ from where `pc` got to, checking the road
@@ -917,6 +995,100 @@ fn quartic_dynamics_ok(tr: &SpeedTrajectory, p: &PlannerParams) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::observation::{PreviewPoint, SignalObservation, SignalState, VehicleObservation};
+    use crate::testing::{empty_road, kmh, synthetic_fuel_table};
+
+    fn veh(gap_m: f64, v_mps: f64, a_mps2: f64) -> Option<VehicleObservation> {
+        Some(VehicleObservation {
+            gap_m,
+            v_mps,
+            a_mps2,
+            length_m: 4.5,
+        })
+    }
+
+    /// Every lane of a tick planned on one set (the memos of the earlier lanes in it) gives
+    /// the plan of a fresh set, bit for bit: three lanes, then the corridors of two of them,
+    /// with and without a red stop line (a lead of every lane), over a grid of ego states.
+    #[test]
+    fn lanes_planned_on_a_shared_set_are_those_of_a_fresh_set() {
+        let (params, table) = (PlannerParams::default(), synthetic_fuel_table());
+        let mut shared = VelocityKeepingSet::default();
+        let mut planned = 0;
+        for v0 in [8.0, 20.0, 26.0, 28.0, 31.0] {
+            for a0 in [-1.5, 0.0, 0.8] {
+                for red in [false, true] {
+                    let mut o = empty_road(3, 1, v0, kmh(112.0));
+                    o.ego.a_mps2 = a0;
+                    o.current_lane.lead = veh(48.0, 26.0, -0.3);
+                    o.left_lane.as_mut().unwrap().lead = veh(70.0, 30.0, 0.2);
+                    o.right_lane.as_mut().unwrap().lead = veh(45.0, 24.0, 0.0);
+                    o.road_preview = (0..=50)
+                        .map(|k| {
+                            let x = k as f64 * 10.0;
+                            PreviewPoint {
+                                s_m: o.ego.s_m - 10.0 + x,
+                                speed_limit_mps: kmh(112.0),
+                                curvature_per_m: (x / 120.0).sin() / 1500.0,
+                                grade_rad: 0.02 * (x / 200.0).cos(),
+                            }
+                        })
+                        .collect();
+                    if red {
+                        o.signals.push(SignalObservation {
+                            stop_line_s_m: o.ego.s_m + 160.0,
+                            state: SignalState::Red,
+                            time_to_change_s: 20.0,
+                        });
+                    }
+                    let ctx = CruiseContext::new(&params, &table, &o);
+                    ctx.velocity_keeping_into(&mut shared);
+                    let (left, right) = (
+                        o.left_lane.as_ref().unwrap(),
+                        o.right_lane.as_ref().unwrap(),
+                    );
+                    let both = |a: &LaneObservation, b: &LaneObservation| {
+                        let mut leads = ctx.lane_leads(a);
+                        leads.extend(ctx.lane_leads(b));
+                        leads
+                    };
+                    // A car cut in close ahead and pulling away: its gap binds early in
+                    // the horizon only, after the current lane's candidates got far.
+                    let mut cut_in = ctx.lane_leads(&o.current_lane);
+                    cut_in.push(LeadPrediction {
+                        gap0_m: 20.0,
+                        v_mps: v0 - 2.0,
+                        a_mps2: 2.5,
+                        source: LeadSource::Vehicle,
+                    });
+                    for leads in [
+                        ctx.lane_leads(right),
+                        ctx.lane_leads(&o.current_lane),
+                        ctx.lane_leads(left),
+                        both(&o.current_lane, left),
+                        both(&o.current_lane, right),
+                        both(left, right),
+                        cut_in.clone(),
+                    ] {
+                        let fresh = ctx.plan(&mut ctx.velocity_keeping(), &leads);
+                        let on_shared = ctx.plan(&mut shared, &leads);
+                        assert_eq!(
+                            format!("{on_shared:?}"),
+                            format!("{fresh:?}"),
+                            "v0 {v0}, a0 {a0}, red {red}"
+                        );
+                        planned += usize::from(fresh.best.is_some());
+                    }
+                }
+            }
+        }
+        // Most of these plans find a candidate (the comparison is not between
+        // empty plans).
+        assert!(
+            planned >= 90,
+            "{planned} of 210 plans with a best candidate"
+        );
+    }
 
     #[test]
     fn order_keys_sort_like_total_cmp_then_index() {

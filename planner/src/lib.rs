@@ -23,6 +23,7 @@ pub mod cost;
 pub mod decision;
 pub mod eco_cruise;
 pub mod feasibility;
+pub mod following_memo;
 pub mod fuel_table;
 pub mod lane_change;
 pub mod lane_selection;
