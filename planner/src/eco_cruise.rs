@@ -676,7 +676,7 @@ impl<'a> CruiseContext<'a> {
         let (next_k, mut acc, mut v_end, mut cap_end) = match *memo {
             FollowingCost::RoadInfeasible => return None,
             FollowingCost::Done(cost) => {
-                return (1..=n)
+                return (1..n + 1)
                     .all(|k| self.gap_sample_ok(tr, gaps, k))
                     .then_some(cost);
             }
@@ -730,7 +730,7 @@ impl<'a> CruiseContext<'a> {
             v_end_mps,
             cap_end_mps,
         };
-        for k in next_k..=n {
+        for k in next_k..n + 1 {
             let t = k as f64 * dt;
             let (v_mps, cap) = if t > t_end {
                 if !hold_ok {
@@ -944,7 +944,7 @@ impl<'a> CruiseContext<'a> {
             }
             k = k.saturating_sub(8);
         }
-        for k in 1..=n {
+        for k in 1..n + 1 {
             if !self.gap_sample_ok(tr, gaps, k) {
                 *violated_k = k;
                 return false;

@@ -39,17 +39,32 @@ pub fn curvature_speed_cap_mps(curvature_per_m: f64, lateral_accel_max_mps2: f64
 }
 
 /// Speed cap `v_cap = min(speed limit, sqrt(a_lat,max / |κ|))` [m/s].
+///
+/// Where the curve is clearly gentler than the limit (`a_lat,max ≥ v_lim²·|κ|` with a margin
+/// of 1e-12 relative, far above the rounding of either side), the cap is the limit without
+/// the division and the square root: the square root would be at least the limit, so the
+/// minimum is the same, bit for bit.
 #[inline]
 pub fn speed_cap_mps(
     speed_limit_mps: f64,
     curvature_per_m: f64,
     lateral_accel_max_mps2: f64,
 ) -> f64 {
+    let k = curvature_per_m.abs();
+    if k >= 1e-9
+        && lateral_accel_max_mps2
+            >= speed_limit_mps * speed_limit_mps * k * (1.0 + CURVE_CAP_MARGIN)
+    {
+        return speed_limit_mps;
+    }
     speed_limit_mps.min(curvature_speed_cap_mps(
         curvature_per_m,
         lateral_accel_max_mps2,
     ))
 }
+
+/// Relative margin of the shortcut in [`speed_cap_mps`] [-].
+const CURVE_CAP_MARGIN: f64 = 1e-12;
 
 /// Desired minimum gap `s0 + τ·v` [m] at speed `v` [m/s].
 #[inline]
@@ -499,12 +514,12 @@ impl GapTable {
         for c in constraints {
             let first = self.allowed.len();
             self.allowed
-                .extend((1..=samples).map(|k| c.allowed_front_m(k as f64 * dt_s, following)));
+                .extend((1..samples + 1).map(|k| c.allowed_front_m(k as f64 * dt_s, following)));
             self.coefficients
                 .push(spacing_coefficients(&c.lead, following));
             // Lower hull (monotone chain; the times are ascending).
             let start = self.hull.len();
-            for k in 1..=samples {
+            for k in 1..samples + 1 {
                 let p = (k as f64 * dt_s, self.allowed[first + k - 1]);
                 while self.hull.len() >= start + 2 {
                     let (a, b) = (
@@ -671,6 +686,33 @@ mod tests {
             speed_limit_mps: lim,
             curvature_per_m: k,
             grade_rad: g,
+        }
+    }
+
+    #[test]
+    fn cap_shortcut_gives_the_bits_of_the_square_root() {
+        // Curvatures from straight to tight, limits from walking pace to a motorway, and the
+        // boundary where the curve cap equals the limit.
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut rng = |lo: f64, hi: f64| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            lo + (hi - lo) * ((x >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        for _ in 0..20_000 {
+            let (limit, a_lat) = (rng(0.0, 45.0), rng(0.5, 4.0));
+            let boundary = a_lat / (limit * limit);
+            for k in [
+                rng(-0.02, 0.02),
+                boundary,
+                boundary * (1.0 + 1e-15),
+                boundary * (1.0 - 1e-15),
+                -boundary,
+            ] {
+                let full = limit.min(curvature_speed_cap_mps(k, a_lat));
+                assert_eq!(speed_cap_mps(limit, k, a_lat).to_bits(), full.to_bits());
+            }
         }
     }
 
