@@ -17,7 +17,7 @@ use crate::feasibility::{
     within_dynamic_limits,
 };
 use crate::following_memo::{FollowingCost, FollowingMemo};
-use crate::fuel_table::{FuelTable, equivalent_accel_mps2};
+use crate::fuel_table::{FuelTable, SpeedCell, equivalent_accel_mps2};
 use crate::lower_bound::{BoundContext, MinorantMemo, PowerSums, velocity_keeping_lower_bound_g};
 use crate::observation::{LaneObservation, Observation};
 use crate::params::PlannerParams;
@@ -724,6 +724,7 @@ impl<'a> CruiseContext<'a> {
             return None;
         }
         let hold_cell = self.table.speed_cell(v_t);
+        let held_lb_g = self.held_sample_lower_bound_g(v_t, hold_cell);
         let stop = |k: usize, acc, v_end_mps, cap_end_mps| FollowingCost::Partial {
             next_k: k,
             acc,
@@ -781,7 +782,16 @@ impl<'a> CruiseContext<'a> {
                 (kin.v_mps, cap)
             };
             (v_end, cap_end) = (v_mps, cap);
-            if k % 8 == 0 && acc.partial_total_g(&self.weights) + terminal_lb_g >= bound_g {
+            let rest_g = |k: usize| {
+                if t > t_end {
+                    held_rest_lower_bound_g(held_lb_g, n - k)
+                } else {
+                    0.0
+                }
+            };
+            if k % 8 == 0
+                && acc.partial_total_g(&self.weights) + terminal_lb_g + rest_g(k) >= bound_g
+            {
                 *memo = stop(k + 1, acc, v_end, cap_end);
                 return None;
             }
@@ -789,6 +799,22 @@ impl<'a> CruiseContext<'a> {
         let cost = acc.finish(&self.weights, self.table, v_end, cap_end);
         *memo = FollowingCost::Done(cost);
         Some(cost)
+    }
+
+    /// A lower bound of what one sample held at `v_T` [m/s] (`hold_cell` its speed cell) adds
+    /// to Γ [g]: the lowest fuel rate at `v_T` over the grades of the road, and the
+    /// shortfall against the lowest cap, for one `Δt`.
+    fn held_sample_lower_bound_g(&self, v_t_mps: f64, hold_cell: SpeedCell) -> f64 {
+        let (sin_lo, sin_hi) = self.road.sin_range();
+        let rate_gps = self.table.min_rate_in_cell_gps(
+            hold_cell,
+            equivalent_accel_mps2(0.0, sin_lo),
+            equivalent_accel_mps2(0.0, sin_hi),
+        );
+        let dt = self.params.horizon.sample_dt_s;
+        let w = &self.weights;
+        w.fuel_per_g * rate_gps * dt
+            + w.progress_g_per_m * (self.road.min_cap_mps() - v_t_mps).max(0.0) * dt
     }
 
     /// Whether sample `k` (1…N) of a candidate keeps every gap.
@@ -843,6 +869,7 @@ impl<'a> CruiseContext<'a> {
         let hold_ok =
             v_t >= -STANDSTILL_SPEED_TOLERANCE_MPS && within_dynamic_limits(0.0, 0.0, &p.limits);
         let hold_cell = self.table.speed_cell(v_t);
+        let held_lb_g = self.held_sample_lower_bound_g(v_t, hold_cell);
         let uniform_end = self
             .road
             .uniform_end(ego_s + tr.position_speed(n as f64 * dt).0);
@@ -899,7 +926,12 @@ impl<'a> CruiseContext<'a> {
                 (v_end, cap_end) = (kin.v_mps, cap);
             }
             if k % 8 == 0 && bound_g.is_finite() {
-                let lb = acc.partial_total_g(&self.weights) + terminal_lb_g;
+                let rest_g = if t > t_end {
+                    held_rest_lower_bound_g(held_lb_g, n - k)
+                } else {
+                    0.0
+                };
+                let lb = acc.partial_total_g(&self.weights) + terminal_lb_g + rest_g;
                 if lb >= bound_g {
                     *pc = PartialCost {
                         next_k: k + 1,
@@ -952,6 +984,15 @@ impl<'a> CruiseContext<'a> {
         }
         true
     }
+}
+
+/// A lower bound [g] of what the last `count` samples add to Γ when they are all held
+/// (`held_sample_g` [g] a lower bound of one, [`CruiseContext::held_sample_lower_bound_g`]),
+/// lowered by a margin far above the rounding of the sums it stands for (so that the summation
+/// can stop as soon as the sums so far plus this reach the best Γ: bounds before integration
+/// of the rest of the horizon).
+fn held_rest_lower_bound_g(held_sample_g: f64, count: usize) -> f64 {
+    (count as f64 * held_sample_g * (1.0 - 1e-12) - 1e-9).max(0.0)
 }
 
 /// Sort key of a velocity-keeping candidate: its lower bound [g] in the order of

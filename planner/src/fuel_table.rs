@@ -464,6 +464,21 @@ impl FuelTable {
         lo + (hi - lo) * cell.fraction
     }
 
+    /// A lower bound [g/s] of `rate_in_cell_gps(cell, a)` for every `a` in `[a_lo, a_hi]`
+    /// [m/s²]: the lowest grid rate at the corners of the cells that range covers (the
+    /// interpolation is a convex combination of its cell's corners; clamped accelerations take
+    /// the edge's).
+    pub fn min_rate_in_cell_gps(&self, cell: SpeedCell, a_lo_mps2: f64, a_hi_mps2: f64) -> f64 {
+        let (j_lo, _) = self.accels.locate(a_lo_mps2);
+        let (j_hi, _) = self.accels.locate(a_hi_mps2);
+        let na = self.accels.values.len();
+        let rows = [cell.row, cell.row + na];
+        rows.iter()
+            .flat_map(|&row| &self.rates_gps[row + j_lo.min(j_hi)..=row + j_hi.max(j_lo) + 1])
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Fuel rate [g/s] on a grade `θ` [rad] (positive uphill): `F(v, a + g·sin θ)`.
     #[inline]
     pub fn rate_on_grade_gps(&self, speed_mps: f64, accel_mps2: f64, grade_rad: f64) -> f64 {
@@ -587,6 +602,37 @@ pub fn equivalent_accel_mps2(accel_mps2: f64, sin_grade: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn min_rate_in_cell_bounds_every_rate_of_the_range() {
+        let t = FuelTable::from_fn(
+            (0..=20).map(|i| 2.0 * f64::from(i)).collect(),
+            (0..=12).map(|j| -3.0 + 0.5 * f64::from(j)).collect(),
+            |v, a| 0.1 + 0.002 * v * v * (a + 3.5) + 0.3 * (a - 0.7).abs(),
+        )
+        .unwrap();
+        let mut tight = 0;
+        for k in 0..2000 {
+            let v = 0.023 * f64::from(k);
+            let a_lo = -4.0 + 0.0031 * f64::from(k);
+            let a_hi = a_lo + 0.0007 * f64::from(k % 1000);
+            let cell = t.speed_cell(v);
+            let lb = t.min_rate_in_cell_gps(cell, a_lo, a_hi);
+            let mut lowest = f64::INFINITY;
+            for i in 0..=50 {
+                let a = a_lo + (a_hi - a_lo) * f64::from(i) / 50.0;
+                let r = t.rate_in_cell_gps(cell, a);
+                assert!(lb <= r, "v {v}, a {a}: {lb} > {r}");
+                lowest = lowest.min(r);
+            }
+            tight += usize::from(lb >= 0.5 * lowest);
+        }
+        // Not a vacuous bound (0 would pass the assertion).
+        assert!(
+            tight > 1900,
+            "{tight} of 2000 at least half the lowest rate"
+        );
+    }
 
     fn small() -> FuelTable {
         // F = 0.1 + 0.01 v + 0.2 max(a, 0) on v ∈ {0, 10, 20}, a ∈ {-1, 0, 1}.
