@@ -16,8 +16,9 @@ use crate::feasibility::{
     STANDSTILL_SPEED_TOLERANCE_MPS, TOLERANCE, relaxed_cap_mps, required_gap_m, stop_line_lead,
     within_dynamic_limits,
 };
-use crate::fuel_table::{FuelTable, equivalent_accel_mps2};
-use crate::lower_bound::{BoundContext, PowerSums, velocity_keeping_lower_bound_g};
+use crate::following_memo::{FollowingCost, FollowingMemo};
+use crate::fuel_table::{FuelTable, SpeedCell, equivalent_accel_mps2};
+use crate::lower_bound::{BoundContext, MinorantMemo, PowerSums, velocity_keeping_lower_bound_g};
 use crate::observation::{LaneObservation, Observation};
 use crate::params::PlannerParams;
 use crate::trajectory::SpeedTrajectory;
@@ -83,14 +84,19 @@ pub struct LanePlan {
 pub struct VelocityKeepingSet {
     /// Dynamically feasible candidates, in generation order.
     entries: Vec<VkEntry>,
-    /// `(lower bound, index into entries)` by ascending lower bound (ties in generation order).
-    order: Vec<(f64, u32)>,
+    /// Indices into `entries` by ascending lower bound (ties in generation order), as
+    /// [`order_key`]s.
+    order: Vec<u128>,
     /// Terminal speeds of this tick [m/s] (buffer).
     speeds: Vec<f64>,
     /// Gap constraints of the lane being planned (buffer).
     gaps: GapTable,
     /// Power sums of the sample times, for the lower bounds.
     sums: PowerSums,
+    /// The fuel-table minorants of this tick's lower bounds.
+    minorants: MinorantMemo,
+    /// How far each following candidate of this tick got, for the lanes after the first.
+    following: FollowingMemo,
     /// `(v_T, cap, terminal cost)` per terminal speed (buffer).
     terminal_memo: Vec<(f64, f64, f64)>,
     /// Candidates generated [-].
@@ -139,6 +145,15 @@ struct PartialCost {
     cap_end_mps: f64,
     /// A lower bound of the complete Γ [g].
     lower_bound_g: f64,
+}
+
+/// Outcome of the checks of one sample.
+enum SampleCheck {
+    Feasible,
+    /// A road constraint (speed, cap, acceleration, jerk) fails: in every lane.
+    Road,
+    /// A gap constraint of this lane fails.
+    Gap,
 }
 
 /// Result of summing (part of) a candidate's Γ.
@@ -377,13 +392,14 @@ impl<'a> CruiseContext<'a> {
             entries
                 .iter()
                 .enumerate()
-                .map(|(i, e)| (e.lower_bound_g, i as u32)),
+                .map(|(i, e)| order_key(e.lower_bound_g, i as u32)),
         );
-        set.order
-            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        set.order.sort_unstable();
         set.speeds = speeds;
         set.terminal_memo = terminal_memo;
         set.sums.prepare(p.sample_count(), p.horizon.sample_dt_s);
+        set.minorants.clear();
+        set.following.clear();
         set.generated = generated;
         set.costed = 0;
         set.samples = 0;
@@ -415,6 +431,8 @@ impl<'a> CruiseContext<'a> {
             order,
             gaps,
             sums,
+            minorants,
+            following,
             generated: vk_generated,
             costed,
             samples,
@@ -442,16 +460,20 @@ impl<'a> CruiseContext<'a> {
         let mut checked = 0u32;
         let mut generated = *vk_generated;
         // Following first: in a lane with a lead they give the bound that prunes the rest.
+        let c = &p.candidates;
         for lead in leads {
-            for &t in &p.candidates.durations_s {
+            let memo = following.block(lead, c.durations_s.len() * c.following_offsets_m.len());
+            let mut memo = memo.iter_mut();
+            for &t in &c.durations_s {
                 let (lead_s, lead_v) = lead.at(t);
-                for &offset_m in &p.candidates.following_offsets_m {
+                for &offset_m in &c.following_offsets_m {
                     generated += 1;
                     checked += 1;
+                    let memo = memo.next().expect("one memo per following candidate");
                     let s1 = lead_s - required_gap_m(lead, lead_v, &p.following) + offset_m;
                     let tr = SpeedTrajectory::following(self.v0_mps, self.a0_mps2, s1, lead_v, t);
                     let bound = best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g);
-                    if let Some(cost) = self.evaluate_following(&tr, gaps, bound) {
+                    if let Some(cost) = self.evaluate_following(&tr, gaps, bound, memo) {
                         let cost = self.with_lead_terminal(cost, &tr, leads);
                         if best.as_ref().is_none_or(|b| cost.total_g < b.1.total_g) {
                             let kind = CandidateKind::Following {
@@ -465,8 +487,11 @@ impl<'a> CruiseContext<'a> {
             }
         }
         // Velocity keeping in ascending lower bound, until the bound passes the best Γ.
-        for &(_, idx) in order.iter() {
-            let e = &mut entries[idx as usize];
+        // Neighbours in that order tend to violate a lane's gaps at the same sample: the
+        // sample at which the last violation was found is tried first.
+        let mut violated_k = p.sample_count();
+        for &key in order.iter() {
+            let e = &mut entries[order_index(key)];
             if best
                 .as_ref()
                 .is_some_and(|b| e.lower_bound_g >= b.1.total_g)
@@ -483,11 +508,12 @@ impl<'a> CruiseContext<'a> {
                 VkCost::Partial(pc) if pc.lower_bound_g >= best_g => continue,
                 _ => {}
             }
-            // A gap violation at the end of the horizon (the usual one of a candidate faster
-            // than the lead): infeasible in this lane, as the full check below would find.
+            // A gap violation where the last candidate violated its gaps (at first the end of
+            // the horizon, the usual one of a candidate faster than the lead): infeasible in
+            // this lane, as the full check below would find.
             if !gaps.is_empty()
                 && !gaps.surely_satisfied(e.max_speed_mps)
-                && !self.gap_sample_ok(&e.trajectory, gaps, p.sample_count())
+                && !self.gap_sample_ok(&e.trajectory, gaps, violated_k)
             {
                 continue;
             }
@@ -498,6 +524,7 @@ impl<'a> CruiseContext<'a> {
                 if let VkCost::Partial(pc) = &mut e.cost
                     && let Some(lb) = velocity_keeping_lower_bound_g(
                         &bounds,
+                        minorants,
                         &e.trajectory,
                         e.terminal_g,
                         e.s_end_m,
@@ -511,7 +538,7 @@ impl<'a> CruiseContext<'a> {
             {
                 continue;
             }
-            if !self.gaps_ok(&e.trajectory, e.max_speed_mps, gaps) {
+            if !self.gaps_ok(&e.trajectory, e.max_speed_mps, gaps, &mut violated_k) {
                 continue;
             }
             let cost = match &mut e.cost {
@@ -629,16 +656,43 @@ impl<'a> CruiseContext<'a> {
     ///
     /// With a finite `bound_g` [g] the evaluation also stops (`None`) as soon as Γ can no longer
     /// come out below it: the partial sums only grow, and the terminal cost is known upfront.
+    ///
+    /// `memo` is how far the road part of this candidate's Γ got in an earlier lane of the
+    /// tick ([`crate::following_memo`]): the evaluation checks this lane's gaps over the samples
+    /// summed there and resumes the summation from where it stopped, and leaves in `memo` how
+    /// far it got. A candidate whose Γ can come out below `bound_g` gets the Γ of a single
+    /// pass, bit for bit; one returned although its Γ is not below `bound_g` (its sums were
+    /// already further than this lane's stop test looks) is never chosen either.
     fn evaluate_following(
         &self,
         tr: &SpeedTrajectory,
         gaps: &GapTable,
         bound_g: f64,
+        memo: &mut FollowingCost,
     ) -> Option<CostBreakdown> {
         let p = self.params;
         let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
         let ego_s = self.obs.ego.s_m;
-        let mut acc = CostAccumulator::default();
+        let (next_k, mut acc, mut v_end, mut cap_end) = match *memo {
+            FollowingCost::RoadInfeasible => return None,
+            FollowingCost::Done(cost) => {
+                return (1..n + 1)
+                    .all(|k| self.gap_sample_ok(tr, gaps, k))
+                    .then_some(cost);
+            }
+            FollowingCost::Partial { next_k: 1, .. } => (
+                1,
+                CostAccumulator::default(),
+                self.v0_mps,
+                self.cap_here_mps,
+            ),
+            FollowingCost::Partial {
+                next_k,
+                acc,
+                v_end_mps,
+                cap_end_mps,
+            } => (next_k, acc, v_end_mps, cap_end_mps),
+        };
         let terminal_lb_g = if bound_g.is_finite() {
             let (s_h, v_h) = tr.position_speed(n as f64 * dt);
             let (cap_h, _) = self.road.at(ego_s + s_h);
@@ -656,41 +710,64 @@ impl<'a> CruiseContext<'a> {
         // infeasible following candidates fail at a probe without summing anything.
         let k_poly = ((t_end / dt).floor().max(0.0) as usize).min(n);
         for k in [n, k_poly, k_poly / 2] {
-            if k >= 1 && !self.sample_feasible(tr, gaps, k) {
-                return None;
+            match self.sample_check(tr, gaps, k) {
+                SampleCheck::Feasible => {}
+                SampleCheck::Road => {
+                    *memo = FollowingCost::RoadInfeasible;
+                    return None;
+                }
+                SampleCheck::Gap => return None,
             }
         }
+        // This lane's gaps over the samples an earlier lane summed.
+        if !(1..next_k).all(|k| self.gap_sample_ok(tr, gaps, k)) {
+            return None;
+        }
         let hold_cell = self.table.speed_cell(v_t);
-        let (mut v_end, mut cap_end) = (self.v0_mps, self.cap_here_mps);
-        for k in 1..=n {
+        let held_lb_g = self.held_sample_lower_bound_g(v_t, hold_cell);
+        let stop = |k: usize, acc, v_end_mps, cap_end_mps| FollowingCost::Partial {
+            next_k: k,
+            acc,
+            v_end_mps,
+            cap_end_mps,
+        };
+        for k in next_k..n + 1 {
             let t = k as f64 * dt;
-            let (s_m, v_mps, cap) = if t > t_end {
+            let (v_mps, cap) = if t > t_end {
                 if !hold_ok {
+                    *memo = FollowingCost::RoadInfeasible;
                     return None;
                 }
                 let (s_m, _) = tr.position_speed(t);
                 let (cap, sin_grade) = self.road.at(ego_s + s_m);
-                if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE
-                    || !gaps.satisfied(k, s_m, v_t)
-                {
+                if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                    *memo = FollowingCost::RoadInfeasible;
+                    return None;
+                }
+                if !gaps.satisfied(k, s_m, v_t) {
+                    *memo = stop(k, acc, v_end, cap_end);
                     return None;
                 }
                 let rate = self
                     .table
                     .rate_in_cell_gps(hold_cell, equivalent_accel_mps2(0.0, sin_grade));
                 acc.add_held(rate, dt, v_t, cap);
-                (s_m, v_t, cap)
+                (v_t, cap)
             } else {
                 let kin = tr.at(t);
                 if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
                     || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
                 {
+                    *memo = FollowingCost::RoadInfeasible;
                     return None;
                 }
                 let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
-                if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE
-                    || !gaps.satisfied(k, kin.s_m, kin.v_mps)
-                {
+                if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                    *memo = FollowingCost::RoadInfeasible;
+                    return None;
+                }
+                if !gaps.satisfied(k, kin.s_m, kin.v_mps) {
+                    *memo = stop(k, acc, v_end, cap_end);
                     return None;
                 }
                 acc.add(
@@ -702,36 +779,73 @@ impl<'a> CruiseContext<'a> {
                     sin_grade,
                     cap,
                 );
-                (kin.s_m, kin.v_mps, cap)
+                (kin.v_mps, cap)
             };
-            let _ = s_m;
-            if k % 8 == 0 && acc.partial_total_g(&self.weights) + terminal_lb_g >= bound_g {
+            (v_end, cap_end) = (v_mps, cap);
+            let rest_g = |k: usize| {
+                if t > t_end {
+                    held_rest_lower_bound_g(held_lb_g, n - k)
+                } else {
+                    0.0
+                }
+            };
+            if k % 8 == 0
+                && acc.partial_total_g(&self.weights) + terminal_lb_g + rest_g(k) >= bound_g
+            {
+                *memo = stop(k + 1, acc, v_end, cap_end);
                 return None;
             }
-            (v_end, cap_end) = (v_mps, cap);
         }
-        Some(acc.finish(&self.weights, self.table, v_end, cap_end))
+        let cost = acc.finish(&self.weights, self.table, v_end, cap_end);
+        *memo = FollowingCost::Done(cost);
+        Some(cost)
+    }
+
+    /// A lower bound of what one sample held at `v_T` [m/s] (`hold_cell` its speed cell) adds
+    /// to Γ [g]: the lowest fuel rate at `v_T` over the grades of the road, and the
+    /// shortfall against the lowest cap, for one `Δt`.
+    fn held_sample_lower_bound_g(&self, v_t_mps: f64, hold_cell: SpeedCell) -> f64 {
+        let (sin_lo, sin_hi) = self.road.sin_range();
+        let rate_gps = self.table.min_rate_in_cell_gps(
+            hold_cell,
+            equivalent_accel_mps2(0.0, sin_lo),
+            equivalent_accel_mps2(0.0, sin_hi),
+        );
+        let dt = self.params.horizon.sample_dt_s;
+        let w = &self.weights;
+        w.fuel_per_g * rate_gps * dt
+            + w.progress_g_per_m * (self.road.min_cap_mps() - v_t_mps).max(0.0) * dt
     }
 
     /// Whether sample `k` (1…N) of a candidate keeps every gap.
+    #[inline(always)]
     fn gap_sample_ok(&self, tr: &SpeedTrajectory, gaps: &GapTable, k: usize) -> bool {
         let (s, v) = tr.position_speed(k as f64 * self.params.horizon.sample_dt_s);
         gaps.satisfied(k, s, v)
     }
 
-    /// Whether sample `k` (1…N) of a candidate passes every check of the summation loop.
-    fn sample_feasible(&self, tr: &SpeedTrajectory, gaps: &GapTable, k: usize) -> bool {
+    /// Whether sample `k` (1…N; none for 0) of a candidate passes every check of the
+    /// summation loop, and if not whether a road or a gap check fails.
+    fn sample_check(&self, tr: &SpeedTrajectory, gaps: &GapTable, k: usize) -> SampleCheck {
+        if k == 0 {
+            return SampleCheck::Feasible;
+        }
         let p = self.params;
         let t = k as f64 * p.horizon.sample_dt_s;
         let kin = tr.at(t);
         if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
             || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
         {
-            return false;
+            return SampleCheck::Road;
         }
         let (cap, _) = self.road.at(self.obs.ego.s_m + kin.s_m);
-        kin.v_mps <= relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE
-            && gaps.satisfied(k, kin.s_m, kin.v_mps)
+        if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+            SampleCheck::Road
+        } else if gaps.satisfied(k, kin.s_m, kin.v_mps) {
+            SampleCheck::Feasible
+        } else {
+            SampleCheck::Gap
+        }
     }
 
     /// Sums a velocity-keeping candidate's Γ from where `pc` got to, checking the road
@@ -755,6 +869,7 @@ impl<'a> CruiseContext<'a> {
         let hold_ok =
             v_t >= -STANDSTILL_SPEED_TOLERANCE_MPS && within_dynamic_limits(0.0, 0.0, &p.limits);
         let hold_cell = self.table.speed_cell(v_t);
+        let held_lb_g = self.held_sample_lower_bound_g(v_t, hold_cell);
         let uniform_end = self
             .road
             .uniform_end(ego_s + tr.position_speed(n as f64 * dt).0);
@@ -811,7 +926,12 @@ impl<'a> CruiseContext<'a> {
                 (v_end, cap_end) = (kin.v_mps, cap);
             }
             if k % 8 == 0 && bound_g.is_finite() {
-                let lb = acc.partial_total_g(&self.weights) + terminal_lb_g;
+                let rest_g = if t > t_end {
+                    held_rest_lower_bound_g(held_lb_g, n - k)
+                } else {
+                    0.0
+                };
+                let lb = acc.partial_total_g(&self.weights) + terminal_lb_g + rest_g;
                 if lb >= bound_g {
                     *pc = PartialCost {
                         next_k: k + 1,
@@ -829,21 +949,67 @@ impl<'a> CruiseContext<'a> {
         Summation::Done(acc.finish(&self.weights, self.table, v_end, cap_end))
     }
 
-    /// Gap constraints only (for road-feasible velocity-keeping candidates).
-    fn gaps_ok(&self, tr: &SpeedTrajectory, max_speed_mps: f64, gaps: &GapTable) -> bool {
+    /// Gap constraints only (for road-feasible velocity-keeping candidates): whether every
+    /// sample keeps every gap. Sample `*violated_k` is tried first; when a sample violates a
+    /// gap, `*violated_k` becomes that sample. The outcome is that of checking every sample.
+    fn gaps_ok(
+        &self,
+        tr: &SpeedTrajectory,
+        max_speed_mps: f64,
+        gaps: &GapTable,
+        violated_k: &mut usize,
+    ) -> bool {
         if gaps.is_empty() || gaps.surely_satisfied(max_speed_mps) {
             return true;
         }
-        let p = self.params;
-        let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
-        let ok = |k: usize| {
-            let (s, v) = tr.position_speed(k as f64 * dt);
-            gaps.satisfied(k, s, v)
-        };
-        // Every sample is checked; every 8th from the end first, where a violation of a
-        // candidate faster than its lead shows first.
-        (1..=n).rev().step_by(8).all(ok) && (1..=n).all(ok)
+        let n = self.params.sample_count();
+        if !self.gap_sample_ok(tr, gaps, *violated_k) {
+            return false;
+        }
+        // Every 8th sample from the end first, where a violation of a candidate faster than
+        // its lead shows first, then every sample.
+        let mut k = n;
+        while k >= 1 {
+            if !self.gap_sample_ok(tr, gaps, k) {
+                *violated_k = k;
+                return false;
+            }
+            k = k.saturating_sub(8);
+        }
+        for k in 1..n + 1 {
+            if !self.gap_sample_ok(tr, gaps, k) {
+                *violated_k = k;
+                return false;
+            }
+        }
+        true
     }
+}
+
+/// A lower bound [g] of what the last `count` samples add to Γ when they are all held
+/// (`held_sample_g` [g] a lower bound of one, [`CruiseContext::held_sample_lower_bound_g`]),
+/// lowered by a margin far above the rounding of the sums it stands for (so that the summation
+/// can stop as soon as the sums so far plus this reach the best Γ: bounds before integration
+/// of the rest of the horizon).
+fn held_rest_lower_bound_g(held_sample_g: f64, count: usize) -> f64 {
+    (count as f64 * held_sample_g * (1.0 - 1e-12) - 1e-9).max(0.0)
+}
+
+/// Sort key of a velocity-keeping candidate: its lower bound [g] in the order of
+/// [`f64::total_cmp`] in the high bits, its index in generation order in the low 32, so that
+/// sorting the keys as integers orders the candidates by ascending bound with ties in
+/// generation order (exactly the comparator sort it replaces, without a comparator).
+fn order_key(lower_bound_g: f64, index: u32) -> u128 {
+    // `total_cmp`'s transform to a signed integer of the same order, then to unsigned.
+    let bits = lower_bound_g.to_bits() as i64;
+    let signed = bits ^ ((((bits >> 63) as u64) >> 1) as i64);
+    let unsigned = (signed as u64) ^ (1 << 63);
+    (u128::from(unsigned) << 32) | u128::from(index)
+}
+
+/// The index into the entries of an [`order_key`].
+fn order_index(key: u128) -> usize {
+    (key & u128::from(u32::MAX)) as usize
 }
 
 /// O(1) necessary check of a velocity-keeping quartic's acceleration and jerk over `[0, T]`:
@@ -865,4 +1031,137 @@ fn quartic_dynamics_ok(tr: &SpeedTrajectory, p: &PlannerParams) -> bool {
         return within_dynamic_limits(kv.a_mps2, 0.0, &p.limits);
     }
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::observation::{PreviewPoint, SignalObservation, SignalState, VehicleObservation};
+    use crate::testing::{empty_road, kmh, synthetic_fuel_table};
+
+    fn veh(gap_m: f64, v_mps: f64, a_mps2: f64) -> Option<VehicleObservation> {
+        Some(VehicleObservation {
+            gap_m,
+            v_mps,
+            a_mps2,
+            length_m: 4.5,
+        })
+    }
+
+    /// Every lane of a tick planned on one set (the memos of the earlier lanes in it) gives
+    /// the plan of a fresh set, bit for bit: three lanes, then the corridors of two of them,
+    /// with and without a red stop line (a lead of every lane), over a grid of ego states.
+    #[test]
+    fn lanes_planned_on_a_shared_set_are_those_of_a_fresh_set() {
+        let (params, table) = (PlannerParams::default(), synthetic_fuel_table());
+        let mut shared = VelocityKeepingSet::default();
+        let mut planned = 0;
+        for v0 in [8.0, 20.0, 26.0, 28.0, 31.0] {
+            for a0 in [-1.5, 0.0, 0.8] {
+                for red in [false, true] {
+                    let mut o = empty_road(3, 1, v0, kmh(112.0));
+                    o.ego.a_mps2 = a0;
+                    o.current_lane.lead = veh(48.0, 26.0, -0.3);
+                    o.left_lane.as_mut().unwrap().lead = veh(70.0, 30.0, 0.2);
+                    o.right_lane.as_mut().unwrap().lead = veh(45.0, 24.0, 0.0);
+                    o.road_preview = (0..=50)
+                        .map(|k| {
+                            let x = k as f64 * 10.0;
+                            PreviewPoint {
+                                s_m: o.ego.s_m - 10.0 + x,
+                                speed_limit_mps: kmh(112.0),
+                                curvature_per_m: (x / 120.0).sin() / 1500.0,
+                                grade_rad: 0.02 * (x / 200.0).cos(),
+                            }
+                        })
+                        .collect();
+                    if red {
+                        o.signals.push(SignalObservation {
+                            stop_line_s_m: o.ego.s_m + 160.0,
+                            state: SignalState::Red,
+                            time_to_change_s: 20.0,
+                        });
+                    }
+                    let ctx = CruiseContext::new(&params, &table, &o);
+                    ctx.velocity_keeping_into(&mut shared);
+                    let (left, right) = (
+                        o.left_lane.as_ref().unwrap(),
+                        o.right_lane.as_ref().unwrap(),
+                    );
+                    let both = |a: &LaneObservation, b: &LaneObservation| {
+                        let mut leads = ctx.lane_leads(a);
+                        leads.extend(ctx.lane_leads(b));
+                        leads
+                    };
+                    // A car cut in close ahead and pulling away: its gap binds early in
+                    // the horizon only, after the current lane's candidates got far.
+                    let mut cut_in = ctx.lane_leads(&o.current_lane);
+                    cut_in.push(LeadPrediction {
+                        gap0_m: 20.0,
+                        v_mps: v0 - 2.0,
+                        a_mps2: 2.5,
+                        source: LeadSource::Vehicle,
+                    });
+                    for leads in [
+                        ctx.lane_leads(right),
+                        ctx.lane_leads(&o.current_lane),
+                        ctx.lane_leads(left),
+                        both(&o.current_lane, left),
+                        both(&o.current_lane, right),
+                        both(left, right),
+                        cut_in.clone(),
+                    ] {
+                        let fresh = ctx.plan(&mut ctx.velocity_keeping(), &leads);
+                        let on_shared = ctx.plan(&mut shared, &leads);
+                        assert_eq!(
+                            format!("{on_shared:?}"),
+                            format!("{fresh:?}"),
+                            "v0 {v0}, a0 {a0}, red {red}"
+                        );
+                        planned += usize::from(fresh.best.is_some());
+                    }
+                }
+            }
+        }
+        // Most of these plans find a candidate (the comparison is not between
+        // empty plans).
+        assert!(
+            planned >= 90,
+            "{planned} of 210 plans with a best candidate"
+        );
+    }
+
+    #[test]
+    fn order_keys_sort_like_total_cmp_then_index() {
+        let values = [
+            3.5,
+            -0.0,
+            0.0,
+            f64::INFINITY,
+            -2.25,
+            3.5,
+            f64::NEG_INFINITY,
+            1e-300,
+            -1e-300,
+            f64::NAN,
+            -f64::NAN,
+            41.2,
+            -2.25,
+        ];
+        let mut by_cmp: Vec<(f64, u32)> = values
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| (v, i as u32))
+            .collect();
+        by_cmp.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut keys: Vec<u128> = values
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| order_key(v, i as u32))
+            .collect();
+        keys.sort_unstable();
+        let by_key: Vec<usize> = keys.into_iter().map(order_index).collect();
+        let expected: Vec<usize> = by_cmp.iter().map(|&(_, i)| i as usize).collect();
+        assert_eq!(by_key, expected);
+    }
 }
