@@ -176,7 +176,7 @@ impl World {
     }
 
     /// Drops the vehicles marked in `self.remove`, keeping creation order and lane order.
-    fn compact(&mut self) {
+    pub(super) fn compact(&mut self) {
         let mut new_index = vec![u32::MAX; self.vehicles.len()];
         let mut n = 0u32;
         for (i, &r) in self.remove.iter().enumerate() {
@@ -208,6 +208,9 @@ impl World {
         let jitter = self.params.spacing_jitter;
         for k in 0..self.sources.len() {
             let src = self.sources[k];
+            if !self.in_window(src.s_m) {
+                continue;
+            }
             if let Some(v) = self.try_insert(&src) {
                 self.push_vehicle(v);
                 let spacing = src.spacing_m * (1.0 + self.rng.uniform_in(-jitter, jitter));
@@ -217,7 +220,7 @@ impl World {
     }
 
     /// A vehicle for `src` if there is room now; its speed is one it can hold behind its leader.
-    fn try_insert(&mut self, src: &Source) -> Option<crate::traffic::Vehicle> {
+    pub(super) fn try_insert(&mut self, src: &Source) -> Option<crate::traffic::Vehicle> {
         let lane = src.lane;
         let list = &self.lanes[lane as usize];
         let p = list.partition_point(|&j| self.vehicles[j as usize].s_m < src.s_m);

@@ -13,6 +13,7 @@ mod queries;
 mod ramps;
 mod script;
 mod step;
+mod window;
 
 use crate::Ego;
 use crate::map::{Map, VehicleKind};
@@ -20,6 +21,7 @@ use crate::rng::Rng;
 use crate::traffic::{TrafficParams, TrafficPreset, Vehicle, VehicleId};
 
 pub use boundary::{Sink, Source, SourceKind};
+pub use window::{MAX_WINDOW_M, TrafficWindow};
 
 /// Mixed into the seed for the driver-noise stream.
 const NOISE_STREAM: u64 = 0x6E6F_6973_655F_7331;
@@ -47,6 +49,14 @@ pub enum WorldError {
     /// The ego state has a non-finite value or an impossible lane.
     #[error("ego state rejected: {problem}; allowed: {allowed}")]
     BadEgo {
+        /// What is wrong.
+        problem: String,
+        /// What would be accepted.
+        allowed: String,
+    },
+    /// The traffic window's extents are not possible.
+    #[error("traffic window rejected: {problem}; allowed: {allowed}")]
+    BadWindow {
         /// What is wrong.
         problem: String,
         /// What would be accepted.
@@ -112,6 +122,8 @@ pub struct World {
     lane_hint: Vec<[u32; 3]>,
     /// Scratch: vehicles to remove this step.
     remove: Vec<bool>,
+    /// The traffic window (`window.rs`); `None`: the whole route is simulated.
+    window: Option<window::WindowState>,
 }
 
 impl World {
@@ -127,7 +139,33 @@ impl World {
         map: &Map,
         preset: &TrafficPreset,
         seed: u64,
+        params: TrafficParams,
+    ) -> World {
+        Self::build(map, preset, seed, params, None)
+    }
+
+    /// As [`World::with_params`], with background traffic simulated only inside `window`
+    /// around the ego (`None`: on the whole route, as [`World::with_params`]; see `window.rs`).
+    /// Fails if the window's extents are not finite and positive.
+    pub fn with_window(
+        map: &Map,
+        preset: &TrafficPreset,
+        seed: u64,
+        params: TrafficParams,
+        window: Option<TrafficWindow>,
+    ) -> Result<World, WorldError> {
+        if let Some(w) = &window {
+            w.validate()?;
+        }
+        Ok(Self::build(map, preset, seed, params, window))
+    }
+
+    fn build(
+        map: &Map,
+        preset: &TrafficPreset,
+        seed: u64,
         mut params: TrafficParams,
+        window: Option<TrafficWindow>,
     ) -> World {
         let preset = if map.background_traffic {
             preset.clone()
@@ -160,6 +198,9 @@ impl World {
             lane_s: Vec::new(),
             lane_hint: Vec::new(),
             remove: Vec::new(),
+            window: window.map(|p| {
+                window::WindowState::new(p, map.ego_start.s_m, map.max_lanes() as usize, seed)
+            }),
         };
         w.build_boundaries();
         w.init_scripts();
@@ -267,8 +308,10 @@ impl World {
 
     /// Initial population at the preset density: along every lane stretch, one vehicle per
     /// spacing (jittered), clear of the ego's start and of scripted vehicles, each at a speed it
-    /// can hold behind the one ahead.
+    /// can hold behind the one ahead. With a traffic window, only the vehicles inside it are
+    /// kept (the walk and its random draws are those of the whole route).
     fn populate(&mut self) {
+        let (win_lo, win_hi) = self.simulated_range_m();
         let Some(spacing) = self.preset.spacing_m else {
             return;
         };
@@ -286,6 +329,9 @@ impl World {
                         break;
                     }
                     let mut v = self.random_vehicle(lane, s);
+                    if v.s_m < win_lo || v.s_m > win_hi {
+                        continue;
+                    }
                     let (lo, hi) = if lane == ego.lane {
                         (
                             ego.s_m - self.params.ego_clearance_behind_m,

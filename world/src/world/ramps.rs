@@ -65,6 +65,11 @@ impl World {
         };
         let mut ramps = std::mem::take(&mut self.ramps);
         for r in &mut ramps {
+            // Outside the traffic window a ramp does nothing (and keeps no vehicles).
+            if !self.overlaps_window(r.arrival_m, r.end_m) {
+                r.queue.clear();
+                continue;
+            }
             self.merge_from(r);
             self.move_ramp(r, dt_s);
             self.arrive(r, &p);

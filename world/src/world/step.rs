@@ -30,6 +30,7 @@ impl World {
             self.check_ego(e)?;
         }
         self.ego = ego.copied();
+        self.follow_ego(dt_s);
         self.update_scripts(dt_s);
         self.compute_accelerations();
         self.decide_lane_changes();
@@ -39,6 +40,7 @@ impl World {
         self.apply_sinks();
         self.apply_sources();
         self.step_ramps(dt_s);
+        self.apply_window();
         self.t_s += dt_s;
         self.stats.steps += 1;
         Ok(())
@@ -95,13 +97,17 @@ impl World {
                         gap_m: e.rear_m() - v.s_m,
                         v_mps: e.v_mps,
                     }),
-                    _ => list.get(k + 1).map(|&j| {
-                        let l = &self.vehicles[j as usize];
-                        Lead {
-                            gap_m: l.rear_m() - v.s_m,
-                            v_mps: l.v_mps,
+                    _ => match list.get(k + 1) {
+                        Some(&j) => {
+                            let l = &self.vehicles[j as usize];
+                            Some(Lead {
+                                gap_m: l.rear_m() - v.s_m,
+                                v_mps: l.v_mps,
+                            })
                         }
-                    }),
+                        None if ego_rank > k => self.phantom_lead(v),
+                        None => None,
+                    },
                 };
                 let v0 = self.v0[i as usize];
                 let a = self.accel_in_lane(v, v0, lane as u8, lead);
