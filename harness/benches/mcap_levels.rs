@@ -40,6 +40,7 @@ fn spec(map: &Path, traffic: &str, level: RecordLevel, out: PathBuf) -> Scenario
         protocol: multicruise_planner::Protocol::MultiCruise,
         seed: 1,
         lead_amplitude_mps: None,
+        traffic_window: None,
         fmu: multicruise::fmu::locate::bundled_fmu().expect("bundled FMU (scripts/package-fmu)"),
         fmu_map: None,
         backend: multicruise::fmu::Backend::Native,

@@ -11,7 +11,8 @@
 //!   [`calibrate`]: the planner's fuel table of an FMU;
 //! - [`suite`]: many runs in child processes and `results.json`; [`report`]: the HTML
 //!   report; [`regress`]: the fuel-regression gate;
-//! - [`lead_amplitude`]: the unsteady lead's amplitude of a sweep;
+//! - [`lead_amplitude`]: the unsteady lead's amplitude of a sweep; [`traffic_window`]: the
+//!   `--traffic-window` option;
 //! - [`info`], [`check`]: `fmu info` and `fmu check`; [`errors`]: errors as one line.
 //!
 //! On top, imported by nothing: [`commands`], the command line (every argument struct, progress
@@ -34,3 +35,4 @@ pub mod sim;
 pub mod stats;
 pub mod suite;
 pub mod supervise;
+pub mod traffic_window;

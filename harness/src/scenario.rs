@@ -33,6 +33,8 @@ pub struct ScenarioSpec {
     pub seed: u64,
     /// The unsteady lead's amplitude (`--lead-amplitude-mps`); `None` = as the map file says.
     pub lead_amplitude_mps: Option<LeadAmplitude>,
+    /// The traffic window (`--traffic-window on`); `None` = the whole route's traffic.
+    pub traffic_window: Option<multicruise_world::TrafficWindow>,
     pub fmu: PathBuf,
     pub fmu_map: Option<PathBuf>,
     pub backend: Backend,
@@ -59,6 +61,10 @@ pub struct RunSummary {
     /// the map's own amplitude was used.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lead_amplitude_mps: Option<LeadAmplitude>,
+    /// The traffic window of a windowed run (`--traffic-window on`): extents \[m\]; absent
+    /// when the whole route's traffic was simulated.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub traffic_window: Option<multicruise_world::TrafficWindow>,
     #[serde(default)]
     pub fmu: Option<FmuIdentity>,
     /// The variable mapping used: path as given and content digest (64-bit FNV-1a, as in
@@ -353,6 +359,7 @@ impl RunSummary {
             protocol: spec.protocol,
             seed: spec.seed,
             lead_amplitude_mps: spec.lead_amplitude_mps,
+            traffic_window: spec.traffic_window,
             fmu: None,
             fmu_map: None,
             fuel_table: String::new(),
@@ -586,7 +593,13 @@ fn execute(
     }
     summary.fmu = Some(model.identity().clone());
     let mut guarded = crate::supervise::guard::Guarded::new(&mut model, beacon);
-    let world = World::new(&map, &preset, spec.seed);
+    let world = World::with_window(
+        &map,
+        &preset,
+        spec.seed,
+        multicruise_world::TrafficParams::default(),
+        spec.traffic_window,
+    )?;
     let sim = CoSimulation {
         params: cosim.clone(),
         world,

@@ -21,6 +21,7 @@ fn spec(map: &str, traffic: &str, level: RecordLevel, out: PathBuf) -> ScenarioS
         protocol: multicruise_planner::Protocol::MultiCruise,
         seed: 2,
         lead_amplitude_mps: None,
+        traffic_window: None,
         fmu: multicruise::fmu::locate::bundled_fmu().expect("bundled FMU (scripts/package-fmu)"),
         fmu_map: None,
         backend: multicruise::fmu::Backend::Native,

@@ -1,5 +1,6 @@
 //! Arguments shared by several commands, and their conversion into the libraries' types.
 
+use crate::traffic_window::TrafficWindowMode;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
@@ -53,6 +54,16 @@ pub fn record_value_parser() -> impl clap::builder::TypedValueParser<Value = Rec
         s.parse::<RecordLevel>()
             .expect("a possible value is a level")
     })
+}
+
+/// The traffic window values on the command line, by name.
+pub fn traffic_window_value_parser()
+-> impl clap::builder::TypedValueParser<Value = TrafficWindowMode> {
+    clap::builder::PossibleValuesParser::new(TrafficWindowMode::ALL.map(TrafficWindowMode::as_str))
+        .map(|s| {
+            s.parse::<TrafficWindowMode>()
+                .expect("a possible value is a mode")
+        })
 }
 
 /// `p`, or the bundled FMU.

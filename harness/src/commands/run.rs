@@ -7,12 +7,15 @@ use std::process::ExitCode;
 use clap::Args;
 use multicruise_planner::Protocol;
 
-use super::args::{FmuArgs, protocol_value_parser, record_value_parser};
+use super::args::{
+    FmuArgs, protocol_value_parser, record_value_parser, traffic_window_value_parser,
+};
 use super::{CliError, progress};
 use crate::errors::error_chain;
 use crate::scenario::{RunSummary, ScenarioSpec, run_scenario, write_summary};
 use crate::sim::params::RecordLevel;
 use crate::supervise;
+use crate::traffic_window::TrafficWindowMode;
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -63,6 +66,13 @@ pub struct RunArgs {
     /// same at every level.
     #[arg(long, value_name = "LEVEL", default_value_t = RecordLevel::Default, value_parser = record_value_parser())]
     pub record: RecordLevel,
+    /// Traffic window: on = background traffic is simulated only from 500 m behind to 2000 m
+    /// ahead of the ego (vehicles leave at the window's edges and are placed there at the
+    /// preset's density; sources and on-ramps outside it do nothing; scripted vehicles always
+    /// run), off = on the whole route. A windowed run says so in summary.json
+    /// (`traffic_window`) and in its fingerprint, so suites never mix the two.
+    #[arg(long, value_name = "on|off", default_value_t = TrafficWindowMode::Off, value_parser = traffic_window_value_parser())]
+    pub traffic_window: TrafficWindowMode,
     /// Internal: run as the supervised worker process (see harness/src/supervise).
     #[arg(long, hide = true)]
     pub worker: bool,
@@ -85,6 +95,7 @@ impl RunArgs {
             protocol: self.protocol,
             seed: self.seed,
             lead_amplitude_mps: self.lead_amplitude_mps,
+            traffic_window: self.traffic_window.window(),
             fmu,
             fmu_map: self.fmu.fmu_map.clone(),
             backend: self.fmu.backend,
@@ -131,6 +142,7 @@ impl RunArgs {
         }
         push("--out", out.into());
         push("--record", self.record.as_str().into());
+        push("--traffic-window", self.traffic_window.as_str().into());
         a.push("--worker".into());
         a
     }

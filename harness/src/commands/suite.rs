@@ -6,11 +6,14 @@ use std::process::ExitCode;
 use clap::Args;
 
 use super::CliError;
-use super::args::{FmuArgs, protocol_value_parser, record_value_parser};
+use super::args::{
+    FmuArgs, protocol_value_parser, record_value_parser, traffic_window_value_parser,
+};
 use super::progress::SuiteBar;
 use crate::sim::params::RecordLevel;
 use crate::suite::results::Results;
 use crate::suite::{Shard, SuiteError, SuiteSpec};
+use crate::traffic_window::TrafficWindowMode;
 use multicruise_planner::Protocol;
 
 /// What a suite runs: the options `multicruise suite` and `multicruise plan` share (the runs,
@@ -83,6 +86,13 @@ pub struct SuitePlanArgs {
     /// What each run.mcap records: minimal, default or full (see `multicruise run --help`).
     #[arg(long, value_name = "LEVEL", default_value_t = RecordLevel::Default, value_parser = record_value_parser())]
     pub record: RecordLevel,
+    /// Traffic window of every run: on = background traffic is simulated only from 500 m behind to 2000 m
+    /// ahead of the ego (vehicles leave at the window's edges and are placed there at the
+    /// preset's density; sources and on-ramps outside it do nothing; scripted vehicles always
+    /// run), off = on the whole route. A windowed run says so in summary.json
+    /// (`traffic_window`) and in its fingerprint, so suites never mix the two.
+    #[arg(long, value_name = "on|off", default_value_t = TrafficWindowMode::Off, value_parser = traffic_window_value_parser())]
+    pub traffic_window: TrafficWindowMode,
 }
 
 /// Command-line arguments of `multicruise suite`.
@@ -124,6 +134,7 @@ impl SuitePlanArgs {
             shard,
             out: out.to_owned(),
             record: self.record,
+            traffic_window: self.traffic_window,
         }
     }
 }

@@ -446,6 +446,13 @@ fn input_changes(old: &Results, new: &Results) -> Vec<InputChange> {
         let gating = digest(x) != digest(y);
         diff(name, show(x), show(y), gating);
     }
+    let window = |i: &crate::suite::inputs::SuiteInputs| match i.traffic_window {
+        None => "off".to_owned(),
+        Some(w) => format!("on ({} m behind, {} m ahead)", w.0.behind_m, w.0.ahead_m),
+    };
+    let (wa, wb) = (window(a), window(b));
+    let gating = wa != wb;
+    diff("traffic window", wa, wb, gating);
     let gating = a.traffic_presets.digest != b.traffic_presets.digest;
     diff(
         "traffic presets",

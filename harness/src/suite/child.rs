@@ -41,6 +41,8 @@ pub struct ChildCommand {
     pub timeout: Option<Duration>,
     /// What each run records (`--record`).
     pub record: crate::sim::params::RecordLevel,
+    /// Whether each run's traffic is windowed (`--traffic-window`).
+    pub traffic_window: crate::traffic_window::TrafficWindowMode,
 }
 
 /// What a finished (or killed) child left: exit status, its output, and whether it was killed
@@ -116,6 +118,10 @@ impl ChildCommand {
         }
         push("--out", out.as_os_str());
         push("--record", std::ffi::OsStr::new(self.record.as_str()));
+        push(
+            "--traffic-window",
+            std::ffi::OsStr::new(self.traffic_window.as_str()),
+        );
         push(
             "--timeout-s",
             self.timeout

@@ -85,6 +85,10 @@ pub struct SuiteInputs {
     /// local suite without `--shard`, or `multicruise merge`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard: Option<String>,
+    /// The traffic window of every run (`--traffic-window on`), extents in metres; left out
+    /// when off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub traffic_window: Option<crate::traffic_window::StoredWindow>,
 }
 
 /// Everything one run depends on (stored as runs/<id>/suite_inputs.json).
@@ -107,6 +111,10 @@ pub struct RunInputs {
     /// that fingerprints of default runs are those of earlier versions.
     #[serde(default, skip_serializing_if = "is_default_record")]
     pub record: RecordLevel,
+    /// The traffic window (`--traffic-window on`), extents in metres; left out when off, so
+    /// that fingerprints of unwindowed runs are those of earlier versions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub traffic_window: Option<crate::traffic_window::StoredWindow>,
 }
 
 fn is_default_record(r: &RecordLevel) -> bool {

@@ -167,6 +167,8 @@ pub struct SuiteSpec {
     pub out: PathBuf,
     /// What each run's MCAP records.
     pub record: crate::sim::params::RecordLevel,
+    /// Whether each run's traffic is windowed (`--traffic-window`).
+    pub traffic_window: crate::traffic_window::TrafficWindowMode,
 }
 
 /// The suite's state: every finished run so far, and what is needed to write the results.

@@ -326,6 +326,7 @@ impl SuitePlan {
             planner_params: opt(&ri.planner_params)?,
             timeout: timeout(self.run_timeout_s),
             record: ri.record,
+            traffic_window: crate::traffic_window::TrafficWindowMode::of(ri.traffic_window),
         };
         let run = PlannedRun {
             key: entry.key.clone(),

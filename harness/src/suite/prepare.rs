@@ -163,6 +163,7 @@ pub fn prepare(spec: &SuiteSpec) -> Result<Prepared, SuiteError> {
         only: spec.only.clone(),
         lead_amplitudes_mps: amplitudes.clone(),
         shard: None,
+        traffic_window: spec.traffic_window.stored(),
     };
     let runs = planned
         .into_iter()
@@ -179,6 +180,7 @@ pub fn prepare(spec: &SuiteSpec) -> Result<Prepared, SuiteError> {
                 fuel_table: fuel_table.clone(),
                 planner_params: planner_params.clone(),
                 record: spec.record,
+                traffic_window: spec.traffic_window.stored(),
             };
             Ok((run, ri))
         })
@@ -193,6 +195,7 @@ pub fn prepare(spec: &SuiteSpec) -> Result<Prepared, SuiteError> {
         planner_params: spec.planner_params.clone(),
         timeout: timeout(spec.run_timeout_s),
         record: spec.record,
+        traffic_window: spec.traffic_window,
     };
     Ok(Prepared { inputs, runs, cmd })
 }
