@@ -53,7 +53,9 @@
 //!               fuel_table: {path, digest}|null, planner_params: {path, digest}|null,
 //!               seeds, traffic_levels: [..], protocols: [..], only: [..],
 //!               lead_amplitudes_mps: [..] (only in a sweep's file),
-//!               shard: "K/N" (only in a `--shard` suite's file) },
+//!               shard: "K/N" (only in a `--shard` suite's file),
+//!               traffic_window: { ahead_m, behind_m, edge_sample_m } (only with
+//!                   `--traffic-window on`) },
 //!   "runs_planned": N, "complete": true|false,
 //!   "runs": [ sorted by (map, traffic, protocol, seed)
 //!     { map, traffic, lead_amplitude_mps (only in a sweep), protocol, seed,
