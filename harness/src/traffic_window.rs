@@ -19,9 +19,7 @@ pub struct StoredWindow(pub TrafficWindow);
 
 impl PartialEq for StoredWindow {
     fn eq(&self, other: &Self) -> bool {
-        let bits = |w: &TrafficWindow| {
-            [w.ahead_m, w.behind_m, w.edge_sample_m].map(f64::to_bits)
-        };
+        let bits = |w: &TrafficWindow| [w.ahead_m, w.behind_m, w.edge_sample_m].map(f64::to_bits);
         bits(&self.0) == bits(&other.0)
     }
 }
@@ -65,7 +63,11 @@ impl TrafficWindowMode {
 
     /// The mode of a run's stored window (`None`: off).
     pub fn of(window: Option<StoredWindow>) -> Self {
-        if window.is_some() { Self::On } else { Self::Off }
+        if window.is_some() {
+            Self::On
+        } else {
+            Self::Off
+        }
     }
 }
 

@@ -110,7 +110,10 @@ fn window_off_is_the_world_without_a_window() {
 
 /// Whether the boxes of vehicles `a` and `b` overlap (same lane or one changing into the other's
 /// lane: both lanes of a changing vehicle count).
-fn overlapping(a: &multicruise_world::traffic::VehicleView, b: &multicruise_world::traffic::VehicleView) -> bool {
+fn overlapping(
+    a: &multicruise_world::traffic::VehicleView,
+    b: &multicruise_world::traffic::VehicleView,
+) -> bool {
     let lanes = |v: &multicruise_world::traffic::VehicleView| [Some(v.lane), v.from_lane];
     let share = lanes(a)
         .iter()
@@ -155,7 +158,10 @@ fn vehicles_placed_at_the_edges_never_overlap_anyone_and_stay_in_the_window() {
                 }
             }
         }
-        assert!(placed > 20, "factor {factor}: only {placed} vehicles placed");
+        assert!(
+            placed > 20,
+            "factor {factor}: only {placed} vehicles placed"
+        );
     }
 }
 
@@ -198,7 +204,10 @@ fn density_inside_the_window_stays_near_the_whole_route_worlds() {
             3000,
         );
         let rel = windowed / full - 1.0;
-        eprintln!("factor {factor}: whole route {full:.2}/km/lane, window {windowed:.2}/km/lane ({:+.1} %)", 100.0 * rel);
+        eprintln!(
+            "factor {factor}: whole route {full:.2}/km/lane, window {windowed:.2}/km/lane ({:+.1} %)",
+            100.0 * rel
+        );
         assert!(
             rel.abs() <= DENSITY_TOLERANCE,
             "factor {factor}: {windowed:.2} vs {full:.2} vehicles/km/lane"
@@ -213,7 +222,10 @@ fn the_window_simulates_fewer_vehicles() {
     let mut windowed = world(&m, "heavy", 1, Some(TrafficWindow::default()));
     trajectory_digest(&mut full, &m, 600);
     trajectory_digest(&mut windowed, &m, 600);
-    let (f, w) = (full.stats().vehicle_updates, windowed.stats().vehicle_updates);
+    let (f, w) = (
+        full.stats().vehicle_updates,
+        windowed.stats().vehicle_updates,
+    );
     assert!(w * 4 < f, "vehicle updates: window {w}, whole route {f}");
 }
 
@@ -221,7 +233,12 @@ fn the_window_simulates_fewer_vehicles() {
 fn bad_window_extents_are_a_clear_error() {
     let m = map("map_a");
     let p = presets().get("heavy").unwrap();
-    for (ahead_m, behind_m) in [(-1.0, 500.0), (f64::NAN, 500.0), (1000.0, f64::INFINITY), (0.0, 1.0)] {
+    for (ahead_m, behind_m) in [
+        (-1.0, 500.0),
+        (f64::NAN, 500.0),
+        (1000.0, f64::INFINITY),
+        (0.0, 1.0),
+    ] {
         let err = World::with_window(
             &m,
             &p,
@@ -236,6 +253,9 @@ fn bad_window_extents_are_a_clear_error() {
         .unwrap_err();
         assert!(matches!(err, WorldError::BadWindow { .. }), "{err}");
         let text = err.to_string();
-        assert!(text.contains("traffic window") && text.contains("allowed"), "{text}");
+        assert!(
+            text.contains("traffic window") && text.contains("allowed"),
+            "{text}"
+        );
     }
 }

@@ -105,8 +105,9 @@ impl World {
                                 v_mps: l.v_mps,
                             })
                         }
-                        None if ego_rank > k => self.phantom_lead(v),
-                        None => None,
+                        // The frontmost vehicle (the ego is not ahead of it: that is the
+                        // arm above); with a traffic window it follows the traffic beyond.
+                        None => self.phantom_lead(v),
                     },
                 };
                 let v0 = self.v0[i as usize];

@@ -169,7 +169,10 @@ impl World {
     /// preset's density. `None` without a window (the frontmost vehicle has no leader).
     pub(super) fn phantom_lead(&self, v: &Vehicle) -> Option<super::model::Lead> {
         let w = self.window.as_ref()?;
-        let spacing = self.preset.spacing_m?.for_kind(self.map.segment_at(v.s_m).kind);
+        let spacing = self
+            .preset
+            .spacing_m?
+            .for_kind(self.map.segment_at(v.s_m).kind);
         let (_, hi) = w.bounds_m();
         Some(super::model::Lead {
             gap_m: (hi - v.s_m).max(spacing - crate::map::CAR_LENGTH_M),
@@ -340,7 +343,11 @@ impl World {
             return None;
         }
         let mut v = self.random_vehicle(lane, hi_m);
-        let v_cap = spacing_speed_mps(edge.spacing_m - v.length_m, v.idm.min_gap_m, v.idm.time_headway_s);
+        let v_cap = spacing_speed_mps(
+            edge.spacing_m - v.length_m,
+            v.idm.min_gap_m,
+            v.idm.time_headway_s,
+        );
         v.v_mps = self.desired_speed(&v, hi_m).min(v_cap);
         if let Some(cap) = self.stop_behind_scripted_cap(&v) {
             v.v_mps = v.v_mps.min(cap);
