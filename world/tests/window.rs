@@ -127,8 +127,15 @@ fn vehicles_placed_at_the_edges_never_overlap_anyone_and_stay_in_the_window() {
     // Map B (arterial with signals, ramps, highway) with the ego slower and faster than traffic,
     // so that both edges place vehicles. (The synthetic ego ignores traffic, so it can force
     // crashes later on, with or without the window; what is checked is each placement.)
-    let m = map("map_b");
-    for (factor, seed) in [(0.6, 1), (1.15, 2)] {
+    // Also a map with a stopped scripted car (5500 m, outside the window at the start), which
+    // must be simulated at every step and never removed.
+    for (stem, factor, seed) in [
+        ("map_b", 0.6, 1),
+        ("map_b", 1.15, 2),
+        ("disturbed/highway_incident", 1.0, 3),
+    ] {
+        let m = map(stem);
+        let scripted = m.scripted.len();
         let mut w = world(&m, "heavy", seed, Some(TrafficWindow::default()));
         let mut ego = SyntheticEgo::new(&m, factor);
         let mut known: HashSet<u32> = w.vehicles().map(|v| v.id.0).collect();
@@ -138,10 +145,16 @@ fn vehicles_placed_at_the_edges_never_overlap_anyone_and_stay_in_the_window() {
             w.step(DT, Some(&e)).unwrap();
             let (lo, hi) = w.simulated_range_m();
             let all: Vec<_> = w.vehicles().collect();
+            assert_eq!(
+                all.iter().filter(|v| v.scripted).count(),
+                scripted,
+                "{stem}: a scripted vehicle is missing at t = {}",
+                w.time_s()
+            );
             for v in &all {
                 assert!(
                     v.scripted || (lo..=hi).contains(&v.s_m),
-                    "vehicle {v:?} outside [{lo}, {hi}] at t = {}",
+                    "{stem}: vehicle {v:?} outside [{lo}, {hi}] at t = {}",
                     w.time_s()
                 );
                 if known.insert(v.id.0) {

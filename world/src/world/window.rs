@@ -166,9 +166,13 @@ impl World {
     /// whichever is farther. Without it the front of the window would be an open end: the
     /// frontmost vehicles would accelerate to their desired speeds and the traffic in the window
     /// would thin out from the front as a rarefaction wave, whereas the road ahead carries the
-    /// preset's density. `None` without a window (the frontmost vehicle has no leader).
+    /// preset's density. `None` without a window (the frontmost vehicle has no leader) and for
+    /// scripted vehicles.
     pub(super) fn phantom_lead(&self, v: &Vehicle) -> Option<super::model::Lead> {
         let w = self.window.as_ref()?;
+        if v.scripted.is_some() {
+            return None; // scripted vehicles drive as without the window
+        }
         let spacing = self
             .preset
             .spacing_m?
@@ -204,7 +208,9 @@ impl World {
             return;
         };
         // The edge vehicles draw from the window's stream, not the world's.
-        let mut w = self.window.take().expect("checked above");
+        let Some(mut w) = self.window.take() else {
+            return;
+        };
         std::mem::swap(&mut self.rng, &mut w.rng);
         let (lo, hi) = w.bounds_m();
         let jitter = self.params.spacing_jitter;
