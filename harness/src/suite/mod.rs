@@ -53,7 +53,9 @@
 //!               fuel_table: {path, digest}|null, planner_params: {path, digest}|null,
 //!               seeds, traffic_levels: [..], protocols: [..], only: [..],
 //!               lead_amplitudes_mps: [..] (only in a sweep's file),
-//!               shard: "K/N" (only in a `--shard` suite's file) },
+//!               shard: "K/N" (only in a `--shard` suite's file),
+//!               traffic_window: { ahead_m, behind_m, edge_sample_m } (only with
+//!                   `--traffic-window on`) },
 //!   "runs_planned": N, "complete": true|false,
 //!   "runs": [ sorted by (map, traffic, protocol, seed)
 //!     { map, traffic, lead_amplitude_mps (only in a sweep), protocol, seed,
@@ -167,6 +169,8 @@ pub struct SuiteSpec {
     pub out: PathBuf,
     /// What each run's MCAP records.
     pub record: crate::sim::params::RecordLevel,
+    /// Whether each run's traffic is windowed (`--traffic-window`).
+    pub traffic_window: crate::traffic_window::TrafficWindowMode,
 }
 
 /// The suite's state: every finished run so far, and what is needed to write the results.
