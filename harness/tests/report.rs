@@ -261,6 +261,15 @@ fn report_of_a_small_suite_renders_the_plots_tables_and_fmu_identity() {
         let v = id[key].as_str().unwrap();
         assert!(fmu.contains(v), "FMU {key} {v} missing from {fmu}");
     }
+    // The recording level and the traffic window, as the summaries state them.
+    let row_of = |label: &str| {
+        let at = dom.find(label).unwrap_or_else(|| panic!("no {label} row"));
+        &dom[at..at + dom[at..].find("</tr>").unwrap()]
+    };
+    let level = simple_mc["record_level"].as_str().unwrap();
+    assert!(row_of("recording level").contains(level), "{level}");
+    assert!(simple_mc.get("traffic_window").is_none());
+    assert!(row_of("traffic window").contains("off (whole route)"));
     // Timing: one row per run plus the total.
     let timing = element(&dom, "table", "timing-table");
     assert_eq!(timing.matches("<tr>").count(), 1 + 4 + 1, "{timing}");

@@ -74,7 +74,27 @@ fn what_was_run(data: &SuiteData, recs: &[&RunSummary]) -> Table {
     row("seeds", Cell::text(&list(seeds)));
     let protocols = set(&|r| protocol_label(r.protocol).to_owned());
     row("protocols", Cell::text(&list(protocols)));
+    row(
+        "recording level",
+        Cell::text(&list(set(&|r| r.record_level.as_str().to_owned()))),
+    );
+    row(
+        "traffic window",
+        Cell::text(&list(set(&traffic_window_label))),
+    );
     t
+}
+
+/// How a run's background traffic was simulated: on the whole route, or in a window around
+/// the ego (`--traffic-window on`).
+fn traffic_window_label(r: &RunSummary) -> String {
+    match r.traffic_window {
+        None => "off (whole route)".to_owned(),
+        Some(w) => format!(
+            "on ({} m ahead, {} m behind the ego)",
+            w.ahead_m, w.behind_m
+        ),
+    }
 }
 
 /// The FMU identities (path, model name, GUID, backend, variable mapping) with how many runs used each.
