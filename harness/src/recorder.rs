@@ -91,6 +91,53 @@ pub fn round_significant(x: f64, digits: u32) -> f64 {
     if !x.is_finite() || x == 0.0 || digits == 0 {
         return x;
     }
+    fast_round_significant(x, digits).unwrap_or_else(|| exact_round_significant(x, digits))
+}
+
+/// Powers of ten that are exact in an `f64` (10^0 … 10^22).
+const EXACT_POWERS_OF_TEN: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// [`round_significant`] in floating point, where it provably gives the same value as the
+/// decimal text (`None` elsewhere: a value near a rounding tie or a decade's edge, or with a
+/// power of ten beyond 10^22). `|x|` is scaled by one exact power of ten to a mantissa `m` in
+/// `[10^(d−1), 10^d)`: one rounding, an error below 10^d · 2^−53 (1.2e-9 for 7 digits), so
+/// unless `m` is within 1e-6 of a tie, `m.round()` is the integer that the exact decimal
+/// rounding gives. That integer (below 2^53) times or over the exact power is one correctly
+/// rounded operation: the `f64` nearest to the decimal, which is what parsing its text gives.
+fn fast_round_significant(x: f64, digits: u32) -> Option<f64> {
+    if digits > 15 {
+        return None;
+    }
+    let a = x.abs();
+    let decade = a.log10().floor();
+    if !decade.is_finite() {
+        return None;
+    }
+    // x = m · 10^k with m in [10^(digits−1), 10^digits).
+    let k = decade as i32 - (digits as i32 - 1);
+    let power = *EXACT_POWERS_OF_TEN.get(k.unsigned_abs() as usize)?;
+    let m = if k >= 0 { a / power } else { a * power };
+    let (low, high) = (
+        EXACT_POWERS_OF_TEN[digits as usize - 1],
+        EXACT_POWERS_OF_TEN[digits as usize],
+    );
+    // A log10 a decade off, or a mantissa at a decade's edge: the exact path.
+    if !(m >= low + 1.0 && m < high - 1.0) {
+        return None;
+    }
+    let n = m.round();
+    if ((m - m.floor()) - 0.5).abs() < 1e-6 {
+        return None;
+    }
+    let r = if k >= 0 { n * power } else { n / power };
+    Some(if x < 0.0 { -r } else { r })
+}
+
+/// [`round_significant`] through the decimal text `{:.*e}` (Rust's exact formatting) and back.
+fn exact_round_significant(x: f64, digits: u32) -> f64 {
     // The text fits a stack buffer for any sensible digit count (no allocation per number);
     // a longer one takes the same text through a String.
     let mut buf = [0u8; 48];
@@ -397,6 +444,40 @@ mod tests {
         }
         let json = encode(&serde_json::json!({"v": 1.0 / 3.0, "n": 7}), Some(4)).unwrap();
         assert_eq!(String::from_utf8(json).unwrap(), r#"{"n":7,"v":0.3333}"#);
+    }
+
+    #[test]
+    fn the_fast_rounding_is_the_decimal_texts_bit_for_bit() {
+        // Every magnitude a run writes and then some, every digit count, the ties of `format!`
+        // (half to even) and the edges of decades: the same bits as through the text.
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut values = vec![
+            0.125, 2.5, 0.5, 1.5e-7, 999_999.5, 99_999.95, 1e22, 1e23, 9.999_995,
+        ];
+        for _ in 0..200_000 {
+            let r = next();
+            let mantissa = (r >> 11) as f64 / (1u64 << 53) as f64;
+            let exponent = (r % 60) as i32 - 30;
+            let sign = if r & 1 == 0 { 1.0 } else { -1.0 };
+            values.push(sign * (1.0 + 9.0 * mantissa) * 10f64.powi(exponent));
+        }
+        for &v in &values {
+            for digits in 1..=17 {
+                let text = format!("{:.*e}", (digits - 1) as usize, v);
+                let exact: f64 = text.parse().unwrap();
+                assert_eq!(
+                    round_significant(v, digits).to_bits(),
+                    exact.to_bits(),
+                    "{v:e} to {digits} digits"
+                );
+            }
+        }
     }
 
     #[test]

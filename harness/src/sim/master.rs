@@ -232,7 +232,7 @@ impl CoSimulation<'_> {
                     });
                 }
                 accel_cmd = self.planner_tick(k, t, &ego, &mut lanes, fig, rec, ch)?;
-                traffic = TrafficSnapshot::capture(&self.world);
+                traffic.recapture(&self.world);
                 self.log_sparse(rec, ch, t, &ego, &mut logs)?;
                 progress(ego.s_m, route_m);
             }
@@ -250,7 +250,7 @@ impl CoSimulation<'_> {
             s_prev_m = ego.s_m;
             // 4. Safety monitor: traffic extrapolated from the last tick at constant speed.
             let since_tick_s = (k % steps_per_tick) as f64 * h;
-            self.check_safety(&mut safety, t, &ego, &pose, &traffic, since_tick_s, fig)?;
+            self.check_safety(&mut safety, t, &ego, &pose, &mut traffic, since_tick_s, fig)?;
             // 5. FMU inputs and doStep.
             let road = self.world.road_at(ego.s_m);
             actuator.apply(self.model, accel_cmd, road.grade_rad, h)?;
@@ -379,7 +379,7 @@ impl CoSimulation<'_> {
         t: f64,
         ego: &EgoKinematics,
         pose: &RoadPose,
-        traffic: &TrafficSnapshot,
+        traffic: &mut TrafficSnapshot,
         since_tick_s: f64,
         fig: &mut RunFigures,
     ) -> Result<(), RunError> {
@@ -390,7 +390,10 @@ impl CoSimulation<'_> {
             width_m: p.ego_width_m,
             v_mps: ego.v_mps,
         };
-        if safety.check(t, &ego_box, traffic.extrapolated(since_tick_s)) {
+        // Only the vehicles that can change the figures (the same figures as all of them).
+        let window = safety.fronts_that_matter_m(&ego_box, traffic.bounds());
+        let near = traffic.extrapolated_within(since_tick_s, window);
+        if safety.check(t, &ego_box, near) {
             let c = safety.collisions.last().cloned().expect("just recorded");
             fig.collisions = safety.collisions.clone();
             return Err(RunError::Collision {

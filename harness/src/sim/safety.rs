@@ -137,7 +137,63 @@ impl Default for SafetyMonitor {
     }
 }
 
+/// What the safety monitor needs to know of the other vehicles to bound where they matter
+/// ([`SafetyMonitor::fronts_that_matter_m`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OthersBounds {
+    /// The slowest of them [m/s].
+    pub v_min_mps: f64,
+    /// The longest of them [m].
+    pub length_max_m: f64,
+}
+
+/// Absolute slack [m] of [`SafetyMonitor::fronts_that_matter_m`], far above any rounding of
+/// positions along a route (an ulp of 100 km is 1.5e-11 m).
+const BOUND_SLACK_M: f64 = 1.0;
+
+/// Relative slack of the time-to-collision bound, far above the rounding of one division.
+const TTC_BOUND_SLACK: f64 = 1e-9;
+
 impl SafetyMonitor {
+    /// The open interval `(behind_m, ahead_m)` of front-bumper positions [m] outside which a
+    /// road-aligned vehicle of `others` can change nothing in [`SafetyMonitor::check`] with
+    /// `ego` now: behind the ego's rearmost point it neither overlaps it nor is ahead of it;
+    /// beyond `ahead_m` it cannot overlap the ego, and its gap is larger than the smallest gap
+    /// seen and its time-to-collision (closing at most at `v_ego − v_min`) longer than the
+    /// smallest one seen. Checking only the vehicles inside gives the same figures and
+    /// collisions bit for bit, whatever the rounding (the bound has [`BOUND_SLACK_M`] to
+    /// spare); with no gap or time-to-collision seen yet it is unbounded ahead.
+    pub fn fronts_that_matter_m(&self, ego: &Footprint, others: OthersBounds) -> (f64, f64) {
+        let e = ego.road_extents();
+        let closing_max_mps = ego.v_mps - others.v_min_mps;
+        // Gaps beyond this cannot lower a minimum: the larger of the two gaps that matter.
+        let ttc_gap_m = if closing_max_mps > 1e-6 {
+            self.min_ttc_s * closing_max_mps * (1.0 + TTC_BOUND_SLACK)
+        } else {
+            0.0 // never closing: no time-to-collision at all
+        };
+        let gap_m = if self.min_gap_m >= ttc_gap_m {
+            self.min_gap_m
+        } else {
+            ttc_gap_m
+        };
+        let behind_m = e.rearmost_m - BOUND_SLACK_M;
+        let ahead_m = e.foremost_m + others.length_max_m + gap_m + BOUND_SLACK_M;
+        // A NaN anywhere (never in a plausible run) bounds nothing.
+        (
+            if behind_m.is_nan() {
+                f64::NEG_INFINITY
+            } else {
+                behind_m
+            },
+            if ahead_m.is_nan() {
+                f64::INFINITY
+            } else {
+                ahead_m
+            },
+        )
+    }
+
     /// Checks the ego against the other vehicles `(id, footprint)` at `time_s`; returns whether a
     /// new collision happened. A collision with the same vehicle is recorded once.
     pub fn check<B: std::borrow::Borrow<Footprint>>(
