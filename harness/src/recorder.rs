@@ -63,6 +63,8 @@ pub struct Recorder {
     sequence: u32,
     /// The simulated second (log time / 1 s) of the open chunk.
     chunk_second: u64,
+    /// The JSON of the message being written, reused from message to message.
+    buffer: Vec<u8>,
 }
 
 /// A channel's decimation: a message is written when its log time reaches `next_ns`, which then
@@ -183,15 +185,26 @@ impl serde_json::ser::Formatter for RoundingFormatter {
 }
 
 /// `message` as JSON, numbers rounded to `float_digits` significant digits if given.
+#[cfg(test)]
 fn encode<T: Serialize>(message: &T, float_digits: Option<u32>) -> serde_json::Result<Vec<u8>> {
+    let mut out = Vec::new();
+    encode_into(&mut out, message, float_digits)?;
+    Ok(out)
+}
+
+/// `message` as JSON into `out` (cleared first), numbers rounded to `float_digits` significant
+/// digits if given.
+fn encode_into<T: Serialize>(
+    out: &mut Vec<u8>,
+    message: &T,
+    float_digits: Option<u32>,
+) -> serde_json::Result<()> {
+    out.clear();
     match float_digits {
-        None => serde_json::to_vec(message),
+        None => serde_json::to_writer(out, message),
         Some(digits) => {
-            let mut out = Vec::new();
-            let mut ser =
-                serde_json::Serializer::with_formatter(&mut out, RoundingFormatter { digits });
-            message.serialize(&mut ser)?;
-            Ok(out)
+            let mut ser = serde_json::Serializer::with_formatter(out, RoundingFormatter { digits });
+            message.serialize(&mut ser)
         }
     }
 }
@@ -269,6 +282,7 @@ impl Recorder {
             gates: BTreeMap::new(),
             sequence: 0,
             chunk_second: 0,
+            buffer: Vec::new(),
         })
     }
 
@@ -358,12 +372,27 @@ impl Recorder {
             gate.advance(t_ns);
             float_digits = gate.float_digits;
         }
-        let topic = self.topics.get(&channel.id).cloned().unwrap_or_default();
-        let data = encode(message, float_digits).map_err(|source| RecordError::Encode {
-            path: self.path.clone(),
-            topic: topic.clone(),
-            source,
-        })?;
+        let mut data = std::mem::take(&mut self.buffer);
+        let encoded = encode_into(&mut data, message, float_digits);
+        let result = encoded
+            .map_err(|source| RecordError::Encode {
+                path: self.path.clone(),
+                topic: self.topics.get(&channel.id).cloned().unwrap_or_default(),
+                source,
+            })
+            .and_then(|()| self.write_encoded(channel, time_s, &data));
+        self.buffer = data;
+        result
+    }
+
+    /// Writes the JSON `data` of one message on `channel` at `time_s` (already let through
+    /// its decimation).
+    fn write_encoded(
+        &mut self,
+        channel: Channel,
+        time_s: f64,
+        data: &[u8],
+    ) -> Result<(), RecordError> {
         let header = mcap::records::MessageHeader {
             channel_id: channel.id,
             sequence: self.sequence,
@@ -377,9 +406,15 @@ impl Recorder {
             let flushed = self.writer().flush();
             flushed.map_err(|e| self.mcap_error(e))?;
         }
-        let result = self.writer().write_to_known_channel(&header, &data);
+        let result = self.writer().write_to_known_channel(&header, data);
         result.map_err(|e| self.mcap_error(e))?;
-        *self.counts.entry(topic).or_insert(0) += 1;
+        let topic = self.topics.get(&channel.id).map_or("", String::as_str);
+        match self.counts.get_mut(topic) {
+            Some(n) => *n += 1,
+            None => {
+                self.counts.insert(topic.to_owned(), 1);
+            }
+        }
         Ok(())
     }
 

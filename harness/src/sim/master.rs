@@ -498,8 +498,10 @@ impl CoSimulation<'_> {
         }
     }
 
-    /// `/ego/fmu`: every mapped output, each checked to be finite.
+    /// `/ego/fmu`: every mapped output, each checked to be finite (at every step; the message
+    /// is built only when the channel's decimation records it).
     fn log_fmu(&self, rec: &mut Recorder, ch: &RunChannels, t: f64) -> Result<(), RunError> {
+        let due = rec.is_due(ch.ego_fmu, t);
         let mut signals = BTreeMap::new();
         for s in &self.model.mapping().signals {
             if s.signal.direction() == crate::fmu::signal::Direction::Output {
@@ -507,10 +509,14 @@ impl CoSimulation<'_> {
                 if !value.is_finite() {
                     check_finite(t, &self.variable_of(s.signal), value)?;
                 }
-                signals.insert(s.signal.name(), value);
+                if due {
+                    signals.insert(s.signal.name(), value);
+                }
             }
         }
-        rec.write(ch.ego_fmu, t, &FmuOutputsMsg { time_s: t, signals })?;
+        if due {
+            rec.write(ch.ego_fmu, t, &FmuOutputsMsg { time_s: t, signals })?;
+        }
         Ok(())
     }
 

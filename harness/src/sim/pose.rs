@@ -29,9 +29,14 @@ impl RoadPose {
         }
     }
 
-    /// A vehicle heading along the road.
+    /// A vehicle heading along the road: [`RoadPose::new`] with yaw 0, bit for bit (cos 0 = 1
+    /// and sin 0 = 0 exactly), without computing them (once per traffic vehicle and tick).
     pub fn road_aligned(front_m: f64, lateral_m: f64) -> Self {
-        Self::new(front_m, lateral_m, 0.0)
+        Self {
+            reference: Point2::new(front_m, lateral_m),
+            yaw_rad: 0.0,
+            heading: UnitComplex::identity(),
+        }
     }
 
     /// Front bumper along the route [m].
@@ -87,6 +92,24 @@ mod tests {
         assert!((p.heading().angle() - yaw).abs() < 1e-15);
         assert_eq!(p.moved_along_m(2.5).front_m(), 1234.567 + 2.5);
         assert_eq!(p.moved_along_m(2.5).lateral_m(), 5.25);
+    }
+
+    #[test]
+    fn road_aligned_is_yaw_zero_bit_for_bit() {
+        let (a, b) = (
+            RoadPose::road_aligned(12.5, -1.75),
+            RoadPose::new(12.5, -1.75, 0.0),
+        );
+        assert_eq!(a, b);
+        let bits = |p: &RoadPose| {
+            let h = p.heading();
+            (
+                h.cos_angle().to_bits(),
+                h.sin_angle().to_bits(),
+                p.yaw_rad().to_bits(),
+            )
+        };
+        assert_eq!(bits(&a), bits(&b));
     }
 
     #[test]
