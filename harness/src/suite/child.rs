@@ -68,6 +68,7 @@ fn wait_with_timeout(mut child: Child, timeout: Option<Duration>) -> std::io::Re
     let err = drain(child.stderr.take());
     let started = Instant::now();
     let mut timed_out = false;
+    let exit = crate::supervise::worker::ExitWatch::new(child.id());
     let status = loop {
         if let Some(status) = child.try_wait()? {
             break status;
@@ -77,7 +78,7 @@ fn wait_with_timeout(mut child: Child, timeout: Option<Duration>) -> std::io::Re
             let _ = child.kill();
             break child.wait()?;
         }
-        std::thread::sleep(Duration::from_millis(20));
+        exit.wait(Duration::from_millis(20));
     };
     Ok(ChildOutput {
         status,

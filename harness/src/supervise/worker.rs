@@ -12,8 +12,52 @@ use super::signals;
 /// How long a worker may take to stop after a forwarded SIGINT/SIGTERM (it finishes the current
 /// planner tick, its MCAP and summary) before it is killed.
 pub const STOP_GRACE: Duration = Duration::from_secs(5);
-/// Poll period of the supervisor's wait loop.
+/// Poll period of the supervisor's wait loop (for signals and the time limit; the worker's
+/// exit ends a wait at once, see [`ExitWatch`]).
 const POLL: Duration = Duration::from_millis(10);
+
+/// Waits for a child's exit without reaping it: a pidfd (Linux ≥ 5.3) becomes readable when the
+/// child exits, so a wait for it returns then instead of at the end of a poll period. Where the
+/// kernel has no pidfds the wait is a plain sleep of the period (the exit is seen after it).
+#[derive(Debug)]
+pub struct ExitWatch {
+    pidfd: Option<std::os::fd::OwnedFd>,
+}
+
+impl ExitWatch {
+    /// Watches the child `pid` (not yet reaped).
+    pub fn new(pid: u32) -> Self {
+        use std::os::fd::FromRawFd;
+        // SAFETY: pidfd_open(pid, 0) takes no pointers; the fd it returns is ours alone.
+        let fd = unsafe { libc::syscall(libc::SYS_pidfd_open, pid as libc::pid_t, 0) };
+        let pidfd = (fd >= 0).then(|| {
+            // SAFETY: a fresh, valid file descriptor owned by nobody else.
+            unsafe { std::os::fd::OwnedFd::from_raw_fd(fd as i32) }
+        });
+        Self { pidfd }
+    }
+
+    /// Returns once the child has exited or `period` has passed (or a signal interrupted the
+    /// wait), whichever is first.
+    pub fn wait(&self, period: Duration) {
+        use std::os::fd::AsRawFd;
+        let Some(fd) = &self.pidfd else {
+            std::thread::sleep(period);
+            return;
+        };
+        let mut pfd = libc::pollfd {
+            fd: fd.as_raw_fd(),
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        let ms = i32::try_from(period.as_millis()).unwrap_or(i32::MAX);
+        // SAFETY: one valid pollfd, its count 1.
+        let n = unsafe { libc::poll(&mut pfd, 1, ms) };
+        if n < 0 && std::io::Error::last_os_error().raw_os_error() != Some(libc::EINTR) {
+            std::thread::sleep(period);
+        }
+    }
+}
 
 /// The worker to start.
 #[derive(Debug, Clone)]
@@ -109,6 +153,7 @@ pub fn run(spec: &WorkerSpec, started: &mut dyn FnMut(u32)) -> std::io::Result<W
     die_with_parent(&mut cmd, spec.death_signal, spec.inherit_fd);
     let mut child = cmd.spawn()?;
     let pid = child.id();
+    let exit = ExitWatch::new(pid);
     started(pid);
     let mut timed_out = false;
     let mut interrupted = None;
@@ -137,7 +182,7 @@ pub fn run(spec: &WorkerSpec, started: &mut dyn FnMut(u32)) -> std::io::Result<W
             killed = true;
             send(pid, libc::SIGKILL);
         }
-        std::thread::sleep(POLL);
+        exit.wait(POLL);
     };
     Ok(WorkerEnd {
         status,
@@ -146,4 +191,29 @@ pub fn run(spec: &WorkerSpec, started: &mut dyn FnMut(u32)) -> std::io::Result<W
         killed,
         wall_time_s: t0.elapsed().as_secs_f64(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_exit_ends_the_wait_at_once_and_a_running_child_lasts_the_period() {
+        let mut quick = Command::new("true").spawn().unwrap();
+        let watch = ExitWatch::new(quick.id());
+        let t0 = Instant::now();
+        watch.wait(Duration::from_secs(20));
+        assert!(t0.elapsed() < Duration::from_secs(10), "{:?}", t0.elapsed());
+        // Not reaped by the watch: the status is still there to take.
+        assert!(quick.wait().unwrap().success());
+
+        let mut slow = Command::new("sleep").arg("30").spawn().unwrap();
+        let watch = ExitWatch::new(slow.id());
+        let t0 = Instant::now();
+        watch.wait(Duration::from_millis(50));
+        assert!(t0.elapsed() >= Duration::from_millis(50));
+        assert!(slow.try_wait().unwrap().is_none());
+        slow.kill().unwrap();
+        slow.wait().unwrap();
+    }
 }
