@@ -23,7 +23,8 @@
 //!      "in doStep") and the simulated time around every FMU step: two relaxed stores;
 //!    - SIGINT/SIGTERM only set a flag ([`signals`]) that the co-simulation master checks once
 //!      per planner tick: the run ends cleanly with status "interrupted" and finished files.
-//! 4. The supervisor waits, polling every 10 ms. It forwards SIGINT/SIGTERM to the worker and
+//! 4. The supervisor waits: the worker's exit ends the wait at once ([`worker::ExitWatch`], a
+//!    pidfd), signals and the time limit are looked at every 10 ms. It forwards SIGINT/SIGTERM to the worker and
 //!    gives it [`worker::STOP_GRACE`] to stop; past `--timeout-s` (default: from the route
 //!    length, [`SuperviseParams`]) it kills the worker (a hung FMU never returns to the harness).
 //! 5. If the worker wrote its summary, the supervisor exits with the worker's exit code.
