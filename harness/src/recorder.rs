@@ -63,6 +63,8 @@ pub struct Recorder {
     sequence: u32,
     /// The simulated second (log time / 1 s) of the open chunk.
     chunk_second: u64,
+    /// The JSON of the message being written, reused from message to message.
+    buffer: Vec<u8>,
 }
 
 /// A channel's decimation: a message is written when its log time reaches `next_ns`, which then
@@ -91,6 +93,53 @@ pub fn round_significant(x: f64, digits: u32) -> f64 {
     if !x.is_finite() || x == 0.0 || digits == 0 {
         return x;
     }
+    fast_round_significant(x, digits).unwrap_or_else(|| exact_round_significant(x, digits))
+}
+
+/// Powers of ten that are exact in an `f64` (10^0 … 10^22).
+const EXACT_POWERS_OF_TEN: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// [`round_significant`] in floating point, where it provably gives the same value as the
+/// decimal text (`None` elsewhere: a value near a rounding tie or a decade's edge, or with a
+/// power of ten beyond 10^22). `|x|` is scaled by one exact power of ten to a mantissa `m` in
+/// `[10^(d−1), 10^d)`: one rounding, an error below 10^d · 2^−53 (1.2e-9 for 7 digits), so
+/// unless `m` is within 1e-6 of a tie, `m.round()` is the integer that the exact decimal
+/// rounding gives. That integer (below 2^53) times or over the exact power is one correctly
+/// rounded operation: the `f64` nearest to the decimal, which is what parsing its text gives.
+fn fast_round_significant(x: f64, digits: u32) -> Option<f64> {
+    if digits > 15 {
+        return None;
+    }
+    let a = x.abs();
+    let decade = a.log10().floor();
+    if !decade.is_finite() {
+        return None;
+    }
+    // x = m · 10^k with m in [10^(digits−1), 10^digits).
+    let k = decade as i32 - (digits as i32 - 1);
+    let power = *EXACT_POWERS_OF_TEN.get(k.unsigned_abs() as usize)?;
+    let m = if k >= 0 { a / power } else { a * power };
+    let (low, high) = (
+        EXACT_POWERS_OF_TEN[digits as usize - 1],
+        EXACT_POWERS_OF_TEN[digits as usize],
+    );
+    // A log10 a decade off, or a mantissa at a decade's edge: the exact path.
+    if !(m >= low + 1.0 && m < high - 1.0) {
+        return None;
+    }
+    let n = m.round();
+    if ((m - m.floor()) - 0.5).abs() < 1e-6 {
+        return None;
+    }
+    let r = if k >= 0 { n * power } else { n / power };
+    Some(if x < 0.0 { -r } else { r })
+}
+
+/// [`round_significant`] through the decimal text `{:.*e}` (Rust's exact formatting) and back.
+fn exact_round_significant(x: f64, digits: u32) -> f64 {
     // The text fits a stack buffer for any sensible digit count (no allocation per number);
     // a longer one takes the same text through a String.
     let mut buf = [0u8; 48];
@@ -136,15 +185,26 @@ impl serde_json::ser::Formatter for RoundingFormatter {
 }
 
 /// `message` as JSON, numbers rounded to `float_digits` significant digits if given.
+#[cfg(test)]
 fn encode<T: Serialize>(message: &T, float_digits: Option<u32>) -> serde_json::Result<Vec<u8>> {
+    let mut out = Vec::new();
+    encode_into(&mut out, message, float_digits)?;
+    Ok(out)
+}
+
+/// `message` as JSON into `out` (cleared first), numbers rounded to `float_digits` significant
+/// digits if given.
+fn encode_into<T: Serialize>(
+    out: &mut Vec<u8>,
+    message: &T,
+    float_digits: Option<u32>,
+) -> serde_json::Result<()> {
+    out.clear();
     match float_digits {
-        None => serde_json::to_vec(message),
+        None => serde_json::to_writer(out, message),
         Some(digits) => {
-            let mut out = Vec::new();
-            let mut ser =
-                serde_json::Serializer::with_formatter(&mut out, RoundingFormatter { digits });
-            message.serialize(&mut ser)?;
-            Ok(out)
+            let mut ser = serde_json::Serializer::with_formatter(out, RoundingFormatter { digits });
+            message.serialize(&mut ser)
         }
     }
 }
@@ -222,6 +282,7 @@ impl Recorder {
             gates: BTreeMap::new(),
             sequence: 0,
             chunk_second: 0,
+            buffer: Vec::new(),
         })
     }
 
@@ -311,12 +372,27 @@ impl Recorder {
             gate.advance(t_ns);
             float_digits = gate.float_digits;
         }
-        let topic = self.topics.get(&channel.id).cloned().unwrap_or_default();
-        let data = encode(message, float_digits).map_err(|source| RecordError::Encode {
-            path: self.path.clone(),
-            topic: topic.clone(),
-            source,
-        })?;
+        let mut data = std::mem::take(&mut self.buffer);
+        let encoded = encode_into(&mut data, message, float_digits);
+        let result = encoded
+            .map_err(|source| RecordError::Encode {
+                path: self.path.clone(),
+                topic: self.topics.get(&channel.id).cloned().unwrap_or_default(),
+                source,
+            })
+            .and_then(|()| self.write_encoded(channel, time_s, &data));
+        self.buffer = data;
+        result
+    }
+
+    /// Writes the JSON `data` of one message on `channel` at `time_s` (already let through
+    /// its decimation).
+    fn write_encoded(
+        &mut self,
+        channel: Channel,
+        time_s: f64,
+        data: &[u8],
+    ) -> Result<(), RecordError> {
         let header = mcap::records::MessageHeader {
             channel_id: channel.id,
             sequence: self.sequence,
@@ -330,9 +406,15 @@ impl Recorder {
             let flushed = self.writer().flush();
             flushed.map_err(|e| self.mcap_error(e))?;
         }
-        let result = self.writer().write_to_known_channel(&header, &data);
+        let result = self.writer().write_to_known_channel(&header, data);
         result.map_err(|e| self.mcap_error(e))?;
-        *self.counts.entry(topic).or_insert(0) += 1;
+        let topic = self.topics.get(&channel.id).map_or("", String::as_str);
+        match self.counts.get_mut(topic) {
+            Some(n) => *n += 1,
+            None => {
+                self.counts.insert(topic.to_owned(), 1);
+            }
+        }
         Ok(())
     }
 
@@ -397,6 +479,40 @@ mod tests {
         }
         let json = encode(&serde_json::json!({"v": 1.0 / 3.0, "n": 7}), Some(4)).unwrap();
         assert_eq!(String::from_utf8(json).unwrap(), r#"{"n":7,"v":0.3333}"#);
+    }
+
+    #[test]
+    fn the_fast_rounding_is_the_decimal_texts_bit_for_bit() {
+        // Every magnitude a run writes and then some, every digit count, the ties of `format!`
+        // (half to even) and the edges of decades: the same bits as through the text.
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut values = vec![
+            0.125, 2.5, 0.5, 1.5e-7, 999_999.5, 99_999.95, 1e22, 1e23, 9.999_995,
+        ];
+        for _ in 0..200_000 {
+            let r = next();
+            let mantissa = (r >> 11) as f64 / (1u64 << 53) as f64;
+            let exponent = (r % 60) as i32 - 30;
+            let sign = if r & 1 == 0 { 1.0 } else { -1.0 };
+            values.push(sign * (1.0 + 9.0 * mantissa) * 10f64.powi(exponent));
+        }
+        for &v in &values {
+            for digits in 1..=17 {
+                let text = format!("{:.*e}", (digits - 1) as usize, v);
+                let exact: f64 = text.parse().unwrap();
+                assert_eq!(
+                    round_significant(v, digits).to_bits(),
+                    exact.to_bits(),
+                    "{v:e} to {digits} digits"
+                );
+            }
+        }
     }
 
     #[test]
