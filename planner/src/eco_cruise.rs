@@ -400,6 +400,7 @@ impl<'a> CruiseContext<'a> {
         set.sums.prepare(p.sample_count(), p.horizon.sample_dt_s);
         set.minorants.clear();
         set.following.clear();
+        set.gaps.forget_leads();
         set.generated = generated;
         set.costed = 0;
         set.samples = 0;

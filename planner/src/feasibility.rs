@@ -479,6 +479,37 @@ pub struct GapTable {
     hull_end: Vec<usize>,
     /// A speed up to which [`GapTable::surely_satisfied`] holds [m/s] (−∞: none found).
     sure_speed_mps: f64,
+    /// Single-lead tables of the constraints tabulated since [`GapTable::forget_leads`], the
+    /// first `rows_used` valid, with the bits of their inputs: a lead planned for in two lanes
+    /// of a tick (the corridor while straddling) is tabulated once.
+    rows: Vec<(RowKey, GapTable)>,
+    rows_used: usize,
+}
+
+/// The inputs of one lead's rows of a [`GapTable`], by their bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct RowKey {
+    constraint: [u64; 5],
+    stop_line: bool,
+    samples: usize,
+    dt_bits: u64,
+}
+
+impl RowKey {
+    fn of(c: &GapConstraint, samples: usize, dt_s: f64) -> Self {
+        Self {
+            constraint: [
+                c.lead.gap0_m.to_bits(),
+                c.lead.v_mps.to_bits(),
+                c.lead.a_mps2.to_bits(),
+                c.relief_m.to_bits(),
+                c.inv_horizon.to_bits(),
+            ],
+            stop_line: c.lead.source == LeadSource::StopLine,
+            samples,
+            dt_bits: dt_s.to_bits(),
+        }
+    }
 }
 
 /// Margin of the sufficient gap test [m]: far above the rounding of the positions (≈1e-13 m)
@@ -498,8 +529,65 @@ impl GapTable {
         t
     }
 
-    /// [`GapTable::new`] into this table's buffers.
+    /// Forgets the single-lead tables remembered by [`GapTable::rebuild`] (the buffers are
+    /// kept); needed whenever the [`FollowingParams`] change, done once per tick.
+    pub fn forget_leads(&mut self) {
+        self.rows_used = 0;
+    }
+
+    /// [`GapTable::new`] into this table's buffers. Each constraint's rows are tabulated once
+    /// until [`GapTable::forget_leads`] (`following` must stay the same until then) and
+    /// copied: a table is the concatenation of its single-lead tables, and the speed of the
+    /// sufficient test the lowest of theirs (the test is monotone in the speed and holds
+    /// for a table iff it holds for each of its leads, so the bisection of the whole table
+    /// ends where the lowest of the single-lead bisections does).
     pub fn rebuild(
+        &mut self,
+        constraints: impl Iterator<Item = GapConstraint>,
+        samples: usize,
+        dt_s: f64,
+        following: &FollowingParams,
+    ) {
+        self.samples = samples;
+        self.allowed.clear();
+        self.coefficients.clear();
+        self.hull.clear();
+        self.hull_end.clear();
+        self.sure_speed_mps = f64::NEG_INFINITY;
+        let mut sure_speed_mps = f64::INFINITY;
+        for c in constraints {
+            let key = RowKey::of(&c, samples, dt_s);
+            let used = &self.rows[..self.rows_used];
+            let i = match used.iter().position(|(k, _)| *k == key) {
+                Some(i) => i,
+                None => {
+                    if self.rows_used == self.rows.len() {
+                        self.rows.push((key, GapTable::default()));
+                    }
+                    let (k, row) = &mut self.rows[self.rows_used];
+                    *k = key;
+                    row.tabulate(std::iter::once(c), samples, dt_s, following);
+                    self.rows_used += 1;
+                    self.rows_used - 1
+                }
+            };
+            let row = &self.rows[i].1;
+            self.allowed.extend_from_slice(&row.allowed);
+            self.coefficients.extend_from_slice(&row.coefficients);
+            let start = self.hull.len();
+            self.hull.extend_from_slice(&row.hull);
+            self.hull_end
+                .extend(row.hull_end.iter().map(|&e| start + e));
+            sure_speed_mps = sure_speed_mps.min(row.sure_speed_mps);
+        }
+        if !self.coefficients.is_empty() {
+            self.sure_speed_mps = sure_speed_mps;
+        }
+    }
+
+    /// Tabulates `constraints` afresh (what [`GapTable::rebuild`] assembles from single-lead
+    /// tables).
+    fn tabulate(
         &mut self,
         constraints: impl Iterator<Item = GapConstraint>,
         samples: usize,
@@ -836,5 +924,74 @@ mod tests {
         }
         // The test is not vacuous: it is sure for a good share of the feasible cases.
         assert!(sure * 4 > total, "sure {sure} of {total} feasible");
+    }
+
+    #[test]
+    fn tables_assembled_from_remembered_leads_have_the_bits_of_fresh_ones() {
+        let f = FollowingParams::default();
+        let mut x: u64 = 0x0fed_cba9_8765_4321;
+        let mut rng = |lo: f64, hi: f64| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            lo + (hi - lo) * ((x >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let bits = |t: &GapTable| {
+            let mut b: Vec<u64> = t.allowed.iter().map(|a| a.to_bits()).collect();
+            b.extend(
+                t.coefficients
+                    .iter()
+                    .flat_map(|c| [c.0.to_bits(), c.1.to_bits()]),
+            );
+            b.extend(t.hull.iter().flat_map(|h| [h.0.to_bits(), h.1.to_bits()]));
+            b.extend(t.hull_end.iter().map(|&e| e as u64));
+            b.push(t.sure_speed_mps.to_bits());
+            b
+        };
+        // One table reused as a tick reuses it: the leads of two lanes, then both together.
+        let mut reused = GapTable::default();
+        let mut multi_lead_finite = 0;
+        for case in 0..500 {
+            let v0 = rng(0.0, 33.0);
+            let lead = |gap0_m: f64, v_mps: f64, a_mps2: f64| LeadPrediction {
+                gap0_m,
+                v_mps,
+                a_mps2,
+                source: LeadSource::Vehicle,
+            };
+            let a = GapConstraint::new(
+                lead(rng(-2.0, 120.0), rng(0.0, 34.0), rng(-3.0, 1.5)),
+                v0,
+                10.0,
+                &f,
+            );
+            let b = GapConstraint::new(
+                lead(rng(-2.0, 120.0), rng(0.0, 34.0), rng(-3.0, 1.5)),
+                v0,
+                10.0,
+                &f,
+            );
+            let stop = GapConstraint::new(
+                LeadPrediction::stopped(rng(5.0, 300.0), LeadSource::StopLine),
+                v0,
+                10.0,
+                &f,
+            );
+            reused.forget_leads();
+            for lane in [vec![a, stop], vec![b, stop], vec![a, stop, b], vec![b, a]] {
+                reused.rebuild(lane.iter().copied(), 100, 0.1, &f);
+                let mut fresh = GapTable::default();
+                fresh.tabulate(lane.iter().copied(), 100, 0.1, &f);
+                assert_eq!(
+                    bits(&reused),
+                    bits(&fresh),
+                    "case {case}, {} leads",
+                    lane.len()
+                );
+                multi_lead_finite += usize::from(fresh.sure_speed_mps.is_finite());
+            }
+        }
+        // The sufficient test's speed is found (not −∞) in a good share of the tables.
+        assert!(multi_lead_finite > 200, "{multi_lead_finite} of 2000");
     }
 }
