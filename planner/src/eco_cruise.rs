@@ -964,11 +964,12 @@ impl<'a> CruiseContext<'a> {
             return true;
         }
         let n = self.params.sample_count();
-        if !self.gap_sample_ok(tr, gaps, *violated_k) {
+        let tried_k = *violated_k;
+        if !self.gap_sample_ok(tr, gaps, tried_k) {
             return false;
         }
         // Every 8th sample from the end first, where a violation of a candidate faster than
-        // its lead shows first, then every sample.
+        // its lead shows first, then every other sample (those already checked passed).
         let mut k = n;
         while k >= 1 {
             if !self.gap_sample_ok(tr, gaps, k) {
@@ -977,8 +978,13 @@ impl<'a> CruiseContext<'a> {
             }
             k = k.saturating_sub(8);
         }
+        let mut next_checked = (n - 1) % 8 + 1;
         for k in 1..n + 1 {
-            if !self.gap_sample_ok(tr, gaps, k) {
+            if k == next_checked {
+                next_checked += 8;
+                continue;
+            }
+            if k != tried_k && !self.gap_sample_ok(tr, gaps, k) {
                 *violated_k = k;
                 return false;
             }
