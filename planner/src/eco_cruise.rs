@@ -219,10 +219,11 @@ impl<'a> CruiseContext<'a> {
         let l = &params.limits;
         let mut cursor = PreviewCursor::new(&obs.road_preview, l.lateral_accel_max_mps2);
         let here = cursor.at(obs.ego.s_m);
-        let max_cap = obs
-            .road_preview
+        road.tabulate_point_caps(&obs.road_preview, l.lateral_accel_max_mps2);
+        let max_cap = road
+            .point_caps_mps()
             .iter()
-            .map(|pt| cursor.at(pt.s_m).cap_mps)
+            .copied()
             .fold(here.cap_mps, f64::max);
         let reach_m = (obs.ego.v_mps.max(max_cap) + 1.0) * params.horizon.horizon_s + 5.0;
         road.rebuild(
@@ -297,12 +298,10 @@ impl<'a> CruiseContext<'a> {
         let p = self.params;
         let h = p.horizon.horizon_s;
         let reach_end = self.obs.ego.s_m + (self.v0_mps + p.limits.accel_max_mps2 * h).max(1.0) * h;
-        let mut cursor =
-            PreviewCursor::new(&self.obs.road_preview, p.limits.lateral_accel_max_mps2);
         let (mut lo, mut hi) = (self.cap_here_mps, self.cap_here_mps);
-        for pt in &self.obs.road_preview {
+        let caps = self.road.point_caps_mps();
+        for (pt, &c) in self.obs.road_preview.iter().zip(caps) {
             if pt.s_m > self.obs.ego.s_m && pt.s_m <= reach_end {
-                let c = cursor.at(pt.s_m).cap_mps;
                 lo = lo.min(c);
                 hi = hi.max(c);
             }

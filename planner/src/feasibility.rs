@@ -174,9 +174,26 @@ pub struct RoadTable {
     /// Lowest and highest `sin θ` of all samples [-].
     sin_range: (f64, f64),
     spacing_m: f64,
+    /// The cap at each preview point [m/s] ([`RoadTable::tabulate_point_caps`]).
+    point_caps_mps: Vec<f64>,
 }
 
 impl RoadTable {
+    /// Tabulates the cap at each of `points` [m/s], as [`PreviewCursor::at`] gives it there
+    /// (see [`RoadTable::point_caps_mps`]); independent of [`RoadTable::rebuild`].
+    pub fn tabulate_point_caps(&mut self, points: &[PreviewPoint], lateral_accel_max_mps2: f64) {
+        let mut cursor = PreviewCursor::new(points, lateral_accel_max_mps2);
+        self.point_caps_mps.clear();
+        self.point_caps_mps
+            .extend(points.iter().map(|pt| cursor.at(pt.s_m).cap_mps));
+    }
+
+    /// The caps at the preview points of the last [`RoadTable::tabulate_point_caps`] [m/s],
+    /// one per point.
+    pub fn point_caps_mps(&self) -> &[f64] {
+        &self.point_caps_mps
+    }
+
     /// Resamples `points` every `spacing_m` [m] over `[start_s_m, start_s_m + length_m]`.
     pub fn new(
         points: &[PreviewPoint],
@@ -208,15 +225,30 @@ impl RoadTable {
         let n = (length_m / spacing_m).ceil().max(1.0) as usize + 1;
         let mut cursor = PreviewCursor::new(points, lateral_accel_max_mps2);
         self.samples.clear();
-        self.samples.extend((0..n).map(|i| {
-            let r = cursor.at(start_s_m + i as f64 * spacing_m);
-            (r.cap_mps, r.sin_grade)
-        }));
+        self.sin_integral_m.clear();
+        self.sin_variation.clear();
+        // One pass: the caps as running minima, the grade's prefix integral and variation.
         let mut lowest_cap_mps = f64::INFINITY;
-        for sample in &mut self.samples {
-            lowest_cap_mps = lowest_cap_mps.min(sample.0);
-            sample.0 = lowest_cap_mps;
+        let (mut integral, mut variation) = (0.0, 0.0);
+        let mut range = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut sin_prev = 0.0;
+        for i in 0..n {
+            let r = cursor.at(start_s_m + i as f64 * spacing_m);
+            lowest_cap_mps = lowest_cap_mps.min(r.cap_mps);
+            let sin_i = r.sin_grade;
+            self.samples.push((lowest_cap_mps, sin_i));
+            if i > 0 {
+                integral += 0.5 * (sin_prev + sin_i) * spacing_m;
+                variation += (sin_i - sin_prev).abs();
+            }
+            range = (range.0.min(sin_i), range.1.max(sin_i));
+            self.sin_integral_m.push(integral);
+            self.sin_variation.push(variation);
+            sin_prev = sin_i;
         }
+        self.sin_range = range;
+        // The running minimum's last value is the lowest cap.
+        self.min_cap_mps = lowest_cap_mps;
         self.run_end.clear();
         self.run_end.resize(n, 0);
         for i in (0..n).rev() {
@@ -229,27 +261,6 @@ impl RoadTable {
         self.start_s_m = start_s_m;
         self.inv_spacing = 1.0 / spacing_m;
         self.spacing_m = spacing_m;
-        self.sin_integral_m.clear();
-        self.sin_variation.clear();
-        let (mut integral, mut variation) = (0.0, 0.0);
-        let mut range = (f64::INFINITY, f64::NEG_INFINITY);
-        for i in 0..n {
-            let sin_i = self.samples[i].1;
-            if i > 0 {
-                let sin_prev = self.samples[i - 1].1;
-                integral += 0.5 * (sin_prev + sin_i) * spacing_m;
-                variation += (sin_i - sin_prev).abs();
-            }
-            range = (range.0.min(sin_i), range.1.max(sin_i));
-            self.sin_integral_m.push(integral);
-            self.sin_variation.push(variation);
-        }
-        self.sin_range = range;
-        self.min_cap_mps = self
-            .samples
-            .iter()
-            .map(|s| s.0)
-            .fold(f64::INFINITY, f64::min);
     }
 
     /// The lowest cap over the resampled stretch [m/s].
