@@ -559,10 +559,14 @@ impl FuelTable {
         let p2 = ga - p3 * v0;
         let mut p0 = r00 - gv * v0 - ga * a0 + p3 * v0 * a0;
         let mut excess = 0.0f64;
-        for i in i_lo..=i_hi + 1 {
-            for j in j_lo..=j_hi + 1 {
-                let (v, a) = (sv[i], sa[j]);
-                excess = excess.max(p0 + p1 * v + p2 * a + p3 * v * a - r[i * na + j]);
+        let accels = &sa[j_lo..j_hi + 2];
+        for (i, &v) in sv.iter().enumerate().take(i_hi + 2).skip(i_lo) {
+            let rates = &r[i * na + j_lo..i * na + j_hi + 2];
+            // The same operations per corner as `p0 + p1·v + p2·a + p3·v·a − r`, the parts
+            // that depend on the row alone computed once per row.
+            let (row, p3_v) = (p0 + p1 * v, p3 * v);
+            for (&a, &rate) in accels.iter().zip(rates) {
+                excess = excess.max(row + p2 * a + p3_v * a - rate);
             }
         }
         p0 -= excess;
