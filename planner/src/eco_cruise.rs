@@ -200,6 +200,8 @@ pub struct CruiseContext<'a> {
     stop_line: Option<LeadPrediction>,
     /// The preview resampled over everything the candidates can reach.
     road: RoadTable,
+    /// Samples of the horizon `N` [-] ([`PlannerParams::sample_count`]).
+    samples: usize,
 }
 
 impl<'a> CruiseContext<'a> {
@@ -249,6 +251,7 @@ impl<'a> CruiseContext<'a> {
             weights: CostWeights::at_speed_limit(&params.cost, table, here.speed_limit_mps),
             stop_line,
             road,
+            samples: params.sample_count(),
         }
     }
 
@@ -330,7 +333,7 @@ impl<'a> CruiseContext<'a> {
         let p = self.params;
         let mut speeds = std::mem::take(&mut set.speeds);
         self.terminal_speeds_into(&mut speeds);
-        let h = p.sample_count() as f64 * p.horizon.sample_dt_s;
+        let h = self.samples as f64 * p.horizon.sample_dt_s;
         let entries = &mut set.entries;
         entries.clear();
         let mut generated = 0u32;
@@ -396,7 +399,7 @@ impl<'a> CruiseContext<'a> {
         set.order.sort_unstable();
         set.speeds = speeds;
         set.terminal_memo = terminal_memo;
-        set.sums.prepare(p.sample_count(), p.horizon.sample_dt_s);
+        set.sums.prepare(self.samples, p.horizon.sample_dt_s);
         set.minorants.clear();
         set.following.clear();
         set.gaps.forget_leads();
@@ -411,7 +414,7 @@ impl<'a> CruiseContext<'a> {
     /// the horizon. Every other contribution to Γ is a sum of non-negative samples.
     fn lower_bound_g(&self, tr: &SpeedTrajectory, terminal_g: f64, max_speed_mps: f64) -> f64 {
         let p = self.params;
-        let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
+        let (dt, n) = (p.horizon.sample_dt_s, self.samples);
         let w = &self.weights;
         let n_poly = ((tr.duration_s() / dt + 1e-9).floor() as usize).min(n);
         let cap_min = self.road.min_cap_mps();
@@ -443,7 +446,7 @@ impl<'a> CruiseContext<'a> {
             road: &self.road,
             weights: &self.weights,
             sums,
-            samples: p.sample_count(),
+            samples: self.samples,
             dt_s: p.horizon.sample_dt_s,
             ego_s_m: self.obs.ego.s_m,
         };
@@ -451,7 +454,7 @@ impl<'a> CruiseContext<'a> {
             leads
                 .iter()
                 .map(|&l| GapConstraint::new(l, self.v0_mps, h, &p.following)),
-            p.sample_count(),
+            self.samples,
             p.horizon.sample_dt_s,
             &p.following,
         );
@@ -489,7 +492,7 @@ impl<'a> CruiseContext<'a> {
         // Velocity keeping in ascending lower bound, until the bound passes the best Γ.
         // Neighbours in that order tend to violate a lane's gaps at the same sample: the
         // sample at which the last violation was found is tried first.
-        let mut violated_k = p.sample_count();
+        let mut violated_k = self.samples;
         for &key in order.iter() {
             let e = &mut entries[order_index(key)];
             if best
@@ -600,7 +603,7 @@ impl<'a> CruiseContext<'a> {
         if b_l <= 0.0 || self.weights.terminal_reaccel_mps2 <= 0.0 {
             return cost;
         }
-        let h = p.sample_count() as f64 * p.horizon.sample_dt_s;
+        let h = self.samples as f64 * p.horizon.sample_dt_s;
         let mut v_ref = f64::INFINITY;
         let mut s_v_end: Option<(f64, f64)> = None;
         for lead in leads.iter().filter(|l| l.source == LeadSource::Vehicle) {
@@ -671,7 +674,7 @@ impl<'a> CruiseContext<'a> {
         memo: &mut FollowingCost,
     ) -> Option<CostBreakdown> {
         let p = self.params;
-        let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
+        let (dt, n) = (p.horizon.sample_dt_s, self.samples);
         let ego_s = self.obs.ego.s_m;
         let (next_k, mut acc, mut v_end, mut cap_end) = match *memo {
             FollowingCost::RoadInfeasible => return None,
@@ -860,7 +863,7 @@ impl<'a> CruiseContext<'a> {
         bound_g: f64,
     ) -> Summation {
         let p = self.params;
-        let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
+        let (dt, n) = (p.horizon.sample_dt_s, self.samples);
         let ego_s = self.obs.ego.s_m;
         let t_end = tr.duration_s();
         let v_t = tr.terminal_speed_mps();
@@ -962,7 +965,7 @@ impl<'a> CruiseContext<'a> {
         if gaps.is_empty() || gaps.surely_satisfied(max_speed_mps) {
             return true;
         }
-        let n = self.params.sample_count();
+        let n = self.samples;
         let tried_k = *violated_k;
         if !self.gap_sample_ok(tr, gaps, tried_k) {
             return false;
