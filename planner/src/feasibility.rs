@@ -299,14 +299,22 @@ impl RoadTable {
     /// Index of the sample at or before `s` [m] (`⌊·⌋`), clamped into the table.
     #[inline(always)]
     fn floor_index(&self, s_m: f64) -> usize {
-        (((s_m - self.start_s_m) * self.inv_spacing).max(0.0) as usize).min(self.samples.len() - 1)
+        // `min` before the conversion: the same index as clamping `⌊u⌋`, with a cheap
+        // in-range conversion (u ≥ 0, NaN mapped to 0 by `max`), as in [`RoadTable::at`].
+        let last = (self.samples.len() - 1) as f64;
+        ((s_m - self.start_s_m) * self.inv_spacing)
+            .max(0.0)
+            .min(last) as u32 as usize
     }
 
     /// Index of the sample at or after `s` [m] (`⌈·⌉`), clamped into the table.
     #[inline(always)]
     fn ceil_index(&self, s_m: f64) -> usize {
-        ((((s_m - self.start_s_m) * self.inv_spacing).max(0.0).ceil()) as usize)
-            .min(self.samples.len() - 1)
+        let last = (self.samples.len() - 1) as f64;
+        ((s_m - self.start_s_m) * self.inv_spacing)
+            .max(0.0)
+            .min(last)
+            .ceil() as u32 as usize
     }
 
     /// `(cap, sin θ)` if the road is the same everywhere in `[s_a, s_b]` [m] (`s_a ≤ s_b`).
