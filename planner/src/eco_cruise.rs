@@ -200,6 +200,8 @@ pub struct CruiseContext<'a> {
     stop_line: Option<LeadPrediction>,
     /// The preview resampled over everything the candidates can reach.
     road: RoadTable,
+    /// Samples of the horizon `N` [-] ([`PlannerParams::sample_count`]).
+    samples: usize,
 }
 
 impl<'a> CruiseContext<'a> {
@@ -219,10 +221,11 @@ impl<'a> CruiseContext<'a> {
         let l = &params.limits;
         let mut cursor = PreviewCursor::new(&obs.road_preview, l.lateral_accel_max_mps2);
         let here = cursor.at(obs.ego.s_m);
-        let max_cap = obs
-            .road_preview
+        road.tabulate_point_caps(&obs.road_preview, l.lateral_accel_max_mps2);
+        let max_cap = road
+            .point_caps_mps()
             .iter()
-            .map(|pt| cursor.at(pt.s_m).cap_mps)
+            .copied()
             .fold(here.cap_mps, f64::max);
         let reach_m = (obs.ego.v_mps.max(max_cap) + 1.0) * params.horizon.horizon_s + 5.0;
         road.rebuild(
@@ -248,6 +251,7 @@ impl<'a> CruiseContext<'a> {
             weights: CostWeights::at_speed_limit(&params.cost, table, here.speed_limit_mps),
             stop_line,
             road,
+            samples: params.sample_count(),
         }
     }
 
@@ -297,12 +301,10 @@ impl<'a> CruiseContext<'a> {
         let p = self.params;
         let h = p.horizon.horizon_s;
         let reach_end = self.obs.ego.s_m + (self.v0_mps + p.limits.accel_max_mps2 * h).max(1.0) * h;
-        let mut cursor =
-            PreviewCursor::new(&self.obs.road_preview, p.limits.lateral_accel_max_mps2);
         let (mut lo, mut hi) = (self.cap_here_mps, self.cap_here_mps);
-        for pt in &self.obs.road_preview {
+        let caps = self.road.point_caps_mps();
+        for (pt, &c) in self.obs.road_preview.iter().zip(caps) {
             if pt.s_m > self.obs.ego.s_m && pt.s_m <= reach_end {
-                let c = cursor.at(pt.s_m).cap_mps;
                 lo = lo.min(c);
                 hi = hi.max(c);
             }
@@ -331,7 +333,7 @@ impl<'a> CruiseContext<'a> {
         let p = self.params;
         let mut speeds = std::mem::take(&mut set.speeds);
         self.terminal_speeds_into(&mut speeds);
-        let h = p.sample_count() as f64 * p.horizon.sample_dt_s;
+        let h = self.samples as f64 * p.horizon.sample_dt_s;
         let entries = &mut set.entries;
         entries.clear();
         let mut generated = 0u32;
@@ -397,9 +399,10 @@ impl<'a> CruiseContext<'a> {
         set.order.sort_unstable();
         set.speeds = speeds;
         set.terminal_memo = terminal_memo;
-        set.sums.prepare(p.sample_count(), p.horizon.sample_dt_s);
+        set.sums.prepare(self.samples, p.horizon.sample_dt_s);
         set.minorants.clear();
         set.following.clear();
+        set.gaps.forget_leads();
         set.generated = generated;
         set.costed = 0;
         set.samples = 0;
@@ -411,7 +414,7 @@ impl<'a> CruiseContext<'a> {
     /// the horizon. Every other contribution to Γ is a sum of non-negative samples.
     fn lower_bound_g(&self, tr: &SpeedTrajectory, terminal_g: f64, max_speed_mps: f64) -> f64 {
         let p = self.params;
-        let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
+        let (dt, n) = (p.horizon.sample_dt_s, self.samples);
         let w = &self.weights;
         let n_poly = ((tr.duration_s() / dt + 1e-9).floor() as usize).min(n);
         let cap_min = self.road.min_cap_mps();
@@ -443,7 +446,7 @@ impl<'a> CruiseContext<'a> {
             road: &self.road,
             weights: &self.weights,
             sums,
-            samples: p.sample_count(),
+            samples: self.samples,
             dt_s: p.horizon.sample_dt_s,
             ego_s_m: self.obs.ego.s_m,
         };
@@ -451,7 +454,7 @@ impl<'a> CruiseContext<'a> {
             leads
                 .iter()
                 .map(|&l| GapConstraint::new(l, self.v0_mps, h, &p.following)),
-            p.sample_count(),
+            self.samples,
             p.horizon.sample_dt_s,
             &p.following,
         );
@@ -489,7 +492,7 @@ impl<'a> CruiseContext<'a> {
         // Velocity keeping in ascending lower bound, until the bound passes the best Γ.
         // Neighbours in that order tend to violate a lane's gaps at the same sample: the
         // sample at which the last violation was found is tried first.
-        let mut violated_k = p.sample_count();
+        let mut violated_k = self.samples;
         for &key in order.iter() {
             let e = &mut entries[order_index(key)];
             if best
@@ -600,7 +603,7 @@ impl<'a> CruiseContext<'a> {
         if b_l <= 0.0 || self.weights.terminal_reaccel_mps2 <= 0.0 {
             return cost;
         }
-        let h = p.sample_count() as f64 * p.horizon.sample_dt_s;
+        let h = self.samples as f64 * p.horizon.sample_dt_s;
         let mut v_ref = f64::INFINITY;
         let mut s_v_end: Option<(f64, f64)> = None;
         for lead in leads.iter().filter(|l| l.source == LeadSource::Vehicle) {
@@ -671,7 +674,7 @@ impl<'a> CruiseContext<'a> {
         memo: &mut FollowingCost,
     ) -> Option<CostBreakdown> {
         let p = self.params;
-        let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
+        let (dt, n) = (p.horizon.sample_dt_s, self.samples);
         let ego_s = self.obs.ego.s_m;
         let (next_k, mut acc, mut v_end, mut cap_end) = match *memo {
             FollowingCost::RoadInfeasible => return None,
@@ -860,7 +863,7 @@ impl<'a> CruiseContext<'a> {
         bound_g: f64,
     ) -> Summation {
         let p = self.params;
-        let (dt, n) = (p.horizon.sample_dt_s, p.sample_count());
+        let (dt, n) = (p.horizon.sample_dt_s, self.samples);
         let ego_s = self.obs.ego.s_m;
         let t_end = tr.duration_s();
         let v_t = tr.terminal_speed_mps();
@@ -962,12 +965,13 @@ impl<'a> CruiseContext<'a> {
         if gaps.is_empty() || gaps.surely_satisfied(max_speed_mps) {
             return true;
         }
-        let n = self.params.sample_count();
-        if !self.gap_sample_ok(tr, gaps, *violated_k) {
+        let n = self.samples;
+        let tried_k = *violated_k;
+        if !self.gap_sample_ok(tr, gaps, tried_k) {
             return false;
         }
         // Every 8th sample from the end first, where a violation of a candidate faster than
-        // its lead shows first, then every sample.
+        // its lead shows first, then every other sample (those already checked passed).
         let mut k = n;
         while k >= 1 {
             if !self.gap_sample_ok(tr, gaps, k) {
@@ -976,8 +980,13 @@ impl<'a> CruiseContext<'a> {
             }
             k = k.saturating_sub(8);
         }
+        let mut next_checked = (n - 1) % 8 + 1;
         for k in 1..n + 1 {
-            if !self.gap_sample_ok(tr, gaps, k) {
+            if k == next_checked {
+                next_checked += 8;
+                continue;
+            }
+            if k != tried_k && !self.gap_sample_ok(tr, gaps, k) {
                 *violated_k = k;
                 return false;
             }

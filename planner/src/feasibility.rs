@@ -174,9 +174,26 @@ pub struct RoadTable {
     /// Lowest and highest `sin θ` of all samples [-].
     sin_range: (f64, f64),
     spacing_m: f64,
+    /// The cap at each preview point [m/s] ([`RoadTable::tabulate_point_caps`]).
+    point_caps_mps: Vec<f64>,
 }
 
 impl RoadTable {
+    /// Tabulates the cap at each of `points` [m/s], as [`PreviewCursor::at`] gives it there
+    /// (see [`RoadTable::point_caps_mps`]); independent of [`RoadTable::rebuild`].
+    pub fn tabulate_point_caps(&mut self, points: &[PreviewPoint], lateral_accel_max_mps2: f64) {
+        let mut cursor = PreviewCursor::new(points, lateral_accel_max_mps2);
+        self.point_caps_mps.clear();
+        self.point_caps_mps
+            .extend(points.iter().map(|pt| cursor.at(pt.s_m).cap_mps));
+    }
+
+    /// The caps at the preview points of the last [`RoadTable::tabulate_point_caps`] [m/s],
+    /// one per point.
+    pub fn point_caps_mps(&self) -> &[f64] {
+        &self.point_caps_mps
+    }
+
     /// Resamples `points` every `spacing_m` [m] over `[start_s_m, start_s_m + length_m]`.
     pub fn new(
         points: &[PreviewPoint],
@@ -208,15 +225,30 @@ impl RoadTable {
         let n = (length_m / spacing_m).ceil().max(1.0) as usize + 1;
         let mut cursor = PreviewCursor::new(points, lateral_accel_max_mps2);
         self.samples.clear();
-        self.samples.extend((0..n).map(|i| {
-            let r = cursor.at(start_s_m + i as f64 * spacing_m);
-            (r.cap_mps, r.sin_grade)
-        }));
+        self.sin_integral_m.clear();
+        self.sin_variation.clear();
+        // One pass: the caps as running minima, the grade's prefix integral and variation.
         let mut lowest_cap_mps = f64::INFINITY;
-        for sample in &mut self.samples {
-            lowest_cap_mps = lowest_cap_mps.min(sample.0);
-            sample.0 = lowest_cap_mps;
+        let (mut integral, mut variation) = (0.0, 0.0);
+        let mut range = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut sin_prev = 0.0;
+        for i in 0..n {
+            let r = cursor.at(start_s_m + i as f64 * spacing_m);
+            lowest_cap_mps = lowest_cap_mps.min(r.cap_mps);
+            let sin_i = r.sin_grade;
+            self.samples.push((lowest_cap_mps, sin_i));
+            if i > 0 {
+                integral += 0.5 * (sin_prev + sin_i) * spacing_m;
+                variation += (sin_i - sin_prev).abs();
+            }
+            range = (range.0.min(sin_i), range.1.max(sin_i));
+            self.sin_integral_m.push(integral);
+            self.sin_variation.push(variation);
+            sin_prev = sin_i;
         }
+        self.sin_range = range;
+        // The running minimum's last value is the lowest cap.
+        self.min_cap_mps = lowest_cap_mps;
         self.run_end.clear();
         self.run_end.resize(n, 0);
         for i in (0..n).rev() {
@@ -229,27 +261,6 @@ impl RoadTable {
         self.start_s_m = start_s_m;
         self.inv_spacing = 1.0 / spacing_m;
         self.spacing_m = spacing_m;
-        self.sin_integral_m.clear();
-        self.sin_variation.clear();
-        let (mut integral, mut variation) = (0.0, 0.0);
-        let mut range = (f64::INFINITY, f64::NEG_INFINITY);
-        for i in 0..n {
-            let sin_i = self.samples[i].1;
-            if i > 0 {
-                let sin_prev = self.samples[i - 1].1;
-                integral += 0.5 * (sin_prev + sin_i) * spacing_m;
-                variation += (sin_i - sin_prev).abs();
-            }
-            range = (range.0.min(sin_i), range.1.max(sin_i));
-            self.sin_integral_m.push(integral);
-            self.sin_variation.push(variation);
-        }
-        self.sin_range = range;
-        self.min_cap_mps = self
-            .samples
-            .iter()
-            .map(|s| s.0)
-            .fold(f64::INFINITY, f64::min);
     }
 
     /// The lowest cap over the resampled stretch [m/s].
@@ -288,14 +299,22 @@ impl RoadTable {
     /// Index of the sample at or before `s` [m] (`⌊·⌋`), clamped into the table.
     #[inline(always)]
     fn floor_index(&self, s_m: f64) -> usize {
-        (((s_m - self.start_s_m) * self.inv_spacing).max(0.0) as usize).min(self.samples.len() - 1)
+        // `min` before the conversion: the same index as clamping `⌊u⌋`, with a cheap
+        // in-range conversion (u ≥ 0, NaN mapped to 0 by `max`), as in [`RoadTable::at`].
+        let last = (self.samples.len() - 1) as f64;
+        ((s_m - self.start_s_m) * self.inv_spacing)
+            .max(0.0)
+            .min(last) as u32 as usize
     }
 
     /// Index of the sample at or after `s` [m] (`⌈·⌉`), clamped into the table.
     #[inline(always)]
     fn ceil_index(&self, s_m: f64) -> usize {
-        ((((s_m - self.start_s_m) * self.inv_spacing).max(0.0).ceil()) as usize)
-            .min(self.samples.len() - 1)
+        let last = (self.samples.len() - 1) as f64;
+        ((s_m - self.start_s_m) * self.inv_spacing)
+            .max(0.0)
+            .min(last)
+            .ceil() as u32 as usize
     }
 
     /// `(cap, sin θ)` if the road is the same everywhere in `[s_a, s_b]` [m] (`s_a ≤ s_b`).
@@ -479,6 +498,37 @@ pub struct GapTable {
     hull_end: Vec<usize>,
     /// A speed up to which [`GapTable::surely_satisfied`] holds [m/s] (−∞: none found).
     sure_speed_mps: f64,
+    /// Single-lead tables of the constraints tabulated since [`GapTable::forget_leads`], the
+    /// first `rows_used` valid, with the bits of their inputs: a lead planned for in two lanes
+    /// of a tick (the corridor while straddling) is tabulated once.
+    rows: Vec<(RowKey, GapTable)>,
+    rows_used: usize,
+}
+
+/// The inputs of one lead's rows of a [`GapTable`], by their bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct RowKey {
+    constraint: [u64; 5],
+    stop_line: bool,
+    samples: usize,
+    dt_bits: u64,
+}
+
+impl RowKey {
+    fn of(c: &GapConstraint, samples: usize, dt_s: f64) -> Self {
+        Self {
+            constraint: [
+                c.lead.gap0_m.to_bits(),
+                c.lead.v_mps.to_bits(),
+                c.lead.a_mps2.to_bits(),
+                c.relief_m.to_bits(),
+                c.inv_horizon.to_bits(),
+            ],
+            stop_line: c.lead.source == LeadSource::StopLine,
+            samples,
+            dt_bits: dt_s.to_bits(),
+        }
+    }
 }
 
 /// Margin of the sufficient gap test [m]: far above the rounding of the positions (≈1e-13 m)
@@ -498,8 +548,65 @@ impl GapTable {
         t
     }
 
-    /// [`GapTable::new`] into this table's buffers.
+    /// Forgets the single-lead tables remembered by [`GapTable::rebuild`] (the buffers are
+    /// kept); needed whenever the [`FollowingParams`] change, done once per tick.
+    pub fn forget_leads(&mut self) {
+        self.rows_used = 0;
+    }
+
+    /// [`GapTable::new`] into this table's buffers. Each constraint's rows are tabulated once
+    /// until [`GapTable::forget_leads`] (`following` must stay the same until then) and
+    /// copied: a table is the concatenation of its single-lead tables, and the speed of the
+    /// sufficient test the lowest of theirs (the test is monotone in the speed and holds
+    /// for a table iff it holds for each of its leads, so the bisection of the whole table
+    /// ends where the lowest of the single-lead bisections does).
     pub fn rebuild(
+        &mut self,
+        constraints: impl Iterator<Item = GapConstraint>,
+        samples: usize,
+        dt_s: f64,
+        following: &FollowingParams,
+    ) {
+        self.samples = samples;
+        self.allowed.clear();
+        self.coefficients.clear();
+        self.hull.clear();
+        self.hull_end.clear();
+        self.sure_speed_mps = f64::NEG_INFINITY;
+        let mut sure_speed_mps = f64::INFINITY;
+        for c in constraints {
+            let key = RowKey::of(&c, samples, dt_s);
+            let used = &self.rows[..self.rows_used];
+            let i = match used.iter().position(|(k, _)| *k == key) {
+                Some(i) => i,
+                None => {
+                    if self.rows_used == self.rows.len() {
+                        self.rows.push((key, GapTable::default()));
+                    }
+                    let (k, row) = &mut self.rows[self.rows_used];
+                    *k = key;
+                    row.tabulate(std::iter::once(c), samples, dt_s, following);
+                    self.rows_used += 1;
+                    self.rows_used - 1
+                }
+            };
+            let row = &self.rows[i].1;
+            self.allowed.extend_from_slice(&row.allowed);
+            self.coefficients.extend_from_slice(&row.coefficients);
+            let start = self.hull.len();
+            self.hull.extend_from_slice(&row.hull);
+            self.hull_end
+                .extend(row.hull_end.iter().map(|&e| start + e));
+            sure_speed_mps = sure_speed_mps.min(row.sure_speed_mps);
+        }
+        if !self.coefficients.is_empty() {
+            self.sure_speed_mps = sure_speed_mps;
+        }
+    }
+
+    /// Tabulates `constraints` afresh (what [`GapTable::rebuild`] assembles from single-lead
+    /// tables).
+    fn tabulate(
         &mut self,
         constraints: impl Iterator<Item = GapConstraint>,
         samples: usize,
@@ -836,5 +943,74 @@ mod tests {
         }
         // The test is not vacuous: it is sure for a good share of the feasible cases.
         assert!(sure * 4 > total, "sure {sure} of {total} feasible");
+    }
+
+    #[test]
+    fn tables_assembled_from_remembered_leads_have_the_bits_of_fresh_ones() {
+        let f = FollowingParams::default();
+        let mut x: u64 = 0x0fed_cba9_8765_4321;
+        let mut rng = |lo: f64, hi: f64| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            lo + (hi - lo) * ((x >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let bits = |t: &GapTable| {
+            let mut b: Vec<u64> = t.allowed.iter().map(|a| a.to_bits()).collect();
+            b.extend(
+                t.coefficients
+                    .iter()
+                    .flat_map(|c| [c.0.to_bits(), c.1.to_bits()]),
+            );
+            b.extend(t.hull.iter().flat_map(|h| [h.0.to_bits(), h.1.to_bits()]));
+            b.extend(t.hull_end.iter().map(|&e| e as u64));
+            b.push(t.sure_speed_mps.to_bits());
+            b
+        };
+        // One table reused as a tick reuses it: the leads of two lanes, then both together.
+        let mut reused = GapTable::default();
+        let mut multi_lead_finite = 0;
+        for case in 0..500 {
+            let v0 = rng(0.0, 33.0);
+            let lead = |gap0_m: f64, v_mps: f64, a_mps2: f64| LeadPrediction {
+                gap0_m,
+                v_mps,
+                a_mps2,
+                source: LeadSource::Vehicle,
+            };
+            let a = GapConstraint::new(
+                lead(rng(-2.0, 120.0), rng(0.0, 34.0), rng(-3.0, 1.5)),
+                v0,
+                10.0,
+                &f,
+            );
+            let b = GapConstraint::new(
+                lead(rng(-2.0, 120.0), rng(0.0, 34.0), rng(-3.0, 1.5)),
+                v0,
+                10.0,
+                &f,
+            );
+            let stop = GapConstraint::new(
+                LeadPrediction::stopped(rng(5.0, 300.0), LeadSource::StopLine),
+                v0,
+                10.0,
+                &f,
+            );
+            reused.forget_leads();
+            for lane in [vec![a, stop], vec![b, stop], vec![a, stop, b], vec![b, a]] {
+                reused.rebuild(lane.iter().copied(), 100, 0.1, &f);
+                let mut fresh = GapTable::default();
+                fresh.tabulate(lane.iter().copied(), 100, 0.1, &f);
+                assert_eq!(
+                    bits(&reused),
+                    bits(&fresh),
+                    "case {case}, {} leads",
+                    lane.len()
+                );
+                multi_lead_finite += usize::from(fresh.sure_speed_mps.is_finite());
+            }
+        }
+        // The sufficient test's speed is found (not −∞) in a good share of the tables.
+        assert!(multi_lead_finite > 200, "{multi_lead_finite} of 2000");
     }
 }
