@@ -5,10 +5,9 @@
 //! sampled run printing the median, p90 and p99 of single ticks of both planners (criterion
 //! reports means and confidence intervals, not tail percentiles), then the candidate counts.
 //!
-//! Measured (2 shared cores, load average 9–11, alternating with the original 0fb4a89):
-//! MultiCruise median 136–140 µs (original 458–472 µs), p90 152–156 µs; lane-following median
-//! 70 µs (original 116–117 µs); velocity keeping 448 generated, 10 costed (original 109). The
-//! p99 at that load is preemption (4–9 ms for both versions).
+//! Figures (before/after, side by side) are in the README's "Performance" table and in
+//! planner/README.md; on this shared machine instruction counts (callgrind) are the steadier
+//! measure, and p99 is often scheduler preemption.
 
 use criterion::{Criterion, criterion_group};
 use multicruise_planner::observation::{Observation, PreviewPoint, VehicleObservation};
