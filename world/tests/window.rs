@@ -40,15 +40,7 @@ struct SyntheticEgo {
 impl SyntheticEgo {
     fn new(map: &Map, factor: f64) -> Self {
         Self {
-            ego: Ego {
-                s_m: map.ego_start.s_m,
-                v_mps: map.ego_start.speed_mps,
-                a_mps2: 0.0,
-                lane: map.ego_start.lane,
-                target_lane: None,
-                length_m: 4.9,
-                width_m: 1.84,
-            },
+            ego: common::digest::start_ego(map),
             factor,
         }
     }

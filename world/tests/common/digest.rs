@@ -40,6 +40,20 @@ pub fn shipped_maps(maps_dir: &Path) -> Vec<PathBuf> {
     v
 }
 
+/// The synthetic ego of the world tests at the map's start: a 4.9 m × 1.84 m car at the start's
+/// lane, position and speed.
+pub fn start_ego(map: &Map) -> Ego {
+    Ego {
+        s_m: map.ego_start.s_m,
+        v_mps: map.ego_start.speed_mps,
+        a_mps2: 0.0,
+        lane: map.ego_start.lane,
+        target_lane: None,
+        length_m: 4.9,
+        width_m: 1.84,
+    }
+}
+
 /// Digest of `steps` steps of 0.1 s of `map` with `preset` and `seed`; with `with_ego`, a
 /// synthetic ego in its start lane at 0.8 × the speed limit is handed in every step (it ignores
 /// traffic: the digest only exercises the world's code paths around an ego).
@@ -54,15 +68,7 @@ pub fn digest_run(
     let preset = presets.get(preset).unwrap();
     let mut w = World::new(map, &preset, seed);
     let mut h = Fnv::new();
-    let mut ego = Ego {
-        s_m: map.ego_start.s_m,
-        v_mps: map.ego_start.speed_mps,
-        a_mps2: 0.0,
-        lane: map.ego_start.lane,
-        target_lane: None,
-        length_m: 4.9,
-        width_m: 1.84,
-    };
+    let mut ego = start_ego(map);
     for _ in 0..steps {
         if with_ego {
             let limit = map.road_at(ego.s_m).speed_limit_mps;
