@@ -93,7 +93,8 @@ pub struct VelocityKeepingSet {
     gaps: GapTable,
     /// Power sums of the sample times, for the lower bounds.
     sums: PowerSums,
-    /// The fuel-table minorants of this tick's lower bounds.
+    /// The fuel-table minorants of the lower bounds (of this tick, or of every tick when the
+    /// set is only ever filled with one table).
     minorants: MinorantMemo,
     /// How far each following candidate of this tick got, for the lanes after the first.
     following: FollowingMemo,
@@ -330,6 +331,20 @@ impl<'a> CruiseContext<'a> {
 
     /// [`CruiseContext::velocity_keeping`] into the buffers of a set from an earlier tick.
     pub fn velocity_keeping_into(&self, set: &mut VelocityKeepingSet) {
+        self.fill_velocity_keeping(set, false);
+    }
+
+    /// [`CruiseContext::velocity_keeping_into`] for a set that has only ever been filled with
+    /// this tick's fuel table (the planner owns both): the fuel-table minorants it remembers
+    /// from earlier ticks are kept ([`MinorantMemo`]; a minorant is a function of the table
+    /// and its cells alone).
+    pub(crate) fn velocity_keeping_into_same_table(&self, set: &mut VelocityKeepingSet) {
+        self.fill_velocity_keeping(set, true);
+    }
+
+    /// Fills `set` with this tick's velocity-keeping family; `keep_minorants`: see
+    /// [`CruiseContext::velocity_keeping_into_same_table`].
+    fn fill_velocity_keeping(&self, set: &mut VelocityKeepingSet, keep_minorants: bool) {
         let p = self.params;
         let mut speeds = std::mem::take(&mut set.speeds);
         self.terminal_speeds_into(&mut speeds);
@@ -400,7 +415,9 @@ impl<'a> CruiseContext<'a> {
         set.speeds = speeds;
         set.terminal_memo = terminal_memo;
         set.sums.prepare(self.samples, p.horizon.sample_dt_s);
-        set.minorants.clear();
+        if !keep_minorants {
+            set.minorants.clear();
+        }
         set.following.clear();
         set.gaps.forget_leads();
         set.generated = generated;

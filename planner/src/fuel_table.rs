@@ -202,7 +202,7 @@ pub struct SpeedCell {
 /// The grid cells a box of [`FuelTable::bilinear_minorant`] covers: the cell at its centre
 /// (whose bilinear patch the minorant lowers) and the cells of its lowest and highest speed and
 /// acceleration (whose corners it is lowered against).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct MinorantCells {
     /// Speed and acceleration cell of the box's centre.
     centre: [u32; 2],

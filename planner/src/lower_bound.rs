@@ -25,6 +25,8 @@ use crate::feasibility::RoadTable;
 use crate::fuel_table::{FuelTable, MinorantCells};
 use crate::params::GRAVITY_MPS2;
 use crate::trajectory::SpeedTrajectory;
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 /// Highest power of t needed: `v·a` of a quartic is of degree 3 + 2.
 const POWERS: usize = 6;
@@ -65,14 +67,19 @@ impl PowerSums {
     }
 }
 
-/// The fuel-table minorants of one tick by the grid cells they cover
-/// ([`FuelTable::minorant_cells`]): candidates of a tick reach the same few boxes of cells, and
-/// a minorant costs a pass over every corner of its box. A minorant is a function of its cells
-/// alone, so a remembered one has the bits of one computed afresh.
+/// The fuel-table minorants by the grid cells they cover ([`FuelTable::minorant_cells`]):
+/// candidates reach the same few boxes of cells, tick after tick, and a minorant costs a pass
+/// over every corner of its box. A minorant is a function of the table and its cells alone, so
+/// a remembered one has the bits of one computed afresh; the memo is only valid for the one
+/// table it was filled from (the owner clears it when the table may differ).
 #[derive(Debug, Clone, Default)]
 pub struct MinorantMemo {
-    entries: Vec<(MinorantCells, Option<[f64; 4]>)>,
+    entries: HashMap<MinorantCells, Option<[f64; 4]>, BuildHasherDefault<CellHasher>>,
 }
+
+/// Boxes remembered at most [-]; past this the memo starts afresh (a bound on its memory over
+/// a long run; a tick reaches a few dozen).
+const MINORANT_MEMO_CAPACITY: usize = 4096;
 
 impl MinorantMemo {
     /// Forgets every minorant (the buffer is kept).
@@ -82,12 +89,40 @@ impl MinorantMemo {
 
     /// The minorant of `table` over `cells`, computed on first use.
     fn get(&mut self, table: &FuelTable, cells: MinorantCells) -> Option<[f64; 4]> {
-        if let Some((_, m)) = self.entries.iter().find(|(c, _)| *c == cells) {
+        if let Some(m) = self.entries.get(&cells) {
             return *m;
         }
+        if self.entries.len() >= MINORANT_MEMO_CAPACITY {
+            self.entries.clear();
+        }
         let m = table.minorant_of_cells(cells);
-        self.entries.push((cells, m));
+        self.entries.insert(cells, m);
         m
+    }
+}
+
+/// A multiplicative hash of the few integers of a [`MinorantCells`] (the std default hashes
+/// them at several times the cost of the lookup it serves; no adversarial keys here).
+#[derive(Debug, Clone, Copy, Default)]
+struct CellHasher(u64);
+
+impl Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+
+    fn write_u32(&mut self, x: u32) {
+        self.write_u64(u64::from(x));
+    }
+
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
     }
 }
 

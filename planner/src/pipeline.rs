@@ -95,7 +95,8 @@ impl PlannerCore {
         };
         let vk = &mut self.vk;
         if !roles.is_empty() || self.protocol.speed_control() == SpeedControl::EcoCruise {
-            ctx.velocity_keeping_into(vk);
+            // The planner's set is only ever filled with the planner's table.
+            ctx.velocity_keeping_into_same_table(vk);
         }
         let since = self.machine.since_last_change_s(obs.time_s);
         let free_cruise_g = free_cruise_g(
