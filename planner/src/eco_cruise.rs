@@ -18,7 +18,9 @@ use crate::feasibility::{
 };
 use crate::following_memo::{FollowingCost, FollowingMemo};
 use crate::fuel_table::{FuelTable, SpeedCell, equivalent_accel_mps2};
-use crate::lower_bound::{BoundContext, MinorantMemo, PowerSums, velocity_keeping_lower_bound_g};
+use crate::lower_bound::{
+    BoundContext, FOLLOWING_PIECES, MinorantMemo, PowerSums, candidate_lower_bound_g,
+};
 use crate::observation::{LaneObservation, Observation};
 use crate::params::PlannerParams;
 use crate::trajectory::SpeedTrajectory;
@@ -493,7 +495,9 @@ impl<'a> CruiseContext<'a> {
                     let s1 = lead_s - required_gap_m(lead, lead_v, &p.following) + offset_m;
                     let tr = SpeedTrajectory::following(self.v0_mps, self.a0_mps2, s1, lead_v, t);
                     let bound = best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g);
-                    if let Some(cost) = self.evaluate_following(&tr, gaps, bound, memo) {
+                    if let Some(cost) =
+                        self.evaluate_following(&tr, gaps, bound, memo, &bounds, minorants)
+                    {
                         let cost = self.with_lead_terminal(cost, &tr, leads);
                         if best.as_ref().is_none_or(|b| cost.total_g < b.1.total_g) {
                             let kind = CandidateKind::Following {
@@ -542,12 +546,13 @@ impl<'a> CruiseContext<'a> {
             if !e.bounded && best.is_some() {
                 e.bounded = true;
                 if let VkCost::Partial(pc) = &mut e.cost
-                    && let Some(lb) = velocity_keeping_lower_bound_g(
+                    && let Some(lb) = candidate_lower_bound_g(
                         &bounds,
                         minorants,
                         &e.trajectory,
                         e.terminal_g,
                         e.s_end_m,
+                        1,
                     )
                 {
                     pc.lower_bound_g = pc.lower_bound_g.max(lb);
@@ -689,12 +694,19 @@ impl<'a> CruiseContext<'a> {
         gaps: &GapTable,
         bound_g: f64,
         memo: &mut FollowingCost,
+        bounds: &BoundContext<'_>,
+        minorants: &mut MinorantMemo,
     ) -> Option<CostBreakdown> {
         let p = self.params;
         let (dt, n) = (p.horizon.sample_dt_s, self.samples);
         let ego_s = self.obs.ego.s_m;
         let (next_k, mut acc, mut v_end, mut cap_end) = match *memo {
             FollowingCost::RoadInfeasible => return None,
+            // Its Γ (without the lane's lead-aware terminal cost, which only adds) cannot come
+            // out below the bound: not chosen, whatever the gaps.
+            FollowingCost::Done(cost) if bound_g.is_finite() && cost.total_g >= bound_g => {
+                return None;
+            }
             FollowingCost::Done(cost) => {
                 return (1..n + 1)
                     .all(|k| self.gap_sample_ok(tr, gaps, k))
@@ -713,13 +725,14 @@ impl<'a> CruiseContext<'a> {
                 cap_end_mps,
             } => (next_k, acc, v_end_mps, cap_end_mps),
         };
-        let terminal_lb_g = if bound_g.is_finite() {
+        let (terminal_g, s_h) = if bound_g.is_finite() {
             let (s_h, v_h) = tr.position_speed(n as f64 * dt);
             let (cap_h, _) = self.road.at(ego_s + s_h);
-            terminal_cost_g(&self.weights, self.table, v_h, cap_h) - 1e-9
+            (terminal_cost_g(&self.weights, self.table, v_h, cap_h), s_h)
         } else {
-            f64::NEG_INFINITY
+            (f64::NEG_INFINITY, f64::NAN)
         };
+        let terminal_lb_g = terminal_g - 1e-9;
         let t_end = tr.duration_s();
         let v_t = tr.terminal_speed_mps();
         // Held at v_T after T: a = 0, j = 0, the same speed cell of the fuel table.
@@ -741,6 +754,14 @@ impl<'a> CruiseContext<'a> {
         }
         // This lane's gaps over the samples an earlier lane summed.
         if !(1..next_k).all(|k| self.gap_sample_ok(tr, gaps, k)) {
+            return None;
+        }
+        // The tight bound (bounds before integration): a candidate that cannot come out below
+        // the bound is not summed (the memo keeps how far it got).
+        if bound_g.is_finite()
+            && candidate_lower_bound_g(bounds, minorants, tr, terminal_g, s_h, FOLLOWING_PIECES)
+                .is_some_and(|lb| lb >= bound_g)
+        {
             return None;
         }
         let hold_cell = self.table.speed_cell(v_t);

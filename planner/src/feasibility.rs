@@ -296,6 +296,16 @@ impl RoadTable {
         self.sin_variation[self.ceil_index(s_m)]
     }
 
+    /// A bound of the total variation of `sin θ` [-] between `from` and `to` [m]
+    /// (`from ≤ to`; widened to the samples around them, and against rounding).
+    pub fn sin_variation_between(&self, from_s_m: f64, to_s_m: f64) -> f64 {
+        let (lo, hi) = (
+            self.sin_variation[self.floor_index(from_s_m)],
+            self.sin_variation[self.ceil_index(to_s_m)],
+        );
+        (hi - lo).max(0.0) * (1.0 + 1e-12) + 1e-15 * hi.abs()
+    }
+
     /// Index of the sample at or before `s` [m] (`⌊·⌋`), clamped into the table.
     #[inline(always)]
     fn floor_index(&self, s_m: f64) -> usize {

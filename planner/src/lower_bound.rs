@@ -24,14 +24,14 @@ use crate::cost::CostWeights;
 use crate::feasibility::RoadTable;
 use crate::fuel_table::{FuelTable, MinorantCells};
 use crate::params::GRAVITY_MPS2;
-use crate::trajectory::SpeedTrajectory;
+use crate::trajectory::{Polynomial5, SpeedTrajectory};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
-/// Highest power of t needed: `v·a` of a quartic is of degree 3 + 2.
-const POWERS: usize = 6;
+/// Powers of t summed: `v·a` of a quintic is of degree 4 + 3.
+const POWERS: usize = 8;
 
-/// `S_p(K) = Σ_{k=1..K} t_k^p`, `t_k = k·Δt`, for `K = 0 … N`, `p = 0 … 5`.
+/// `S_p(K) = Σ_{k=1..K} t_k^p`, `t_k = k·Δt`, for `K = 0 … N`, `p = 0 … 7`.
 #[derive(Debug, Clone, Default)]
 pub struct PowerSums {
     samples: usize,
@@ -154,25 +154,34 @@ pub struct BoundContext<'a> {
     pub ego_s_m: f64,
 }
 
-/// The lower bound of the Γ of velocity-keeping candidate `tr` [g], given its exact terminal
-/// cost `terminal_g` [g] and its position after `N` samples `s_end_m` [m]; `None` when the
-/// candidate leaves the region where the bound is derived (speeds below zero, accelerations
-/// off the fuel grid). `minorants` remembers the fuel-table minorants of the tick.
-pub fn velocity_keeping_lower_bound_g(
+/// Polynomial pieces a following candidate's fuel is bounded over (its speed changes more over
+/// `T` than a velocity-keeping one's, and a minorant over a narrower box is closer).
+pub const FOLLOWING_PIECES: usize = 4;
+
+/// The lower bound of the Γ of candidate `tr` [g] (a velocity-keeping quartic or a following
+/// quintic, held after `T`), given its exact terminal cost `terminal_g` [g] and its position
+/// after `N` samples `s_end_m` [m]; `None` when the candidate leaves the region where the bound
+/// is derived (speeds below zero, accelerations off the fuel grid). The fuel is bounded over
+/// `pieces` stretches of the polynomial part of equal sample counts and over the held part,
+/// each with the minorant of its own box. `minorants` remembers the fuel-table minorants.
+pub fn candidate_lower_bound_g(
     b: &BoundContext<'_>,
     minorants: &mut MinorantMemo,
     tr: &SpeedTrajectory,
     terminal_g: f64,
     s_end_m: f64,
+    pieces: usize,
 ) -> Option<f64> {
     let (n, dt) = (b.samples, b.dt_s);
-    let c = &tr.polynomial().c;
-    if c[0] != 0.0 || c[5] != 0.0 {
+    let poly = tr.polynomial();
+    let c = &poly.c;
+    if c[0] != 0.0 || pieces == 0 {
         return None;
     }
     let t_end = tr.duration_s();
     // Samples on the polynomial (t_k ≤ T, as the summation decides it), the rest held.
-    let mut k_poly = ((t_end / dt).floor().max(0.0) as usize).min(n);
+    let mut k_poly = (t_end / dt).max(0.0) as usize;
+    k_poly = k_poly.min(n);
     while k_poly < n && (k_poly + 1) as f64 * dt <= t_end {
         k_poly += 1;
     }
@@ -181,57 +190,102 @@ pub fn velocity_keeping_lower_bound_g(
     }
     let k_hold = (n - k_poly) as f64;
     let v_t = tr.terminal_speed_mps();
-    let s = b.sums.get(k_poly);
-    // v, a, j of the quartic, and v·a.
-    let v = [c[1], 2.0 * c[2], 3.0 * c[3], 4.0 * c[4]];
-    let a = [2.0 * c[2], 6.0 * c[3], 12.0 * c[4]];
-    let j = [6.0 * c[3], 24.0 * c[4]];
+    // v, a, j of the polynomial, and v·a (`c5 = 0` for a quartic).
+    let v = [c[1], 2.0 * c[2], 3.0 * c[3], 4.0 * c[4], 5.0 * c[5]];
+    let a = [2.0 * c[2], 6.0 * c[3], 12.0 * c[4], 20.0 * c[5]];
+    let j = [6.0 * c[3], 24.0 * c[4], 60.0 * c[5]];
     let mut va = [0.0; POWERS];
     for (p, vp) in v.iter().enumerate() {
         for (q, aq) in a.iter().enumerate() {
             va[p + q] += vp * aq;
         }
     }
-    let sum_v = dt * poly_sum(&v, s) + k_hold * dt * v_t;
-    let sum_a = dt * poly_sum(&a, s);
-    let sum_va = dt * poly_sum(&va, s);
-    let sum_j2 = dt * (j[0] * j[0] * s[0] + 2.0 * j[0] * j[1] * s[1] + j[1] * j[1] * s[2]);
-    // Ranges over the horizon: speed at the ends and where a = 0; acceleration at the ends
-    // and its vertex, and 0 while held.
-    let (v_lo, v_hi) = speed_range_mps(tr);
-    let (v_lo, v_hi) = (v_lo - 1e-6, v_hi + 1e-6);
-    let (a_lo, a_hi) = accel_range_mps2(tr);
-    let (a_lo, a_hi) = (a_lo - 1e-9, a_hi + 1e-9);
-    if v_lo < 0.0 {
-        return None;
-    }
-    let (sin_lo, sin_hi) = b.road.sin_range();
-    let g = GRAVITY_MPS2;
-    let cells = b
-        .table
-        .minorant_cells(v_lo, v_hi, a_lo + g * sin_lo, a_hi + g * sin_hi)?;
-    let minorant = minorants.get(b.table, cells)?;
-    let [p0, p1, p2, p3] = minorant;
-    let horizon_s = n as f64 * dt;
-    // Σ sin θ_k·Δt within [N·Δt·sin_lo, N·Δt·sin_hi]; Σ v_k·sin θ_k·Δt within ∫ sin θ ds ± E.
-    let end_s = b.ego_s_m + s_end_m;
-    let integral = b.road.sin_integral_to_m(end_s);
-    let sin_abs = sin_lo.abs().max(sin_hi.abs());
-    let v_variation = t_end * a_lo.abs().max(a_hi.abs());
-    let err = v_hi * dt * b.road.sin_variation_to(end_s) + sin_abs * dt * v_variation;
-    let fuel_terms = [
-        p0 * horizon_s,
-        p1 * sum_v,
-        p2 * sum_a,
-        scaled_lower(p2 * g, horizon_s * sin_lo, horizon_s * sin_hi),
-        p3 * sum_va,
-        scaled_lower(p3 * g, integral - err, integral + err),
+    let s_poly = b.sums.get(k_poly);
+    let j2 = [
+        j[0] * j[0],
+        2.0 * j[0] * j[1],
+        j[1] * j[1] + 2.0 * j[0] * j[2],
+        2.0 * j[1] * j[2],
+        j[2] * j[2],
     ];
-    let fuel_gs = fuel_terms
-        .iter()
-        .sum::<f64>()
-        .max(horizon_s * b.table.min_rate_gps());
-    let shortfall_m = (b.road.min_cap_mps() * horizon_s - sum_v).max(0.0);
+    let sum_j2 = dt * poly_sum(&j2, s_poly);
+    let sum_v_all = dt * poly_sum(&v, s_poly) + k_hold * dt * v_t;
+    let j_max = jerk_abs_max(c, t_end);
+    let mut fuel_gs = 0.0;
+    let mut fuel_magnitude = 0.0;
+    // The polynomial part, piece by piece.
+    let (mut v_hi_all, mut a_abs_all) = (v_t, 0.0f64);
+    let pieces = pieces.min(k_poly.max(1));
+    let mut k_a = 0;
+    for i in 1..=pieces {
+        let k_b = k_poly * i / pieces;
+        if k_b == k_a {
+            continue;
+        }
+        let (t_a, t_b) = (k_a as f64 * dt, k_b as f64 * dt);
+        let (v_lo, v_hi) = speed_range_on(poly, t_a, t_b, j_max);
+        let (a_lo, a_hi) = accel_range_on(poly, t_a, t_b);
+        let (v_lo, v_hi) = (v_lo - 1e-6, v_hi + 1e-6);
+        let (a_lo, a_hi) = (a_lo - 1e-9, a_hi + 1e-9);
+        if v_lo < 0.0 {
+            return None;
+        }
+        v_hi_all = v_hi_all.max(v_hi);
+        let a_abs = a_lo.abs().max(a_hi.abs());
+        a_abs_all = a_abs_all.max(a_abs);
+        let (s_a, s_b) = (b.sums.get(k_a), b.sums.get(k_b));
+        let mut sd = [0.0; POWERS];
+        for (d, (x, y)) in sd.iter_mut().zip(s_b.iter().zip(s_a)) {
+            *d = x - y;
+        }
+        let piece = Piece {
+            span_s: (k_b - k_a) as f64 * dt,
+            sum_v: dt * poly_sum(&v, &sd),
+            sum_a: dt * poly_sum(&a, &sd),
+            sum_va: dt * poly_sum(&va, &sd),
+            v_lo,
+            v_hi,
+            a_lo,
+            a_hi,
+            from_s_m: b.ego_s_m + tr.position_speed(t_a).0,
+            to_s_m: b.ego_s_m + tr.position_speed(t_b).0,
+            v_variation_mps: (t_b - t_a) * a_abs,
+        };
+        let (f, m) = piece_fuel_lower_bound_gs(b, minorants, &piece)?;
+        fuel_gs += f;
+        fuel_magnitude += m;
+        k_a = k_b;
+    }
+    // The held part: v = v_T, a = 0 at every sample. Its sum of `v·sin θ·Δt` is that of the
+    // grid cells `(t_{k−1}, t_k]`, the first of which may begin on the polynomial.
+    if k_poly < n {
+        let t_a = k_poly as f64 * dt;
+        let piece = Piece {
+            span_s: k_hold * dt,
+            sum_v: k_hold * dt * v_t,
+            sum_a: 0.0,
+            sum_va: 0.0,
+            v_lo: v_t - 1e-6,
+            v_hi: v_t + 1e-6,
+            a_lo: -1e-9,
+            a_hi: 1e-9,
+            from_s_m: b.ego_s_m + tr.position_speed(t_a).0,
+            to_s_m: b.ego_s_m + s_end_m,
+            v_variation_mps: (t_end - t_a).max(0.0) * a_abs_all,
+        };
+        if piece.v_lo < 0.0 {
+            return None;
+        }
+        let piece = Piece {
+            v_hi: piece.v_hi.max(v_hi_all),
+            ..piece
+        };
+        let (f, m) = piece_fuel_lower_bound_gs(b, minorants, &piece)?;
+        fuel_gs += f;
+        fuel_magnitude += m;
+    }
+    let horizon_s = n as f64 * dt;
+    let shortfall_m = (b.road.min_cap_mps() * horizon_s - sum_v_all).max(0.0);
     let w = b.weights;
     let terms = [
         terminal_g,
@@ -240,62 +294,178 @@ pub fn velocity_keeping_lower_bound_g(
         w.comfort * sum_j2.max(0.0),
     ];
     let magnitude: f64 = terms.iter().map(|x| x.abs()).sum::<f64>()
-        + w.fuel_per_g * fuel_terms.iter().map(|x| x.abs()).sum::<f64>()
+        + w.fuel_per_g * fuel_magnitude
         + w.progress_g_per_m * (b.road.min_cap_mps() * horizon_s).abs();
     let total = terms.iter().sum::<f64>() - 1e-6 - 1e-9 * magnitude;
     total.is_finite().then_some(total)
 }
 
-/// Lowest and highest speed over the horizon [m/s] of a quartic (held after `T`).
-fn speed_range_mps(tr: &SpeedTrajectory) -> (f64, f64) {
-    let p = tr.polynomial();
+/// Samples `k_a < k ≤ k_b` of a candidate, for a lower bound of their fuel.
+struct Piece {
+    /// `(k_b − k_a)·Δt` [s].
+    span_s: f64,
+    /// `Σ v_k·Δt` [m], `Σ a_k·Δt` [m/s], `Σ v_k·a_k·Δt` [m²/s²].
+    sum_v: f64,
+    sum_a: f64,
+    sum_va: f64,
+    /// Speeds [m/s] and accelerations [m/s²] the samples stay within.
+    v_lo: f64,
+    v_hi: f64,
+    a_lo: f64,
+    a_hi: f64,
+    /// Route positions [m] at `t_{k_a}` and `t_{k_b}`.
+    from_s_m: f64,
+    to_s_m: f64,
+    /// A bound of the total variation of the speed over `[t_{k_a}, t_{k_b}]` [m/s]; `v_hi`
+    /// bounds the speed there too.
+    v_variation_mps: f64,
+}
+
+/// A lower bound of `Σ F(v_k, a_k + g·sin θ_k)·Δt` [g] over a piece, and the magnitude of its
+/// terms (for the rounding margin): with the minorant `p0 + p1·v + p2·a + p3·v·a` of the
+/// piece's box, the grade part `g·Σ (p2 + p3·v_k)·sin θ_k·Δt = g·Σ w_k·x_k` (`x_k =
+/// v_k·sin θ_k·Δt`, `w_k = p2/v_k + p3`) is at least `g·(w̄·X − ½(w_max − w_min)·Σ|x_k|)`, `X
+/// = Σ x_k` within `∫ sin θ ds ± E` (the Riemann-sum error of [`crate::lower_bound`]); or, for
+/// speeds near 0, the two terms bounded apart.
+fn piece_fuel_lower_bound_gs(
+    b: &BoundContext<'_>,
+    minorants: &mut MinorantMemo,
+    piece: &Piece,
+) -> Option<(f64, f64)> {
+    let dt = b.dt_s;
+    let g = GRAVITY_MPS2;
+    let (sin_lo, sin_hi) = b.road.sin_range();
+    let cells = b.table.minorant_cells(
+        piece.v_lo,
+        piece.v_hi,
+        piece.a_lo + g * sin_lo,
+        piece.a_hi + g * sin_hi,
+    )?;
+    let [p0, p1, p2, p3] = minorants.get(b.table, cells)?;
+    let integral =
+        b.road.sin_integral_to_m(piece.to_s_m) - b.road.sin_integral_to_m(piece.from_s_m);
+    let sin_abs = sin_lo.abs().max(sin_hi.abs());
+    let variation = b.road.sin_variation_between(piece.from_s_m, piece.to_s_m);
+    let err = piece.v_hi * dt * variation + sin_abs * dt * piece.v_variation_mps;
+    let err = err * (1.0 + 1e-9) + 1e-9 * integral.abs();
+    let (x_lo, x_hi) = (integral - err, integral + err);
+    let apart = scaled_lower(p2 * g, piece.span_s * sin_lo, piece.span_s * sin_hi)
+        + scaled_lower(p3 * g, x_lo, x_hi);
+    let grade = if piece.v_lo > 0.5 {
+        let (w1, w2) = (p2 / piece.v_hi + p3, p2 / piece.v_lo + p3);
+        let (w_min, w_max) = (w1.min(w2), w1.max(w2));
+        let w_mid = 0.5 * (w_min + w_max);
+        let together =
+            g * (scaled_lower(w_mid, x_lo, x_hi) - 0.5 * (w_max - w_min) * sin_abs * piece.sum_v);
+        together.max(apart)
+    } else {
+        apart
+    };
+    let terms = [
+        p0 * piece.span_s,
+        p1 * piece.sum_v,
+        p2 * piece.sum_a,
+        p3 * piece.sum_va,
+        grade,
+    ];
+    let magnitude = terms.iter().map(|x| x.abs()).sum::<f64>()
+        + g * (p2.abs() * piece.span_s + p3.abs() * (integral.abs() + err)) * sin_abs.max(1.0);
+    let bound = terms
+        .iter()
+        .sum::<f64>()
+        .max(piece.span_s * b.table.min_rate_gps());
+    Some((bound, magnitude))
+}
+
+/// A bound of `|j|` over `[0, T]` [m/s³]: `j` is linear (quartic) or quadratic (quintic) in
+/// t, extreme at the ends or its vertex.
+fn jerk_abs_max(c: &[f64; 6], t_end: f64) -> f64 {
+    let jerk = |t: f64| 6.0 * c[3] + t * (24.0 * c[4] + t * 60.0 * c[5]);
+    let mut j_max = jerk(0.0).abs().max(jerk(t_end).abs());
+    if c[5] != 0.0 {
+        let t_v = -c[4] / (5.0 * c[5]);
+        if t_v > 0.0 && t_v < t_end {
+            j_max = j_max.max(jerk(t_v).abs());
+        }
+    }
+    j_max * (1.0 + 1e-9) + 1e-12
+}
+
+/// Lowest and highest speed [m/s] over `[t_a, t_b]` of a quartic (at the ends and where
+/// `a = 0`) or a quintic (at 5 evenly spaced times, widened by `J·h²/8`, `J` = `j_max_mps3`:
+/// at an interior extreme `a = 0`, so the nearest of those times, at most `h/2` away, is
+/// within `½·J·(h/2)²` of it).
+fn speed_range_on(p: &Polynomial5, t_a: f64, t_b: f64, j_max_mps3: f64) -> (f64, f64) {
     let c = &p.c;
-    let t_end = tr.duration_s();
-    let v0 = p.eval(0.0)[1];
-    let v_t = tr.terminal_speed_mps();
-    let (mut lo, mut hi) = (v0.min(v_t), v0.max(v_t));
+    let (va, vb) = (p.eval(t_a)[1], p.eval(t_b)[1]);
+    let (mut lo, mut hi) = (va.min(vb), va.max(vb));
+    if c[5] == 0.0 {
+        let mut consider = |t: f64| {
+            if t > t_a && t < t_b {
+                let v = p.eval(t)[1];
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        };
+        // a(t) = 2c2 + 6c3 t + 12c4 t² = 0, roots in the numerically stable form.
+        let (qa, qb, qc) = (12.0 * c[4], 6.0 * c[3], 2.0 * c[2]);
+        if qa != 0.0 {
+            let disc = qb * qb - 4.0 * qa * qc;
+            if disc >= 0.0 {
+                let q = -0.5 * (qb + qb.signum() * disc.sqrt());
+                if q != 0.0 {
+                    consider(q / qa);
+                    consider(qc / q);
+                } else {
+                    consider(0.0);
+                }
+            }
+        } else if qb != 0.0 {
+            consider(-qc / qb);
+        }
+        // Near-degenerate roots: also bound by the slopes (|a| ≤ max over the interval).
+        let (a_lo, a_hi) = accel_range_on(p, t_a, t_b);
+        let slack = 1e-9 * (1.0 + (t_b - t_a) * a_lo.abs().max(a_hi.abs()));
+        return (lo - slack, hi + slack);
+    }
+    const STEPS: usize = 4;
+    for i in 1..STEPS {
+        let v = p.eval(t_a + (t_b - t_a) * i as f64 / STEPS as f64)[1];
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    let h = (t_b - t_a) / STEPS as f64;
+    let widen = j_max_mps3 * h * h / 8.0 * (1.0 + 1e-6) + 1e-9 * (1.0 + hi.abs().max(lo.abs()));
+    (lo - widen, hi + widen)
+}
+
+/// Lowest and highest acceleration [m/s²] over `[t_a, t_b]` of a quartic or quintic: at the
+/// ends and where the jerk (linear or quadratic in t) vanishes.
+fn accel_range_on(p: &Polynomial5, t_a: f64, t_b: f64) -> (f64, f64) {
+    let c = &p.c;
+    let (a0, a1) = (p.eval(t_a)[2], p.eval(t_b)[2]);
+    let (mut lo, mut hi) = (a0.min(a1), a0.max(a1));
     let mut consider = |t: f64| {
-        if t > 0.0 && t < t_end {
-            let v = p.eval(t)[1];
-            lo = lo.min(v);
-            hi = hi.max(v);
+        if t > t_a && t < t_b {
+            let av = p.eval(t)[2];
+            lo = lo.min(av);
+            hi = hi.max(av);
         }
     };
-    // a(t) = 2c2 + 6c3 t + 12c4 t² = 0, roots in the numerically stable form.
-    let (qa, qb, qc) = (12.0 * c[4], 6.0 * c[3], 2.0 * c[2]);
-    if qa != 0.0 {
+    if c[5] == 0.0 {
+        if c[4] != 0.0 {
+            consider(-c[3] / (4.0 * c[4]));
+        }
+    } else {
+        // j(t) = 6c3 + 24c4 t + 60c5 t² = 0, roots in the numerically stable form.
+        let (qa, qb, qc) = (60.0 * c[5], 24.0 * c[4], 6.0 * c[3]);
         let disc = qb * qb - 4.0 * qa * qc;
         if disc >= 0.0 {
             let q = -0.5 * (qb + qb.signum() * disc.sqrt());
+            consider(q / qa);
             if q != 0.0 {
-                consider(q / qa);
                 consider(qc / q);
-            } else {
-                consider(0.0);
             }
-        }
-    } else if qb != 0.0 {
-        consider(-qc / qb);
-    }
-    // Near-degenerate roots: also bound by the endpoints' slopes (|a| ≤ max over [0, T]).
-    let (a_lo, a_hi) = accel_range_mps2(tr);
-    let slack = 1e-9 * (1.0 + t_end * a_lo.abs().max(a_hi.abs()));
-    (lo - slack, hi + slack)
-}
-
-/// Lowest and highest acceleration over the horizon [m/s²] of a quartic (0 after `T`).
-fn accel_range_mps2(tr: &SpeedTrajectory) -> (f64, f64) {
-    let p = tr.polynomial();
-    let c = &p.c;
-    let t_end = tr.duration_s();
-    let (a0, a1) = (p.eval(0.0)[2], p.eval(t_end)[2]);
-    let (mut lo, mut hi) = (a0.min(a1).min(0.0), a0.max(a1).max(0.0));
-    if c[4] != 0.0 {
-        let tv = -c[3] / (4.0 * c[4]);
-        if tv > 0.0 && tv < t_end {
-            let av = p.eval(tv)[2];
-            lo = lo.min(av);
-            hi = hi.max(av);
         }
     }
     (lo, hi)
@@ -400,13 +570,9 @@ mod tests {
             let (s_end, v_end) = tr.position_speed(n as f64 * dt);
             let (cap_end, _) = road.at(ego_s + s_end);
             let terminal = crate::cost::terminal_cost_g(&w, &table, v_end, cap_end);
-            let Some(lb) = velocity_keeping_lower_bound_g(
-                &b,
-                &mut MinorantMemo::default(),
-                &tr,
-                terminal,
-                s_end,
-            ) else {
+            let Some(lb) =
+                candidate_lower_bound_g(&b, &mut MinorantMemo::default(), &tr, terminal, s_end, 1)
+            else {
                 continue;
             };
             let gamma = summed_gamma_g(&tr, &table, &road, &w, ego_s, n, dt);
@@ -423,6 +589,84 @@ mod tests {
         assert!(
             mean < 0.2 * weak,
             "mean Γ − bound {mean} g vs {weak} g for the weak bound"
+        );
+    }
+
+    /// Following quintics (held after `T`) on graded, curved roads: the bound stays below the
+    /// summed Γ with one piece and with [`FOLLOWING_PIECES`], and the pieces close most of the
+    /// distance one box leaves.
+    #[test]
+    fn following_bound_never_exceeds_the_summed_gamma_and_pieces_tighten_it() {
+        let table = synthetic_fuel_table();
+        let (n, dt) = (100, 0.1);
+        let mut sums = PowerSums::default();
+        sums.prepare(n, dt);
+        let mut rng = Rng(0x5eed_f011_0001);
+        let (mut checked, mut gap_one, mut gap_pieces) = (0usize, 0.0, 0.0);
+        for case in 0..600 {
+            let ego_s = rng.range(0.0, 2000.0);
+            let (amp, period, limit) = (
+                rng.range(0.0, 0.05),
+                rng.range(50.0, 400.0),
+                rng.range(15.0, 36.0),
+            );
+            let preview: Vec<PreviewPoint> = (0..60)
+                .map(|i| {
+                    let s = ego_s - 5.0 + 10.0 * i as f64;
+                    PreviewPoint {
+                        s_m: s,
+                        speed_limit_mps: limit,
+                        curvature_per_m: if case % 3 == 0 {
+                            (s / 70.0).sin() / 300.0
+                        } else {
+                            0.0
+                        },
+                        grade_rad: amp * (s / period).sin(),
+                    }
+                })
+                .collect();
+            let road = RoadTable::new(&preview, 2.0, ego_s, 450.0, 1.0);
+            let w = CostWeights::at_speed_limit(&CostParams::default(), &table, limit);
+            let b = BoundContext {
+                table: &table,
+                road: &road,
+                weights: &w,
+                sums: &sums,
+                samples: n,
+                dt_s: dt,
+                ego_s_m: ego_s,
+            };
+            let v0 = rng.range(2.0, 35.0);
+            let t = [4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0][case % 7];
+            let v1 = (v0 + rng.range(-8.0, 6.0)).max(0.0);
+            let s1 = 0.5 * (v0 + v1) * t + rng.range(-15.0, 15.0);
+            let tr = SpeedTrajectory::following(v0, rng.range(-2.0, 1.5), s1, v1, t);
+            let (s_end, v_end) = tr.position_speed(n as f64 * dt);
+            let (cap_end, _) = road.at(ego_s + s_end);
+            let terminal = crate::cost::terminal_cost_g(&w, &table, v_end, cap_end);
+            let mut memo = MinorantMemo::default();
+            let (Some(one), Some(pieces)) = (
+                candidate_lower_bound_g(&b, &mut memo, &tr, terminal, s_end, 1),
+                candidate_lower_bound_g(&b, &mut memo, &tr, terminal, s_end, FOLLOWING_PIECES),
+            ) else {
+                continue;
+            };
+            let gamma = summed_gamma_g(&tr, &table, &road, &w, ego_s, n, dt);
+            assert!(one <= gamma, "case {case}: bound {one} > Γ {gamma}");
+            assert!(
+                pieces <= gamma,
+                "case {case}: pieces bound {pieces} > Γ {gamma}"
+            );
+            checked += 1;
+            gap_one += gamma - one;
+            gap_pieces += gamma - pieces;
+        }
+        assert!(checked > 300, "{checked} cases bounded");
+        assert!(
+            gap_pieces < 0.5 * gap_one,
+            "mean Γ − bound {} g with pieces vs {} g with one box",
+            gap_pieces / checked as f64,
+            gap_one / checked as f64
         );
     }
 
