@@ -202,7 +202,7 @@ pub struct SpeedCell {
 /// The grid cells a box of [`FuelTable::bilinear_minorant`] covers: the cell at its centre
 /// (whose bilinear patch the minorant lowers) and the cells of its lowest and highest speed and
 /// acceleration (whose corners it is lowered against).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct MinorantCells {
     /// Speed and acceleration cell of the box's centre.
     centre: [u32; 2],
@@ -210,6 +210,25 @@ pub struct MinorantCells {
     speed: [u32; 2],
     /// Acceleration cells of `a_lo` and `a_hi`.
     accel: [u32; 2],
+}
+
+impl MinorantCells {
+    /// A slot in `[0, 2^bits)` by a multiplicative hash of the cells (for a direct-mapped
+    /// cache; `1 ≤ bits ≤ 32`).
+    pub fn slot(&self, bits: u32) -> usize {
+        let mut h = 0u64;
+        for x in [
+            self.centre[0],
+            self.centre[1],
+            self.speed[0],
+            self.speed[1],
+            self.accel[0],
+            self.accel[1],
+        ] {
+            h = (h ^ u64::from(x)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        }
+        (h >> (64 - bits)) as usize
+    }
 }
 
 /// Fuel rate `F(v, a)` [g/s] on a rectangular grid.

@@ -25,8 +25,6 @@ use crate::feasibility::RoadTable;
 use crate::fuel_table::{FuelTable, MinorantCells};
 use crate::params::GRAVITY_MPS2;
 use crate::trajectory::{Polynomial5, SpeedTrajectory};
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
 
 /// Powers of t summed: `v·a` of a quintic is of degree 4 + 3.
 const POWERS: usize = 8;
@@ -71,58 +69,37 @@ impl PowerSums {
 /// candidates reach the same few boxes of cells, tick after tick, and a minorant costs a pass
 /// over every corner of its box. A minorant is a function of the table and its cells alone, so
 /// a remembered one has the bits of one computed afresh; the memo is only valid for the one
-/// table it was filled from (the owner clears it when the table may differ).
+/// table it was filled from (the owner clears it when the table may differ). A direct-mapped
+/// cache: each box has one slot (by a hash of its cells), which holds the last box that used
+/// it, so its memory is fixed and a lookup is one comparison.
 #[derive(Debug, Clone, Default)]
 pub struct MinorantMemo {
-    entries: HashMap<MinorantCells, Option<[f64; 4]>, BuildHasherDefault<CellHasher>>,
+    slots: Vec<Option<(MinorantCells, Option<[f64; 4]>)>>,
 }
 
-/// Boxes remembered at most [-]; past this the memo starts afresh (a bound on its memory over
-/// a long run; a tick reaches a few dozen).
-const MINORANT_MEMO_CAPACITY: usize = 4096;
+/// Slots of a [`MinorantMemo`] [-] (a power of two; a tick reaches a few dozen boxes).
+const MINORANT_SLOTS_LOG2: u32 = 10;
 
 impl MinorantMemo {
     /// Forgets every minorant (the buffer is kept).
     pub fn clear(&mut self) {
-        self.entries.clear();
+        self.slots.iter_mut().for_each(|s| *s = None);
     }
 
-    /// The minorant of `table` over `cells`, computed on first use.
+    /// The minorant of `table` over `cells`, computed unless its slot holds it.
     fn get(&mut self, table: &FuelTable, cells: MinorantCells) -> Option<[f64; 4]> {
-        if let Some(m) = self.entries.get(&cells) {
+        if self.slots.is_empty() {
+            self.slots.resize(1 << MINORANT_SLOTS_LOG2, None);
+        }
+        let slot = &mut self.slots[cells.slot(MINORANT_SLOTS_LOG2)];
+        if let Some((c, m)) = slot
+            && *c == cells
+        {
             return *m;
         }
-        if self.entries.len() >= MINORANT_MEMO_CAPACITY {
-            self.entries.clear();
-        }
         let m = table.minorant_of_cells(cells);
-        self.entries.insert(cells, m);
+        *slot = Some((cells, m));
         m
-    }
-}
-
-/// A multiplicative hash of the few integers of a [`MinorantCells`] (the std default hashes
-/// them at several times the cost of the lookup it serves; no adversarial keys here).
-#[derive(Debug, Clone, Copy, Default)]
-struct CellHasher(u64);
-
-impl Hasher for CellHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-
-    fn write_u32(&mut self, x: u32) {
-        self.write_u64(u64::from(x));
-    }
-
-    fn write_u64(&mut self, x: u64) {
-        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
     }
 }
 
