@@ -194,14 +194,17 @@ pub fn candidate_lower_bound_g(
     let (mut v_hi_all, mut a_abs_all) = (v_t, 0.0f64);
     let pieces = pieces.min(k_poly.max(1));
     let mut k_a = 0;
+    // Route position and `∫ sin θ ds` from the table's start at the start of the piece.
+    let mut from_s_m = b.ego_s_m;
+    let mut from_integral_m = b.road.sin_integral_to_m(from_s_m);
     for i in 1..=pieces {
         let k_b = k_poly * i / pieces;
         if k_b == k_a {
             continue;
         }
         let (t_a, t_b) = (k_a as f64 * dt, k_b as f64 * dt);
-        let (v_lo, v_hi) = speed_range_on(poly, t_a, t_b, j_max);
         let (a_lo, a_hi) = accel_range_on(poly, t_a, t_b);
+        let (v_lo, v_hi) = speed_range_on(poly, t_a, t_b, j_max, (a_lo, a_hi));
         let (v_lo, v_hi) = (v_lo - 1e-6, v_hi + 1e-6);
         let (a_lo, a_hi) = (a_lo - 1e-9, a_hi + 1e-9);
         if v_lo < 0.0 {
@@ -215,6 +218,8 @@ pub fn candidate_lower_bound_g(
         for (d, (x, y)) in sd.iter_mut().zip(s_b.iter().zip(s_a)) {
             *d = x - y;
         }
+        let to_s_m = b.ego_s_m + tr.position_speed(t_b).0;
+        let to_integral_m = b.road.sin_integral_to_m(to_s_m);
         let piece = Piece {
             span_s: (k_b - k_a) as f64 * dt,
             sum_v: dt * poly_sum(&v, &sd),
@@ -224,14 +229,15 @@ pub fn candidate_lower_bound_g(
             v_hi,
             a_lo,
             a_hi,
-            from_s_m: b.ego_s_m + tr.position_speed(t_a).0,
-            to_s_m: b.ego_s_m + tr.position_speed(t_b).0,
+            from_s_m,
+            to_s_m,
+            integral_m: to_integral_m - from_integral_m,
             v_variation_mps: (t_b - t_a) * a_abs,
         };
         let (f, m) = piece_fuel_lower_bound_gs(b, minorants, &piece)?;
         fuel_gs += f;
         fuel_magnitude += m;
-        k_a = k_b;
+        (k_a, from_s_m, from_integral_m) = (k_b, to_s_m, to_integral_m);
     }
     // The held part: v = v_T, a = 0 at every sample. Its sum of `v·sin θ·Δt` is that of the
     // grid cells `(t_{k−1}, t_k]`, the first of which may begin on the polynomial.
@@ -246,8 +252,9 @@ pub fn candidate_lower_bound_g(
             v_hi: v_t + 1e-6,
             a_lo: -1e-9,
             a_hi: 1e-9,
-            from_s_m: b.ego_s_m + tr.position_speed(t_a).0,
+            from_s_m,
             to_s_m: b.ego_s_m + s_end_m,
+            integral_m: b.road.sin_integral_to_m(b.ego_s_m + s_end_m) - from_integral_m,
             v_variation_mps: (t_end - t_a).max(0.0) * a_abs_all,
         };
         if piece.v_lo < 0.0 {
@@ -290,9 +297,10 @@ struct Piece {
     v_hi: f64,
     a_lo: f64,
     a_hi: f64,
-    /// Route positions [m] at `t_{k_a}` and `t_{k_b}`.
+    /// Route positions [m] at `t_{k_a}` and `t_{k_b}`, and `∫ sin θ ds` [m] between them.
     from_s_m: f64,
     to_s_m: f64,
+    integral_m: f64,
     /// A bound of the total variation of the speed over `[t_{k_a}, t_{k_b}]` [m/s]; `v_hi`
     /// bounds the speed there too.
     v_variation_mps: f64,
@@ -319,8 +327,7 @@ fn piece_fuel_lower_bound_gs(
         piece.a_hi + g * sin_hi,
     )?;
     let [p0, p1, p2, p3] = minorants.get(b.table, cells)?;
-    let integral =
-        b.road.sin_integral_to_m(piece.to_s_m) - b.road.sin_integral_to_m(piece.from_s_m);
+    let integral = piece.integral_m;
     let sin_abs = sin_lo.abs().max(sin_hi.abs());
     let variation = b.road.sin_variation_between(piece.from_s_m, piece.to_s_m);
     let err = piece.v_hi * dt * variation + sin_abs * dt * piece.v_variation_mps;
@@ -372,7 +379,14 @@ fn jerk_abs_max(c: &[f64; 6], t_end: f64) -> f64 {
 /// `a = 0`) or a quintic (at 5 evenly spaced times, widened by `J·h²/8`, `J` = `j_max_mps3`:
 /// at an interior extreme `a = 0`, so the nearest of those times, at most `h/2` away, is
 /// within `½·J·(h/2)²` of it).
-fn speed_range_on(p: &Polynomial5, t_a: f64, t_b: f64, j_max_mps3: f64) -> (f64, f64) {
+/// `accel_range` is [`accel_range_on`] of the interval.
+fn speed_range_on(
+    p: &Polynomial5,
+    t_a: f64,
+    t_b: f64,
+    j_max_mps3: f64,
+    accel_range: (f64, f64),
+) -> (f64, f64) {
     let c = &p.c;
     let (va, vb) = (p.eval(t_a)[1], p.eval(t_b)[1]);
     let (mut lo, mut hi) = (va.min(vb), va.max(vb));
@@ -401,7 +415,7 @@ fn speed_range_on(p: &Polynomial5, t_a: f64, t_b: f64, j_max_mps3: f64) -> (f64,
             consider(-qc / qb);
         }
         // Near-degenerate roots: also bound by the slopes (|a| ≤ max over the interval).
-        let (a_lo, a_hi) = accel_range_on(p, t_a, t_b);
+        let (a_lo, a_hi) = accel_range;
         let slack = 1e-9 * (1.0 + (t_b - t_a) * a_lo.abs().max(a_hi.abs()));
         return (lo - slack, hi + slack);
     }
