@@ -700,8 +700,15 @@ impl<'a> CruiseContext<'a> {
         let p = self.params;
         let (dt, n) = (p.horizon.sample_dt_s, self.samples);
         let ego_s = self.obs.ego.s_m;
-        let (next_k, mut acc, mut v_end, mut cap_end) = match *memo {
+        let (next_k, mut acc, mut v_end, mut cap_end, known_lb_g, bounded) = match *memo {
             FollowingCost::RoadInfeasible => return None,
+            // A lower bound of its Γ found in an earlier lane (the road part of Γ is the same
+            // in every lane) already reaches the bound.
+            FollowingCost::Partial { lower_bound_g, .. }
+                if bound_g.is_finite() && lower_bound_g >= bound_g =>
+            {
+                return None;
+            }
             // Its Γ (without the lane's lead-aware terminal cost, which only adds) cannot come
             // out below the bound: not chosen, whatever the gaps.
             FollowingCost::Done(cost) if bound_g.is_finite() && cost.total_g >= bound_g => {
@@ -712,18 +719,27 @@ impl<'a> CruiseContext<'a> {
                     .all(|k| self.gap_sample_ok(tr, gaps, k))
                     .then_some(cost);
             }
-            FollowingCost::Partial { next_k: 1, .. } => (
+            FollowingCost::Partial {
+                next_k: 1,
+                lower_bound_g,
+                bounded,
+                ..
+            } => (
                 1,
                 CostAccumulator::default(),
                 self.v0_mps,
                 self.cap_here_mps,
+                lower_bound_g,
+                bounded,
             ),
             FollowingCost::Partial {
                 next_k,
                 acc,
                 v_end_mps,
                 cap_end_mps,
-            } => (next_k, acc, v_end_mps, cap_end_mps),
+                lower_bound_g,
+                bounded,
+            } => (next_k, acc, v_end_mps, cap_end_mps, lower_bound_g, bounded),
         };
         let (terminal_g, s_h) = if bound_g.is_finite() {
             let (s_h, v_h) = tr.position_speed(n as f64 * dt);
@@ -756,21 +772,38 @@ impl<'a> CruiseContext<'a> {
         if !(1..next_k).all(|k| self.gap_sample_ok(tr, gaps, k)) {
             return None;
         }
-        // The tight bound (bounds before integration): a candidate that cannot come out below
-        // the bound is not summed (the memo keeps how far it got).
-        if bound_g.is_finite()
-            && candidate_lower_bound_g(bounds, minorants, tr, terminal_g, s_h, FOLLOWING_PIECES)
-                .is_some_and(|lb| lb >= bound_g)
-        {
-            return None;
+        // The tight bound (bounds before integration), once per candidate and tick: a
+        // candidate that cannot come out below the bound is not summed (the memo keeps how far
+        // it got, and the bound for the lanes after this one).
+        let mut known_lb_g = known_lb_g;
+        let bounded = bounded || bound_g.is_finite();
+        if bound_g.is_finite() && !matches!(*memo, FollowingCost::Partial { bounded: true, .. }) {
+            if let Some(lb) =
+                candidate_lower_bound_g(bounds, minorants, tr, terminal_g, s_h, FOLLOWING_PIECES)
+            {
+                known_lb_g = known_lb_g.max(lb);
+            }
+            if let FollowingCost::Partial {
+                lower_bound_g,
+                bounded,
+                ..
+            } = memo
+            {
+                (*lower_bound_g, *bounded) = (known_lb_g, true);
+            }
+            if known_lb_g >= bound_g {
+                return None;
+            }
         }
         let hold_cell = self.table.speed_cell(v_t);
         let held_lb_g = self.held_sample_lower_bound_g(v_t, hold_cell);
-        let stop = |k: usize, acc, v_end_mps, cap_end_mps| FollowingCost::Partial {
+        let stop = |k: usize, acc, v_end_mps, cap_end_mps, lower_bound_g| FollowingCost::Partial {
             next_k: k,
             acc,
             v_end_mps,
             cap_end_mps,
+            lower_bound_g,
+            bounded,
         };
         for k in next_k..n + 1 {
             let t = k as f64 * dt;
@@ -786,7 +819,7 @@ impl<'a> CruiseContext<'a> {
                     return None;
                 }
                 if !gaps.satisfied(k, s_m, v_t) {
-                    *memo = stop(k, acc, v_end, cap_end);
+                    *memo = stop(k, acc, v_end, cap_end, known_lb_g);
                     return None;
                 }
                 let rate = self
@@ -808,7 +841,7 @@ impl<'a> CruiseContext<'a> {
                     return None;
                 }
                 if !gaps.satisfied(k, kin.s_m, kin.v_mps) {
-                    *memo = stop(k, acc, v_end, cap_end);
+                    *memo = stop(k, acc, v_end, cap_end, known_lb_g);
                     return None;
                 }
                 acc.add(
@@ -830,11 +863,12 @@ impl<'a> CruiseContext<'a> {
                     0.0
                 }
             };
-            if k % 8 == 0
-                && acc.partial_total_g(&self.weights) + terminal_lb_g + rest_g(k) >= bound_g
-            {
-                *memo = stop(k + 1, acc, v_end, cap_end);
-                return None;
+            if k % 8 == 0 {
+                let lb = acc.partial_total_g(&self.weights) + terminal_lb_g + rest_g(k);
+                if lb >= bound_g {
+                    *memo = stop(k + 1, acc, v_end, cap_end, known_lb_g.max(lb));
+                    return None;
+                }
             }
         }
         let cost = acc.finish(&self.weights, self.table, v_end, cap_end);

@@ -27,6 +27,11 @@ pub enum FollowingCost {
         v_end_mps: f64,
         /// Cap at the last sample summed [m/s].
         cap_end_mps: f64,
+        /// A lower bound of Γ [g] (`−∞`: none yet): the tight bound
+        /// ([`crate::lower_bound::candidate_lower_bound_g`]) or where the summation stopped.
+        lower_bound_g: f64,
+        /// Whether the tight bound is in `lower_bound_g` (computed once per tick).
+        bounded: bool,
     },
     /// A sample violates the road constraints: infeasible in every lane.
     RoadInfeasible,
@@ -95,6 +100,8 @@ impl FollowingCost {
             acc: CostAccumulator::default(),
             v_end_mps: f64::NAN,
             cap_end_mps: f64::NAN,
+            lower_bound_g: f64::NEG_INFINITY,
+            bounded: false,
         }
     }
 }
