@@ -313,7 +313,9 @@ impl<'a> CruiseContext<'a> {
             }
         }
         let step = p.candidates.speed_step_mps;
-        let n = (hi / step + 1e-9).floor() as usize;
+        // `as usize` is `⌊·⌋` here (it truncates toward zero and saturates negatives and NaN
+        // to 0, as `⌊·⌋ as usize` does), without the library call.
+        let n = (hi / step + 1e-9) as usize;
         speeds.clear();
         speeds.extend((0..=n).map(|i| i as f64 * step));
         for extra in [self.cap_here_mps, lo, hi] {
@@ -435,7 +437,8 @@ impl<'a> CruiseContext<'a> {
         let p = self.params;
         let (dt, n) = (p.horizon.sample_dt_s, self.samples);
         let w = &self.weights;
-        let n_poly = ((tr.duration_s() / dt + 1e-9).floor() as usize).min(n);
+        // `as usize` is `⌊·⌋ as usize` (see `terminal_speeds_into`).
+        let n_poly = ((tr.duration_s() / dt + 1e-9) as usize).min(n);
         let cap_min = self.road.min_cap_mps();
         let shortfall_m = dt
             * (n_poly as f64 * (cap_min - max_speed_mps).max(0.0)
@@ -757,7 +760,8 @@ impl<'a> CruiseContext<'a> {
         // Probe a few samples first (the end, the end of the manoeuvre, its middle): a
         // violation there makes the candidate infeasible, which the loop would find too; most
         // infeasible following candidates fail at a probe without summing anything.
-        let k_poly = ((t_end / dt).floor().max(0.0) as usize).min(n);
+        // `as usize` is `⌊·⌋.max(0) as usize` (see `terminal_speeds_into`).
+        let k_poly = ((t_end / dt) as usize).min(n);
         for k in [n, k_poly, k_poly / 2] {
             match self.sample_check(tr, gaps, k) {
                 SampleCheck::Feasible => {}

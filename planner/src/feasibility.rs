@@ -321,10 +321,11 @@ impl RoadTable {
     #[inline(always)]
     fn ceil_index(&self, s_m: f64) -> usize {
         let last = (self.samples.len() - 1) as f64;
-        ((s_m - self.start_s_m) * self.inv_spacing)
-            .max(0.0)
-            .min(last)
-            .ceil() as u32 as usize
+        let u = ((s_m - self.start_s_m) * self.inv_spacing).max(0.0).min(last);
+        // `⌈u⌉` for u ∈ [0, last] without the library call: the truncation, plus one below a
+        // fraction.
+        let i = u as u32;
+        (i + u32::from(f64::from(i) < u)) as usize
     }
 
     /// `(cap, sin θ)` if the road is the same everywhere in `[s_a, s_b]` [m] (`s_a ≤ s_b`).
