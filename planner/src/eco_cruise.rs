@@ -20,6 +20,7 @@ use crate::following_memo::{FollowingCost, FollowingMemo};
 use crate::fuel_table::{FuelTable, SpeedCell, equivalent_accel_mps2};
 use crate::lower_bound::{
     BoundContext, FOLLOWING_PIECES, MinorantMemo, PowerSums, candidate_lower_bound_g,
+    held_tail_lower_bound_g,
 };
 use crate::observation::{LaneObservation, Observation};
 use crate::params::PlannerParams;
@@ -574,8 +575,14 @@ impl<'a> CruiseContext<'a> {
                 VkCost::Infeasible => continue,
                 VkCost::Partial(pc) => {
                     let before = pc.next_k;
-                    let outcome =
-                        self.sum_velocity_keeping(&e.trajectory, pc, e.terminal_lb_g, best_g);
+                    let outcome = self.sum_velocity_keeping(
+                        &e.trajectory,
+                        pc,
+                        e.terminal_lb_g,
+                        best_g,
+                        &bounds,
+                        minorants,
+                    );
                     *samples += (pc.next_k.max(before) - before) as u32;
                     match outcome {
                         Summation::Done(c) => {
@@ -809,6 +816,8 @@ impl<'a> CruiseContext<'a> {
             lower_bound_g,
             bounded,
         };
+        // The tight bound of the held rest, tried once, at the first stop test while held.
+        let mut tail_tried = false;
         for k in next_k..n + 1 {
             let t = k as f64 * dt;
             let (v_mps, cap) = if t > t_end {
@@ -868,7 +877,14 @@ impl<'a> CruiseContext<'a> {
                 }
             };
             if k % 8 == 0 {
-                let lb = acc.partial_total_g(&self.weights) + terminal_lb_g + rest_g(k);
+                let partial_g = acc.partial_total_g(&self.weights) + terminal_lb_g;
+                let mut lb = partial_g + rest_g(k);
+                if lb < bound_g && bound_g.is_finite() && t > t_end && !tail_tried {
+                    tail_tried = true;
+                    if let Some(tail_g) = self.held_tail_lower_bound_g(bounds, minorants, tr, k) {
+                        lb = lb.max(partial_g + tail_g);
+                    }
+                }
                 if lb >= bound_g {
                     *memo = stop(k + 1, acc, v_end, cap_end, known_lb_g.max(lb));
                     return None;
@@ -937,6 +953,8 @@ impl<'a> CruiseContext<'a> {
         pc: &mut PartialCost,
         terminal_lb_g: f64,
         bound_g: f64,
+        bounds: &BoundContext<'_>,
+        minorants: &mut MinorantMemo,
     ) -> Summation {
         let p = self.params;
         let (dt, n) = (p.horizon.sample_dt_s, self.samples);
@@ -955,6 +973,8 @@ impl<'a> CruiseContext<'a> {
         let mut acc = pc.acc;
         let (mut v_end, mut cap_end) = (pc.v_end_mps, pc.cap_end_mps);
         let mut k = pc.next_k;
+        // The tight bound of the held rest, tried once, at the first stop test while held.
+        let mut tail_tried = false;
         while k <= n {
             let t = k as f64 * dt;
             if t > t_end {
@@ -1010,7 +1030,14 @@ impl<'a> CruiseContext<'a> {
                 } else {
                     0.0
                 };
-                let lb = acc.partial_total_g(&self.weights) + terminal_lb_g + rest_g;
+                let partial_g = acc.partial_total_g(&self.weights) + terminal_lb_g;
+                let mut lb = partial_g + rest_g;
+                if lb < bound_g && t > t_end && !tail_tried {
+                    tail_tried = true;
+                    if let Some(tail_g) = self.held_tail_lower_bound_g(bounds, minorants, tr, k) {
+                        lb = lb.max(partial_g + tail_g);
+                    }
+                }
                 if lb >= bound_g {
                     *pc = PartialCost {
                         next_k: k + 1,
@@ -1026,6 +1053,28 @@ impl<'a> CruiseContext<'a> {
         }
         pc.next_k = k;
         Summation::Done(acc.finish(&self.weights, self.table, v_end, cap_end))
+    }
+
+    /// [`held_tail_lower_bound_g`] of the samples after `k` (1…N) of `tr`, held there.
+    #[cold]
+    #[inline(never)]
+    fn held_tail_lower_bound_g(
+        &self,
+        bounds: &BoundContext<'_>,
+        minorants: &mut MinorantMemo,
+        tr: &SpeedTrajectory,
+        k: usize,
+    ) -> Option<f64> {
+        let (dt, n) = (self.params.horizon.sample_dt_s, self.samples);
+        let ego_s = self.obs.ego.s_m;
+        held_tail_lower_bound_g(
+            bounds,
+            minorants,
+            tr.terminal_speed_mps(),
+            ego_s + tr.position_speed(k as f64 * dt).0,
+            ego_s + tr.position_speed(n as f64 * dt).0,
+            n - k,
+        )
     }
 
     /// Gap constraints only (for road-feasible velocity-keeping candidates): whether every

@@ -321,7 +321,9 @@ impl RoadTable {
     #[inline(always)]
     fn ceil_index(&self, s_m: f64) -> usize {
         let last = (self.samples.len() - 1) as f64;
-        let u = ((s_m - self.start_s_m) * self.inv_spacing).max(0.0).min(last);
+        let u = ((s_m - self.start_s_m) * self.inv_spacing)
+            .max(0.0)
+            .min(last);
         // `⌈u⌉` for u ∈ [0, last] without the library call: the truncation, plus one below a
         // fraction.
         let i = u as u32;

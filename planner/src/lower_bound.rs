@@ -284,6 +284,46 @@ pub fn candidate_lower_bound_g(
     total.is_finite().then_some(total)
 }
 
+/// A lower bound [g] of what `count` samples held at `v_T` [m/s] add to Γ, from route position
+/// `from_s_m` (the sample before the first, itself held) to `to_s_m` [m] (the last): fuel with
+/// the minorant of the box of `v_T` and the road's grades (the grade part within the
+/// Riemann-sum error of `∫ sin θ ds`, exact in the speed), and the shortfall against the lowest
+/// cap; `None` outside the fuel grid. For the summation's stop test once a candidate is held
+/// (bounds before integration of the rest of the horizon).
+pub fn held_tail_lower_bound_g(
+    b: &BoundContext<'_>,
+    minorants: &mut MinorantMemo,
+    v_t_mps: f64,
+    from_s_m: f64,
+    to_s_m: f64,
+    count: usize,
+) -> Option<f64> {
+    if count == 0 || v_t_mps <= 0.0 {
+        return None;
+    }
+    let span_s = count as f64 * b.dt_s;
+    let piece = Piece {
+        span_s,
+        sum_v: span_s * v_t_mps,
+        sum_a: 0.0,
+        sum_va: 0.0,
+        v_lo: v_t_mps - 1e-6,
+        v_hi: v_t_mps + 1e-6,
+        a_lo: -1e-9,
+        a_hi: 1e-9,
+        from_s_m,
+        to_s_m,
+        integral_m: b.road.sin_integral_to_m(to_s_m) - b.road.sin_integral_to_m(from_s_m),
+        v_variation_mps: 0.0,
+    };
+    let (fuel_gs, fuel_magnitude) = piece_fuel_lower_bound_gs(b, minorants, &piece)?;
+    let w = b.weights;
+    let shortfall_g = w.progress_g_per_m * span_s * (b.road.min_cap_mps() - v_t_mps).max(0.0);
+    let magnitude = w.fuel_per_g * fuel_magnitude + shortfall_g.abs();
+    let total = w.fuel_per_g * fuel_gs + shortfall_g - 1e-9 - 1e-9 * magnitude;
+    total.is_finite().then_some(total)
+}
+
 /// Samples `k_a < k ≤ k_b` of a candidate, for a lower bound of their fuel.
 struct Piece {
     /// `(k_b − k_a)·Δt` [s].
