@@ -263,6 +263,11 @@ impl RoadTable {
         self.spacing_m = spacing_m;
     }
 
+    /// Route position of the first sample [m].
+    pub fn start_s_m(&self) -> f64 {
+        self.start_s_m
+    }
+
     /// The lowest cap over the resampled stretch [m/s].
     pub fn min_cap_mps(&self) -> f64 {
         self.min_cap_mps

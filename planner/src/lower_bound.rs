@@ -196,7 +196,11 @@ pub fn candidate_lower_bound_g(
     let mut k_a = 0;
     // Route position and `∫ sin θ ds` from the table's start at the start of the piece.
     let mut from_s_m = b.ego_s_m;
-    let mut from_integral_m = b.road.sin_integral_to_m(from_s_m);
+    let mut from_integral_m = if from_s_m == b.road.start_s_m() {
+        0.0
+    } else {
+        b.road.sin_integral_to_m(from_s_m)
+    };
     for i in 1..=pieces {
         let k_b = k_poly * i / pieces;
         if k_b == k_a {
