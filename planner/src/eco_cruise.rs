@@ -42,11 +42,39 @@ pub enum CandidateKind {
     },
 }
 
+/// Which member of a tick's candidate family a candidate is, by the parameters it was
+/// generated from, so that the member with the same parameters can be found in the family of
+/// the next tick (the warm start of [`CruiseContext::plan_warm`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CandidateId {
+    /// Velocity keeping: duration `T` [s] and the terminal speed asked for `v1` [m/s].
+    VelocityKeeping {
+        /// `T` [s].
+        duration_s: f64,
+        /// `v1` [m/s] (the grid value; [`SpeedTrajectory::terminal_speed_mps`] is `v(T)`).
+        terminal_speed_mps: f64,
+    },
+    /// Following: the lead's place in the lane's leads and its source, the duration's and the
+    /// offset's place in [`crate::params::CandidateParams`].
+    Following {
+        /// Index into the leads the lane was planned with [-].
+        lead_index: usize,
+        /// Vehicle or stop line.
+        lead: LeadSource,
+        /// Index into `durations_s` [-].
+        duration_index: usize,
+        /// Index into `following_offsets_m` [-].
+        offset_index: usize,
+    },
+}
+
 /// A feasible candidate with its cost.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Candidate {
     /// Family.
     pub kind: CandidateKind,
+    /// Which member of the family.
+    pub id: CandidateId,
     /// The trajectory (relative to the ego at t = 0).
     pub trajectory: SpeedTrajectory,
     /// Γ and its parts.
@@ -114,6 +142,8 @@ pub struct VelocityKeepingSet {
 #[derive(Debug, Clone, Copy)]
 struct VkEntry {
     trajectory: SpeedTrajectory,
+    /// The terminal speed asked for `v1` [m/s].
+    v1_mps: f64,
     /// Lower bound of Γ used for the order [g].
     lower_bound_g: f64,
     /// Terminal cost minus a rounding margin [g], for the stop test of the summation.
@@ -392,6 +422,7 @@ impl<'a> CruiseContext<'a> {
                 let lower_bound_g = self.lower_bound_g(&tr, terminal_g, max_speed_mps);
                 entries.push(VkEntry {
                     trajectory: tr,
+                    v1_mps: v1,
                     lower_bound_g,
                     terminal_lb_g: terminal_g - 1e-9,
                     terminal_g,
@@ -450,8 +481,32 @@ impl<'a> CruiseContext<'a> {
 
     /// Eco-Cruise on a lane with the given predicted leads: the cheapest feasible candidate.
     pub fn plan(&self, vk: &mut VelocityKeepingSet, leads: &[LeadPrediction]) -> LanePlan {
+        self.plan_warm(vk, leads, None)
+    }
+
+    /// [`CruiseContext::plan`], warm-started from `hint` (the member of the family that won
+    /// this lane in the previous tick, [`Candidate::id`]): that member of this tick's family is
+    /// costed first, and if it is feasible here its Γ bounds every candidate from the start.
+    /// The plan is the same, bit for bit, as without the hint (see
+    /// [`CruiseContext::warm_bound_g`] for why); only work is skipped.
+    pub fn plan_warm(
+        &self,
+        vk: &mut VelocityKeepingSet,
+        leads: &[LeadPrediction],
+        hint: Option<CandidateId>,
+    ) -> LanePlan {
         let p = self.params;
         let h = p.horizon.horizon_s;
+        let c = &p.candidates;
+        vk.gaps.rebuild(
+            leads
+                .iter()
+                .map(|&l| GapConstraint::new(l, self.v0_mps, h, &p.following)),
+            self.samples,
+            p.horizon.sample_dt_s,
+            &p.following,
+        );
+        let warm_g = hint.map_or(f64::INFINITY, |id| self.warm_bound_g(vk, leads, id));
         let VelocityKeepingSet {
             entries,
             order,
@@ -473,32 +528,25 @@ impl<'a> CruiseContext<'a> {
             dt_s: p.horizon.sample_dt_s,
             ego_s_m: self.obs.ego.s_m,
         };
-        gaps.rebuild(
-            leads
-                .iter()
-                .map(|&l| GapConstraint::new(l, self.v0_mps, h, &p.following)),
-            self.samples,
-            p.horizon.sample_dt_s,
-            &p.following,
-        );
         let gaps = &*gaps;
-        let mut best: Option<(SpeedTrajectory, CostBreakdown, CandidateKind)> = None;
+        let mut best: Option<(SpeedTrajectory, CostBreakdown, CandidateKind, CandidateId)> = None;
         let mut checked = 0u32;
         let mut generated = *vk_generated;
         // Following first: in a lane with a lead they give the bound that prunes the rest.
-        let c = &p.candidates;
-        for lead in leads {
+        for (lead_index, lead) in leads.iter().enumerate() {
             let memo = following.block(lead, c.durations_s.len() * c.following_offsets_m.len());
             let mut memo = memo.iter_mut();
-            for &t in &c.durations_s {
+            for (duration_index, &t) in c.durations_s.iter().enumerate() {
                 let (lead_s, lead_v) = lead.at(t);
-                for &offset_m in &c.following_offsets_m {
+                for (offset_index, &offset_m) in c.following_offsets_m.iter().enumerate() {
                     generated += 1;
                     checked += 1;
                     let memo = memo.next().expect("one memo per following candidate");
-                    let s1 = lead_s - required_gap_m(lead, lead_v, &p.following) + offset_m;
-                    let tr = SpeedTrajectory::following(self.v0_mps, self.a0_mps2, s1, lead_v, t);
-                    let bound = best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g);
+                    let tr = self.following_trajectory(lead, lead_s, lead_v, offset_m, t);
+                    let bound = pruning_bound_g(
+                        best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g),
+                        warm_g,
+                    );
                     if let Some(cost) =
                         self.evaluate_following(&tr, gaps, bound, memo, &bounds, minorants)
                     {
@@ -508,7 +556,13 @@ impl<'a> CruiseContext<'a> {
                                 offset_m,
                                 lead: lead.source,
                             };
-                            best = Some((tr, cost, kind));
+                            let id = CandidateId::Following {
+                                lead_index,
+                                lead: lead.source,
+                                duration_index,
+                                offset_index,
+                            };
+                            best = Some((tr, cost, kind, id));
                         }
                     }
                 }
@@ -520,19 +574,18 @@ impl<'a> CruiseContext<'a> {
         let mut violated_k = self.samples;
         for &key in order.iter() {
             let e = &mut entries[order_index(key)];
-            if best
-                .as_ref()
-                .is_some_and(|b| e.lower_bound_g >= b.1.total_g)
-            {
+            let bounded = best.is_some() || warm_g.is_finite();
+            let best_g =
+                pruning_bound_g(best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g), warm_g);
+            if bounded && e.lower_bound_g >= best_g {
                 break;
             }
             checked += 1;
-            let best_g = best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g);
             // A memoised Γ (or lower bound) that is infeasible or no better than the best is
             // skipped whatever the gaps: the same outcome as checking the gaps first.
             match &e.cost {
                 VkCost::Infeasible => continue,
-                VkCost::Done(c) if best.is_some() && c.total_g >= best_g => continue,
+                VkCost::Done(c) if bounded && c.total_g >= best_g => continue,
                 VkCost::Partial(pc) if pc.lower_bound_g >= best_g => continue,
                 _ => {}
             }
@@ -547,7 +600,7 @@ impl<'a> CruiseContext<'a> {
             }
             // The tight bound, once per candidate, only for candidates a lane gets to and only
             // once there is a best Γ to compare it with.
-            if !e.bounded && best.is_some() {
+            if !e.bounded && bounded {
                 e.bounded = true;
                 if let VkCost::Partial(pc) = &mut e.cost
                     && let Some(lb) = candidate_lower_bound_g(
@@ -570,45 +623,27 @@ impl<'a> CruiseContext<'a> {
             if !self.gaps_ok(&e.trajectory, e.max_speed_mps, gaps, &mut violated_k) {
                 continue;
             }
-            let cost = match &mut e.cost {
-                VkCost::Done(c) => *c,
-                VkCost::Infeasible => continue,
-                VkCost::Partial(pc) => {
-                    let before = pc.next_k;
-                    let outcome = self.sum_velocity_keeping(
-                        &e.trajectory,
-                        pc,
-                        e.terminal_lb_g,
-                        best_g,
-                        &bounds,
-                        minorants,
-                    );
-                    *samples += (pc.next_k.max(before) - before) as u32;
-                    match outcome {
-                        Summation::Done(c) => {
-                            e.cost = VkCost::Done(c);
-                            *costed += 1;
-                            c
-                        }
-                        Summation::Infeasible => {
-                            e.cost = VkCost::Infeasible;
-                            continue;
-                        }
-                        Summation::Stopped => continue,
-                    }
-                }
+            let Some(cost) =
+                self.velocity_keeping_cost(e, best_g, costed, samples, &bounds, minorants)
+            else {
+                continue;
             };
             // The lane's lead-aware terminal cost (≥ 0, so every bound above stays valid).
             let cost = self.with_lead_terminal(cost, &e.trajectory, leads);
             if best.as_ref().is_none_or(|b| cost.total_g < b.1.total_g) {
-                best = Some((e.trajectory, cost, CandidateKind::VelocityKeeping));
+                let id = CandidateId::VelocityKeeping {
+                    duration_s: e.trajectory.duration_s(),
+                    terminal_speed_mps: e.v1_mps,
+                };
+                best = Some((e.trajectory, cost, CandidateKind::VelocityKeeping, id));
             }
         }
         let cmd_t = p.horizon.command_lookahead_s;
         let l = &p.limits;
         LanePlan {
-            best: best.map(|(trajectory, cost, kind)| Candidate {
+            best: best.map(|(trajectory, cost, kind, id)| Candidate {
                 kind,
+                id,
                 trajectory,
                 cost,
                 accel_cmd_mps2: trajectory
@@ -618,6 +653,169 @@ impl<'a> CruiseContext<'a> {
             }),
             candidates: generated,
             checked,
+        }
+    }
+
+    /// The following candidate behind `lead` (at `lead_s_m` [m] with `lead_v_mps` [m/s] after
+    /// `T` [s]) with offset `δ` [m].
+    fn following_trajectory(
+        &self,
+        lead: &LeadPrediction,
+        lead_s_m: f64,
+        lead_v_mps: f64,
+        offset_m: f64,
+        duration_s: f64,
+    ) -> SpeedTrajectory {
+        let s1 = lead_s_m - required_gap_m(lead, lead_v_mps, &self.params.following) + offset_m;
+        SpeedTrajectory::following(self.v0_mps, self.a0_mps2, s1, lead_v_mps, duration_s)
+    }
+
+    /// Γ of velocity-keeping entry `e` (memoised; summed on from where it got, stopping once
+    /// it cannot come out below `bound_g` [g]), `None` if it is infeasible against the road or
+    /// stopped. `costed` and `samples` count the work.
+    fn velocity_keeping_cost(
+        &self,
+        e: &mut VkEntry,
+        bound_g: f64,
+        costed: &mut u32,
+        samples: &mut u32,
+        bounds: &BoundContext<'_>,
+        minorants: &mut MinorantMemo,
+    ) -> Option<CostBreakdown> {
+        match &mut e.cost {
+            VkCost::Done(c) => Some(*c),
+            VkCost::Infeasible => None,
+            VkCost::Partial(pc) => {
+                let before = pc.next_k;
+                let outcome = self.sum_velocity_keeping(
+                    &e.trajectory,
+                    pc,
+                    e.terminal_lb_g,
+                    bound_g,
+                    bounds,
+                    minorants,
+                );
+                *samples += (pc.next_k.max(before) - before) as u32;
+                match outcome {
+                    Summation::Done(c) => {
+                        e.cost = VkCost::Done(c);
+                        *costed += 1;
+                        Some(c)
+                    }
+                    Summation::Infeasible => {
+                        e.cost = VkCost::Infeasible;
+                        None
+                    }
+                    Summation::Stopped => None,
+                }
+            }
+        }
+    }
+
+    /// The warm bound of a lane [g]: Γ (with the lane's lead-aware terminal cost) of the
+    /// member `id` of this tick's family if it is feasible against the road and the lane's
+    /// gaps (`vk.gaps`, already built for `leads`), else `∞`.
+    ///
+    /// Why the plan stays the same: let `m` be the lowest Γ of the lane's feasible candidates
+    /// and `w` the first of them with Γ = `m` in the order the plan visits candidates (the
+    /// following ones, then velocity keeping by ascending weak bound). Without a hint the plan
+    /// returns `w`: it skips a candidate only when a lower bound of its Γ reaches the best Γ
+    /// found before it, which `w`'s cannot (every candidate before `w` costs more than `m`),
+    /// and only a strictly lower Γ replaces the best. With the warm bound `B ≥ m` the plan
+    /// also skips a candidate whose lower bound reaches `B⁺`, the next double above `B`: its
+    /// Γ exceeds `B ≥ m`, so it is not `w`; `w` itself is never skipped (its bounds are at
+    /// most `m < B⁺`), and since the best Γ found before `w` is still that of a subset of
+    /// the candidates before `w`, all costing more than `m`, `w` becomes the best and stays.
+    /// The loop over velocity keeping ends at the same candidate too (so the checked count
+    /// is the same): a weak bound at least `B⁺` comes after `w`, where the best is `m` with or
+    /// without the hint. Completed Γs have the same bits however far a summation got before.
+    fn warm_bound_g(
+        &self,
+        vk: &mut VelocityKeepingSet,
+        leads: &[LeadPrediction],
+        id: CandidateId,
+    ) -> f64 {
+        let c = &self.params.candidates;
+        let VelocityKeepingSet {
+            entries,
+            gaps,
+            sums,
+            minorants,
+            following,
+            costed,
+            samples,
+            ..
+        } = vk;
+        let bounds = BoundContext {
+            table: self.table,
+            road: &self.road,
+            weights: &self.weights,
+            sums,
+            samples: self.samples,
+            dt_s: self.params.horizon.sample_dt_s,
+            ego_s_m: self.obs.ego.s_m,
+        };
+        let (trajectory, cost) = match id {
+            CandidateId::VelocityKeeping {
+                duration_s,
+                terminal_speed_mps,
+            } => {
+                let Some(e) = entries.iter_mut().find(|e| {
+                    e.trajectory.duration_s().to_bits() == duration_s.to_bits()
+                        && e.v1_mps.to_bits() == terminal_speed_mps.to_bits()
+                }) else {
+                    return f64::INFINITY;
+                };
+                let mut violated_k = self.samples;
+                if !self.gaps_ok(&e.trajectory, e.max_speed_mps, gaps, &mut violated_k) {
+                    return f64::INFINITY;
+                }
+                let Some(cost) = self.velocity_keeping_cost(
+                    e,
+                    f64::INFINITY,
+                    costed,
+                    samples,
+                    &bounds,
+                    minorants,
+                ) else {
+                    return f64::INFINITY;
+                };
+                (e.trajectory, cost)
+            }
+            CandidateId::Following {
+                lead_index,
+                lead,
+                duration_index,
+                offset_index,
+            } => {
+                let (Some(l), Some(&t), Some(&offset_m)) = (
+                    leads.get(lead_index),
+                    c.durations_s.get(duration_index),
+                    c.following_offsets_m.get(offset_index),
+                ) else {
+                    return f64::INFINITY;
+                };
+                if l.source != lead {
+                    return f64::INFINITY;
+                }
+                let per_lead = c.durations_s.len() * c.following_offsets_m.len();
+                let memo = &mut following.block(l, per_lead)
+                    [duration_index * c.following_offsets_m.len() + offset_index];
+                let (lead_s, lead_v) = l.at(t);
+                let tr = self.following_trajectory(l, lead_s, lead_v, offset_m, t);
+                let Some(cost) =
+                    self.evaluate_following(&tr, gaps, f64::INFINITY, memo, &bounds, minorants)
+                else {
+                    return f64::INFINITY;
+                };
+                (tr, cost)
+            }
+        };
+        let total_g = self.with_lead_terminal(cost, &trajectory, leads).total_g;
+        if total_g.is_finite() {
+            next_up(total_g)
+        } else {
+            f64::INFINITY
         }
     }
 
@@ -1129,6 +1327,24 @@ fn held_rest_lower_bound_g(held_sample_g: f64, count: usize) -> f64 {
     (count as f64 * held_sample_g * (1.0 - 1e-12) - 1e-9).max(0.0)
 }
 
+/// The bound a lane prunes candidates against [g]: the best Γ found so far (`∞` before the
+/// first), or the warm bound `warm_g` [g] if lower ([`CruiseContext::warm_bound_g`]). A NaN
+/// best stays NaN (as without the warm bound).
+fn pruning_bound_g(best_g: f64, warm_g: f64) -> f64 {
+    if warm_g < best_g { warm_g } else { best_g }
+}
+
+/// The next double above finite `x`.
+fn next_up(x: f64) -> f64 {
+    if x == 0.0 {
+        f64::from_bits(1)
+    } else if x > 0.0 {
+        f64::from_bits(x.to_bits() + 1)
+    } else {
+        f64::from_bits(x.to_bits() - 1)
+    }
+}
+
 /// Sort key of a velocity-keeping candidate: its lower bound [g] in the order of
 /// [`f64::total_cmp`] in the high bits, its index in generation order in the low 32, so that
 /// sorting the keys as integers orders the candidates by ascending bound with ties in
@@ -1263,6 +1479,109 @@ mod tests {
             planned >= 90,
             "{planned} of 210 plans with a best candidate"
         );
+    }
+
+    /// A warm start changes nothing: every lane planned from a hint — its own winner, another
+    /// lane's, the winner of a tick with another ego state, an infeasible or absent member —
+    /// gives the plan without one, bit for bit (`checked` included).
+    #[test]
+    fn warm_started_plans_are_those_without_a_hint() {
+        let (params, table) = (PlannerParams::default(), synthetic_fuel_table());
+        let mut winners: Vec<CandidateId> = vec![
+            CandidateId::VelocityKeeping {
+                duration_s: 4.0,
+                terminal_speed_mps: 0.0,
+            },
+            CandidateId::VelocityKeeping {
+                duration_s: 4.5,
+                terminal_speed_mps: 20.0,
+            },
+            CandidateId::Following {
+                lead_index: 5,
+                lead: LeadSource::Vehicle,
+                duration_index: 0,
+                offset_index: 0,
+            },
+            CandidateId::Following {
+                lead_index: 0,
+                lead: LeadSource::StopLine,
+                duration_index: 3,
+                offset_index: 1,
+            },
+        ];
+        let (mut planned, mut warm_finite) = (0, 0);
+        for v0 in [8.0, 20.0, 26.0, 28.0, 31.0] {
+            for a0 in [-1.5, 0.0, 0.8] {
+                for red in [false, true] {
+                    let mut o = empty_road(3, 1, v0, kmh(112.0));
+                    o.ego.a_mps2 = a0;
+                    o.current_lane.lead = veh(48.0, 26.0, -0.3);
+                    o.left_lane.as_mut().unwrap().lead = veh(70.0, 30.0, 0.2);
+                    o.right_lane.as_mut().unwrap().lead = veh(45.0, 24.0, 0.0);
+                    o.road_preview = (0..=50)
+                        .map(|k| {
+                            let x = k as f64 * 10.0;
+                            PreviewPoint {
+                                s_m: o.ego.s_m - 10.0 + x,
+                                speed_limit_mps: kmh(112.0),
+                                curvature_per_m: (x / 120.0).sin() / 1500.0,
+                                grade_rad: 0.02 * (x / 200.0).cos(),
+                            }
+                        })
+                        .collect();
+                    if red {
+                        o.signals.push(SignalObservation {
+                            stop_line_s_m: o.ego.s_m + 160.0,
+                            state: SignalState::Red,
+                            time_to_change_s: 20.0,
+                        });
+                    }
+                    let ctx = CruiseContext::new(&params, &table, &o);
+                    let lanes = [
+                        ctx.lane_leads(o.right_lane.as_ref().unwrap()),
+                        ctx.lane_leads(&o.current_lane),
+                        ctx.lane_leads(o.left_lane.as_ref().unwrap()),
+                    ];
+                    for leads in &lanes {
+                        let cold = ctx.plan(&mut ctx.velocity_keeping(), leads);
+                        if let Some(b) = cold.best {
+                            winners.push(b.id);
+                            planned += 1;
+                        }
+                        for &hint in &winners {
+                            let mut vk = ctx.velocity_keeping();
+                            vk.gaps.rebuild(
+                                leads.iter().map(|&l| {
+                                    GapConstraint::new(
+                                        l,
+                                        ctx.v0_mps,
+                                        params.horizon.horizon_s,
+                                        &params.following,
+                                    )
+                                }),
+                                ctx.samples,
+                                params.horizon.sample_dt_s,
+                                &params.following,
+                            );
+                            warm_finite +=
+                                usize::from(ctx.warm_bound_g(&mut vk, leads, hint).is_finite());
+                            let warm =
+                                ctx.plan_warm(&mut ctx.velocity_keeping(), leads, Some(hint));
+                            assert_eq!(
+                                format!("{warm:?}"),
+                                format!("{cold:?}"),
+                                "v0 {v0}, a0 {a0}, red {red}, hint {hint:?}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        // Most lanes have a winner, and many hints give a finite warm bound (the comparison
+        // is not between plans that ignored their hints).
+        println!("{planned} lanes with a winner, {warm_finite} finite warm bounds");
+        assert!(planned >= 45, "{planned} of 90 lanes with a winner");
+        assert!(warm_finite >= 500, "{warm_finite} finite warm bounds");
     }
 
     #[test]

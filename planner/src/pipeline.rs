@@ -17,7 +17,7 @@ use crate::decision::{
     CandidateSummary, Decision, DecisionReason, Explanation, LaneEvaluation, LanePolicy, Protocol,
     SpeedControl,
 };
-use crate::eco_cruise::{CruiseContext, LanePlan, VelocityKeepingSet};
+use crate::eco_cruise::{CandidateId, CruiseContext, LanePlan, VelocityKeepingSet};
 use crate::feasibility::{LeadPrediction, RoadTable};
 use crate::fuel_table::FuelTable;
 use crate::lane_change::{LaneChangeEvent, LaneChangeMachine, LaneChangeState};
@@ -33,7 +33,9 @@ use crate::space_checker::{SpaceCheckFailure, check_space};
 
 /// Parameters, fuel table and the only state a planner carries: the lane-change machine
 /// (which also holds the time of the last change, for `t_Δ`). The road table and the
-/// candidate set are buffers reused from tick to tick (their contents never carry over).
+/// candidate set are buffers reused from tick to tick (their contents never carry over);
+/// the winners of the last tick are hints that only save work
+/// ([`CruiseContext::plan_warm`]: the decisions are the same bit for bit without them).
 #[derive(Debug, Clone)]
 pub(crate) struct PlannerCore {
     protocol: Protocol,
@@ -42,6 +44,43 @@ pub(crate) struct PlannerCore {
     machine: LaneChangeMachine,
     road: RoadTable,
     vk: VelocityKeepingSet,
+    /// The family member that won each plan of the last tick, by [`PlanSlot`].
+    hints: [Option<CandidateId>; PlanSlot::COUNT],
+}
+
+/// The plans of a tick, each warm-started from the winner of the same plan in the last tick.
+#[derive(Debug, Clone, Copy)]
+enum PlanSlot {
+    Right,
+    Current,
+    Left,
+    /// The command's plan when it is not the current lane's (the corridor while straddling).
+    Command,
+}
+
+impl PlanSlot {
+    const COUNT: usize = 4;
+
+    fn of(role: LaneRole) -> Self {
+        match role {
+            LaneRole::Right => Self::Right,
+            LaneRole::Current => Self::Current,
+            LaneRole::Left => Self::Left,
+        }
+    }
+}
+
+/// [`CruiseContext::plan_warm`] from the hint of `slot`, which then becomes this plan's winner.
+fn plan_slot(
+    ctx: &CruiseContext<'_>,
+    vk: &mut VelocityKeepingSet,
+    hints: &mut [Option<CandidateId>; PlanSlot::COUNT],
+    slot: PlanSlot,
+    leads: &[LeadPrediction],
+) -> LanePlan {
+    let plan = ctx.plan_warm(vk, leads, hints[slot as usize]);
+    hints[slot as usize] = plan.best.map(|b| b.id);
+    plan
 }
 
 impl PlannerCore {
@@ -60,6 +99,7 @@ impl PlannerCore {
             machine,
             road: RoadTable::default(),
             vk: VelocityKeepingSet::default(),
+            hints: [None; PlanSlot::COUNT],
         })
     }
 
@@ -94,6 +134,7 @@ impl PlannerCore {
             (LanePolicy::StayInLane, SpeedControl::Acc) => &[],
         };
         let vk = &mut self.vk;
+        let hints = &mut self.hints;
         if !roles.is_empty() || self.protocol.speed_control() == SpeedControl::EcoCruise {
             // The planner's set is only ever filled with the planner's table.
             ctx.velocity_keeping_into_same_table(vk);
@@ -134,10 +175,11 @@ impl PlannerCore {
                 continue;
             };
             let current = role == LaneRole::Current;
+            let slot = PlanSlot::of(role);
             let plan = if current {
-                ctx.plan(vk, &current_leads())
+                plan_slot(&ctx, vk, hints, slot, &current_leads())
             } else {
-                ctx.plan(vk, &ctx.lane_leads(lane_obs))
+                plan_slot(&ctx, vk, hints, slot, &ctx.lane_leads(lane_obs))
             };
             let option = LaneOption {
                 lane,
@@ -291,13 +333,13 @@ impl PlannerCore {
                 }
                 leads.extend(ctx.stop_line());
                 leads.extend(straddle_stop);
-                (ctx.plan(vk, &leads), leads)
+                (plan_slot(&ctx, vk, hints, PlanSlot::Command, &leads), leads)
             }
             None => {
                 let leads = current_leads();
                 match evaluated.iter().find(|(o, _)| o.role == LaneRole::Current) {
                     Some((_, plan)) => (*plan, leads),
-                    None => (ctx.plan(vk, &leads), leads),
+                    None => (plan_slot(&ctx, vk, hints, PlanSlot::Command, &leads), leads),
                 }
             }
         };
