@@ -1,24 +1,32 @@
-//! A tight lower bound of a velocity-keeping candidate's Γ, in O(1) per candidate, so that
-//! Eco-Cruise never sums the samples of a candidate that cannot beat a lane's best (bounds
-//! before integration). It only ever skips work: a candidate is skipped when its bound is at
-//! least the best Γ found, which a candidate with a lower Γ can never be; what is summed is
-//! summed exactly as before, so the decisions are bit for bit those of costing everything.
+//! A tight lower bound of a candidate's Γ, in O(1) per candidate, so that Eco-Cruise never
+//! sums the samples of a candidate that cannot beat a lane's best (bounds before integration):
+//! velocity-keeping quartics and following quintics, held at `v_T` after `T`. It only ever
+//! skips work: a candidate is skipped when its bound is at least the best Γ found, which a
+//! candidate with a lower Γ can never be; what is summed is summed exactly as before, so the
+//! decisions are bit for bit those of costing everything.
 //!
 //! Each term of Γ (see [`crate::cost`]) is bounded from below:
 //!
-//! - **fuel** `Σ F(v_k, a_k + g·sin θ_k)·Δt`: `F ≥ p0 + p1·v + p2·a + p3·v·a` over the box of
-//!   speeds and equivalent accelerations the candidate can reach
+//! - **fuel** `Σ F(v_k, a_k + g·sin θ_k)·Δt`, over pieces of samples — the polynomial part in
+//!   one piece (velocity keeping) or [`FOLLOWING_PIECES`] of equal sample counts (following,
+//!   whose speed changes more), and the held part — each with its own box of speeds and
+//!   equivalent accelerations: `F ≥ p0 + p1·v + p2·a + p3·v·a` over the box
 //!   ([`FuelTable::bilinear_minorant`]); summed, that needs `Σv`, `Σa`, `Σv·a` (closed forms of
-//!   the quartic over the samples, from power sums of the sample times), `Σ sin θ_k·Δt`
-//!   (between the lowest and highest grade) and `Σ v_k·sin θ_k·Δt`, which is `∫ sin θ ds` over
-//!   the distance travelled (a prefix integral of the road) within a Riemann-sum error of
-//!   `(v_max·Δt)·TV(sin θ) + max|sin θ|·Δt·TV(v)`;
+//!   the polynomial over the piece's samples, from power sums of the sample times) and the grade
+//!   part `g·Σ (p2 + p3·v_k)·sin θ_k·Δt = g·Σ w_k·x_k`, `w_k = p2/v_k + p3`, `x_k =
+//!   v_k·sin θ_k·Δt`: at least `g·(w̄·X − ½·(w_max − w_min)·Σ|x_k|)`, where `X = Σ x_k` is
+//!   `∫ sin θ ds` over the piece's distance (a prefix integral of the road) within a
+//!   Riemann-sum error of `(v_max·Δt)·TV(sin θ) + max|sin θ|·Δt·TV(v)` (exact in the speed
+//!   while held); at speeds near 0 the two grade terms are bounded apart;
 //! - **progress** `Σ (v_cap,k − v_k)⁺·Δt ≥ v_cap,min·N·Δt − Σ v_k·Δt`;
-//! - **comfort** `Σ j_k²·Δt` in closed form (the quartic's jerk is linear in t);
+//! - **comfort** `Σ j_k²·Δt` in closed form (the jerk is linear or quadratic in t);
 //! - **terminal cost**: exact.
 //!
-//! The closed forms are sums in a different order than the samples', so the bound keeps a
-//! margin of `1e-6 g + 1e-9` of the magnitudes involved against rounding.
+//! Speed ranges: a quartic's at the ends and where `a = 0` (a quadratic); a quintic's at
+//! evenly spaced times widened by `J·h²/8` (at an interior extreme `a = 0`).
+//! [`held_tail_lower_bound_g`] bounds what the held samples after a given one add, for the
+//! summation's stop test. The closed forms are sums in a different order than the samples',
+//! so the bounds keep a margin of `1e-6 g + 1e-9` of the magnitudes involved against rounding.
 
 use crate::cost::CostWeights;
 use crate::feasibility::RoadTable;
