@@ -6,10 +6,10 @@
 //! is planned for more than once per tick: while the ego straddles two lanes the corridor
 //! holds the leads of both, which were planned for in their own lanes already, and a stop line
 //! is a lead of every lane. Eco-Cruise keeps here, per candidate, how far its summation got
-//! (and its sums), that it is infeasible against the road, or its finished Γ; a later lane
-//! resumes from there, after checking its own gaps over the samples already summed. The
-//! samples are added in the same order either way, so a Γ that is completed has the same bits
-//! as one summed in a single pass.
+//! (and its sums, and a lower bound of its Γ), that it is infeasible against the road, or its
+//! finished Γ; a later lane resumes from there, after checking its own gaps over the samples
+//! already summed. The samples are added in the same order either way, so a Γ that is
+//! completed has the same bits as one summed in a single pass.
 
 use crate::cost::{CostAccumulator, CostBreakdown};
 use crate::feasibility::{LeadPrediction, LeadSource};
