@@ -5,6 +5,8 @@
 //! sampled run printing the median, p90 and p99 of single ticks of both planners (criterion
 //! reports means and confidence intervals, not tail percentiles), then the candidate counts.
 //!
+//! `TICK_PROFILE=mc:200` (or `lf:200`) runs only 200 ticks of one planner, for callgrind.
+//!
 //! Figures (before/after, side by side) are in the README's "Performance" table and in
 //! planner/README.md; on this shared machine instruction counts (callgrind) are the steadier
 //! measure, and p99 is often scheduler preemption.
@@ -139,7 +141,34 @@ fn breakdown(n: usize) {
     println!("multicruise tick: {}", lanes.join("; "));
 }
 
+/// `TICK_PROFILE=mc:N` or `lf:N`: only `N` ticks of one planner (MultiCruise or lane-following)
+/// on the heavy observation, for `valgrind --tool=callgrind` (instructions of `N` ticks minus
+/// those of 0 ticks, over `N`); `None` without the variable.
+fn profile_ticks() -> Option<()> {
+    let spec = std::env::var("TICK_PROFILE").ok()?;
+    let (which, n) = spec.split_once(':')?;
+    let n: usize = n.parse().ok()?;
+    let obs = heavy_observation();
+    let (params, table) = (PlannerParams::default(), synthetic_fuel_table());
+    let mut planner: Box<dyn Planner> = match which {
+        "mc" => Box::new(MultiCruise::new(params, table).ok()?),
+        "lf" => Box::new(LaneFollowing::new(params, table).ok()?),
+        _ => return None,
+    };
+    for _ in 0..n {
+        black_box(planner.plan(black_box(&obs)));
+    }
+    Some(())
+}
+
 fn main() {
+    if std::env::var_os("TICK_PROFILE").is_some() {
+        if profile_ticks().is_none() {
+            eprintln!("TICK_PROFILE must be mc:N or lf:N (N ticks)");
+            std::process::exit(2);
+        }
+        return;
+    }
     benches();
     Criterion::default().configure_from_args().final_summary();
     sampled_percentiles(5000);
