@@ -278,6 +278,16 @@ pub struct LaneSelectionParams {
     /// 0.5 g margin on both sides, a return needs `P < k_r − 0.5 g`). 0.5 restores the
     /// earlier symmetric margin.
     pub hysteresis_right_g: f64,
+    /// Whether MultiCruise plans the adjacent lanes also at ticks where lane selection does not
+    /// compare lanes, only to list them in the decision's explanation (`/ego/plan`), default
+    /// false. Those ticks: off the highway (unless `discretionary_on_arterials`), within
+    /// `nav_threshold_m` of the navigation deadline (the mandatory branch decides from the
+    /// route alone), during a lane change or an abort, and the tick a change completes. With
+    /// the default their explanation lists the current lane only; no decision changes
+    /// (`planner/tests/decision_identity.rs` compares every decision with and without), and a
+    /// tick there costs about a third of Eco-Cruise's three-lane work. `true` explains every
+    /// lane at every tick, as before issue 12.
+    pub explain_unused_lanes: bool,
 }
 
 impl Default for LaneSelectionParams {
@@ -291,6 +301,7 @@ impl Default for LaneSelectionParams {
             discretionary_on_arterials: false,
             hysteresis_g: 0.5,
             hysteresis_right_g: 0.0,
+            explain_unused_lanes: false,
         }
     }
 }

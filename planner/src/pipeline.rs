@@ -124,8 +124,15 @@ impl PlannerCore {
             leads
         };
 
+        // The adjacent lanes only where lane selection compares lanes (unless every lane is
+        // to be explained): elsewhere no decision looks at their plans.
+        let beside_compared = p.lane_selection.explain_unused_lanes
+            || compares_lanes(self.protocol, p, obs, self.machine.state(), completed);
         let mut evaluated: Vec<(LaneOption, LanePlan)> = Vec::with_capacity(3);
         for &role in roles {
+            if role != LaneRole::Current && !beside_compared {
+                continue;
+            }
             let Some(lane) = obs.lane_index(role) else {
                 continue;
             };
@@ -372,6 +379,25 @@ impl PlannerCore {
             },
         }
     }
+}
+
+/// Whether this tick's lane selection compares the lanes' costs: only MultiCruise's
+/// discretionary branch (Algorithm 1) does, while idle and not on the tick a change completes,
+/// above `D_Thr` and on a road where discretionary changes are on. Elsewhere the decision
+/// depends on the current lane's plan alone (the mandatory branch follows the route, the abort
+/// check and the space checker look at the observation), so the adjacent lanes need no plan.
+fn compares_lanes(
+    protocol: Protocol,
+    p: &PlannerParams,
+    obs: &Observation,
+    state: LaneChangeState,
+    completed: Option<LaneChangeEvent>,
+) -> bool {
+    protocol.lane_policy() == LanePolicy::MultiCruise
+        && matches!(state, LaneChangeState::Idle)
+        && !matches!(completed, Some(LaneChangeEvent::Completed { .. }))
+        && discretionary_allowed(obs.navigation.as_ref(), &p.lane_selection)
+        && discretionary_on_road(obs.road_kind, &p.lane_selection)
 }
 
 /// The explanation's per-lane figures.

@@ -19,7 +19,7 @@
 //! -- --nocapture`).
 
 use multicruise_planner::observation::{
-    EgoState, LaneObservation, NavigationGoal, Observation, PreviewPoint, RoadKind,
+    EgoState, LaneObservation, LaneRole, NavigationGoal, Observation, PreviewPoint, RoadKind,
     SignalObservation, SignalState, VehicleObservation,
 };
 use multicruise_planner::testing::{ClosedLoop, ScriptedVehicle, kmh, synthetic_fuel_table};
@@ -133,6 +133,17 @@ enum Mode {
 }
 
 fn params(mode: Mode) -> PlannerParams {
+    let mut p = params_skipping_unused_lanes(mode);
+    // The digests fold in every lane's explanation, so they are taken with every lane planned
+    // at every tick; `skipping_unused_lanes_changes_only_their_explanation` shows that the
+    // default, which skips lanes no decision looks at, decides the same.
+    p.lane_selection.explain_unused_lanes = true;
+    p
+}
+
+/// The parameters of `mode` with the default `explain_unused_lanes` (false: the adjacent
+/// lanes are planned only where lane selection compares lanes).
+fn params_skipping_unused_lanes(mode: Mode) -> PlannerParams {
     let mut p = PlannerParams::default();
     match mode {
         Mode::Recorded => recorded_params(&mut p),
@@ -969,4 +980,105 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
         }
     }
     eprintln!("varied loops that changed: {diverged:?}");
+}
+
+/// `skipped` decides as `full` does, bit for bit, and lists the same lanes in its explanation
+/// except at ticks where no decision compares lanes, where it lists the current lane only.
+/// Returns whether lanes were skipped at this tick.
+fn same_but_unused_lanes(full: &Decision, skipped: &Decision) -> bool {
+    assert_eq!(full.time_s.to_bits(), skipped.time_s.to_bits());
+    assert_eq!(
+        full.accel_cmd_mps2.to_bits(),
+        skipped.accel_cmd_mps2.to_bits(),
+        "t = {}: {} vs {}",
+        full.time_s,
+        full.explanation.reason_text,
+        skipped.explanation.reason_text
+    );
+    let lanes_of = |d: &Decision| {
+        d.explanation
+            .lanes
+            .iter()
+            .map(|l| l.lane)
+            .collect::<Vec<_>>()
+    };
+    let dropped = lanes_of(full) != lanes_of(skipped);
+    if dropped {
+        let current: Vec<usize> = full
+            .explanation
+            .lanes
+            .iter()
+            .filter(|l| l.role == LaneRole::Current)
+            .map(|l| l.lane)
+            .collect();
+        assert_eq!(
+            lanes_of(skipped),
+            current,
+            "t = {}: lanes skipped other than the adjacent ones",
+            full.time_s
+        );
+    }
+    let mut a = serde_json::to_value(full).unwrap();
+    let b = serde_json::to_value(skipped).unwrap();
+    if dropped {
+        let lanes = a["explanation"]["lanes"].as_array_mut().unwrap();
+        lanes.retain(|l| l["role"] == b["explanation"]["lanes"][0]["role"]);
+    }
+    assert_eq!(a, b, "t = {}", full.time_s);
+    dropped
+}
+
+/// Every decision with the default (adjacent lanes planned only where lane selection compares
+/// lanes) equals the one with every lane planned at every tick, but for the skipped lanes'
+/// entries in the explanation; and lanes are in fact skipped (during changes, in the
+/// mandatory branch): closed loops, where a different decision would also change every later
+/// observation, and single observations.
+#[test]
+fn skipping_unused_lanes_changes_only_their_explanation() {
+    // `full` plans every lane at every tick; `skip` is the default.
+    let (full, skip) = (
+        params(Mode::Current),
+        params_skipping_unused_lanes(Mode::Current),
+    );
+    assert!(full.lane_selection.explain_unused_lanes && !skip.lane_selection.explain_unused_lanes);
+    let mc = |p: &PlannerParams| MultiCruise::new(p.clone(), synthetic_fuel_table()).unwrap();
+    let (mut ticks, mut skipped) = (0usize, 0usize);
+    let mut compare = |a: &Decision, b: &Decision| {
+        ticks += 1;
+        skipped += usize::from(same_but_unused_lanes(a, b));
+    };
+    for seed in 0..24u64 {
+        let (mut a, mut b) = (varied_loop(mc(&full), seed), varied_loop(mc(&skip), seed));
+        for _ in 0..250 {
+            compare(&a.tick(), &b.tick());
+        }
+    }
+    let mut rng = Rng(0x0123_4567_89ab_cdef);
+    let (mut a, mut b) = (mc(&full), mc(&skip));
+    for k in 0..1500 {
+        let obs = random_observation(&mut rng, 10.0 + 0.1 * k as f64);
+        compare(&mc(&full).plan(&obs), &mc(&skip).plan(&obs));
+        compare(&a.plan(&obs), &b.plan(&obs));
+    }
+    let limit = kmh(112.0);
+    let run = |p: &PlannerParams| {
+        let mut sim = ClosedLoop::new(mc(p), 3, 0, limit, limit);
+        sim.vehicles
+            .push(ScriptedVehicle::constant(0, 200.0, kmh(70.0)));
+        let mut out = Vec::new();
+        sim.run_until(80.0, |_, d| out.push(d.clone()));
+        out
+    };
+    let (a, b) = (run(&full), run(&skip));
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(&b).for_each(|(a, b)| compare(a, b));
+    eprintln!("{ticks} decisions compared, {skipped} with the adjacent lanes skipped");
+    assert!(
+        skipped > 100,
+        "{skipped} of {ticks}: the skip is not exercised"
+    );
+    assert!(
+        skipped < ticks,
+        "every tick skipped: lane selection is not exercised"
+    );
 }
