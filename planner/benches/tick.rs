@@ -51,12 +51,30 @@ fn heavy_observation() -> Observation {
     o
 }
 
+/// The heavy observation with a vehicle right beside the ego in each adjacent lane (rear
+/// bumper 2 m behind the ego's front), so that the space checker refuses every change: the
+/// planner stays idle and every tick plans the three lanes and compares them. In
+/// [`heavy_observation`] it starts a change at the first tick and, the time never advancing,
+/// is mid-change at every later one (it plans its lane and the corridor of both lanes; the
+/// adjacent lanes only with `lane_selection.explain_unused_lanes`).
+fn heavy_observation_change_refused() -> Observation {
+    let mut o = heavy_observation();
+    o.left_lane.as_mut().unwrap().rear = veh(2.0, 28.0, 0.0);
+    o.right_lane.as_mut().unwrap().rear = veh(2.0, 28.0, 0.0);
+    o
+}
+
 fn bench_tick(c: &mut Criterion) {
     let obs = heavy_observation();
     let table = synthetic_fuel_table();
     let mut mc = MultiCruise::new(PlannerParams::default(), table.clone()).unwrap();
     c.bench_function("multicruise_tick_heavy_3_lanes", |b| {
         b.iter(|| mc.plan(black_box(&obs)))
+    });
+    let refused = heavy_observation_change_refused();
+    let mut idle = MultiCruise::new(PlannerParams::default(), table.clone()).unwrap();
+    c.bench_function("multicruise_tick_heavy_3_lanes_compared", |b| {
+        b.iter(|| idle.plan(black_box(&refused)))
     });
     let mut lf = LaneFollowing::new(PlannerParams::default(), table).unwrap();
     c.bench_function("lane_following_tick_heavy", |b| {
@@ -94,6 +112,13 @@ fn sampled_percentiles(n: usize) {
     let obs = heavy_observation();
     let mut mc = MultiCruise::new(PlannerParams::default(), synthetic_fuel_table()).unwrap();
     percentiles("multicruise (3 lanes)", &mut mc, &obs, n);
+    let mut idle = MultiCruise::new(PlannerParams::default(), synthetic_fuel_table()).unwrap();
+    percentiles(
+        "multicruise (3 lanes compared, change refused)",
+        &mut idle,
+        &heavy_observation_change_refused(),
+        n,
+    );
     let mut lf = LaneFollowing::new(PlannerParams::default(), synthetic_fuel_table()).unwrap();
     percentiles("lane-following", &mut lf, &obs, n);
 }
@@ -136,7 +161,26 @@ fn breakdown(n: usize) {
             )
         })
         .collect();
-    println!("multicruise tick: {}", lanes.join("; "));
+    println!(
+        "multicruise tick: {}; {}",
+        lanes.join("; "),
+        d.explanation.reason_text
+    );
+    for (name, obs) in [
+        ("first tick", heavy_observation()),
+        ("later ticks", heavy_observation()),
+        ("change refused", heavy_observation_change_refused()),
+    ] {
+        if name != "later ticks" {
+            mc = MultiCruise::new(PlannerParams::default(), synthetic_fuel_table()).unwrap();
+        }
+        let d = mc.plan(&obs);
+        println!(
+            "multicruise, {name}: {} lanes planned; {}",
+            d.explanation.lanes.len(),
+            d.explanation.reason_text
+        );
+    }
 }
 
 fn main() {
