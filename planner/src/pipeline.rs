@@ -124,8 +124,8 @@ impl PlannerCore {
             leads
         };
 
-        // The adjacent lanes only where lane selection compares lanes (unless every lane is
-        // to be explained): elsewhere no decision looks at their plans.
+        // The adjacent lanes only where lane selection compares lanes, and only enterable
+        // ones (unless every lane is to be explained): no decision looks at the other plans.
         let beside_compared = p.lane_selection.explain_unused_lanes
             || compares_lanes(self.protocol, p, obs, self.machine.state(), completed);
         let mut evaluated: Vec<(LaneOption, LanePlan)> = Vec::with_capacity(3);
@@ -140,6 +140,11 @@ impl PlannerCore {
                 continue;
             };
             let current = role == LaneRole::Current;
+            // A lane that may not be entered is never chosen (its cost is `None`): its plan
+            // would only be explained.
+            if !current && !lane_obs.enterable && !p.lane_selection.explain_unused_lanes {
+                continue;
+            }
             let plan = if current {
                 ctx.plan(vk, &current_leads())
             } else {

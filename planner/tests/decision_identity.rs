@@ -983,8 +983,9 @@ fn changes_start_only_at_a_blocked_mandatory_change() {
 }
 
 /// `skipped` decides as `full` does, bit for bit, and lists the same lanes in its explanation
-/// except at ticks where no decision compares lanes, where it lists the current lane only.
-/// Returns whether lanes were skipped at this tick.
+/// but for adjacent lanes that no decision looks at: all of them at ticks where lane selection
+/// does not compare lanes, and a lane that may not be entered. Returns whether lanes were
+/// skipped at this tick.
 fn same_but_unused_lanes(full: &Decision, skipped: &Decision) -> bool {
     assert_eq!(full.time_s.to_bits(), skipped.time_s.to_bits());
     assert_eq!(
@@ -995,43 +996,42 @@ fn same_but_unused_lanes(full: &Decision, skipped: &Decision) -> bool {
         full.explanation.reason_text,
         skipped.explanation.reason_text
     );
-    let lanes_of = |d: &Decision| {
-        d.explanation
-            .lanes
-            .iter()
-            .map(|l| l.lane)
-            .collect::<Vec<_>>()
-    };
-    let dropped = lanes_of(full) != lanes_of(skipped);
-    if dropped {
-        let current: Vec<usize> = full
-            .explanation
-            .lanes
-            .iter()
-            .filter(|l| l.role == LaneRole::Current)
-            .map(|l| l.lane)
-            .collect();
-        assert_eq!(
-            lanes_of(skipped),
-            current,
-            "t = {}: lanes skipped other than the adjacent ones",
-            full.time_s
+    let kept: Vec<usize> = skipped.explanation.lanes.iter().map(|l| l.lane).collect();
+    let missing: Vec<_> = full
+        .explanation
+        .lanes
+        .iter()
+        .filter(|l| !kept.contains(&l.lane))
+        .collect();
+    let all_adjacent_missing = full
+        .explanation
+        .lanes
+        .iter()
+        .all(|l| l.role == LaneRole::Current || !kept.contains(&l.lane));
+    for l in &missing {
+        assert!(
+            l.role != LaneRole::Current && (!l.enterable || all_adjacent_missing),
+            "t = {}: lane {} ({:?}, enterable {}) skipped",
+            full.time_s,
+            l.lane,
+            l.role,
+            l.enterable
         );
     }
     let mut a = serde_json::to_value(full).unwrap();
     let b = serde_json::to_value(skipped).unwrap();
-    if dropped {
-        let lanes = a["explanation"]["lanes"].as_array_mut().unwrap();
-        lanes.retain(|l| l["role"] == b["explanation"]["lanes"][0]["role"]);
-    }
+    a["explanation"]["lanes"]
+        .as_array_mut()
+        .unwrap()
+        .retain(|l| kept.contains(&(l["lane"].as_u64().unwrap() as usize)));
     assert_eq!(a, b, "t = {}", full.time_s);
-    dropped
+    !missing.is_empty()
 }
 
 /// Every decision with the default (adjacent lanes planned only where lane selection compares
-/// lanes) equals the one with every lane planned at every tick, but for the skipped lanes'
-/// entries in the explanation; and lanes are in fact skipped (during changes, in the
-/// mandatory branch): closed loops, where a different decision would also change every later
+/// lanes, and only enterable ones) equals the one with every lane planned at every tick, but
+/// for the skipped lanes' entries in the explanation; and lanes are in fact skipped (during
+/// changes, in the mandatory branch, lanes that may not be entered): closed loops, where a different decision would also change every later
 /// observation, and single observations.
 #[test]
 fn skipping_unused_lanes_changes_only_their_explanation() {
