@@ -120,7 +120,9 @@ pub enum CliError {
     Regress(#[from] crate::regress::RegressError),
     #[error(transparent)]
     Supervise(#[from] crate::supervise::SuperviseError),
-    #[error("run failed ({out}/summary.json has the figures up to the failure): {error}")]
+    #[error(
+        "run failed (status, error and the figures of what ran are in {out}/summary.json): {error}"
+    )]
     RunFailed { out: PathBuf, error: String },
     #[error("cannot write {path}: {source}")]
     Write {
