@@ -54,6 +54,39 @@ pub fn start_ego(map: &Map) -> Ego {
     }
 }
 
+/// Moves the synthetic ego of [`start_ego`] on by one step of 0.1 s: 0.8 × the speed limit, in
+/// its lane while that exists (else lane 0), ignoring traffic, stopping 1 cm before the end.
+pub fn advance_start_ego(map: &Map, ego: &mut Ego) {
+    let limit = map.road_at(ego.s_m).speed_limit_mps;
+    ego.v_mps = 0.8 * limit;
+    ego.s_m = (ego.s_m + ego.v_mps * 0.1).min(map.length_m() - 0.01);
+    if !map.lane_exists(ego.lane, ego.s_m) {
+        ego.lane = 0;
+    }
+}
+
+/// Feeds the world's state now into `h`: the vehicle count, then per vehicle in id order its
+/// id, lanes, s, v, a and lateral position (bits).
+pub fn hash_state(w: &World, h: &mut Fnv) {
+    h.u64(w.vehicle_count() as u64);
+    for v in w.vehicles() {
+        h.u64(u64::from(v.id.0));
+        h.u64(u64::from(v.lane) | (v.from_lane.map_or(0xff, u64::from) << 8));
+        h.f64(v.s_m);
+        h.f64(v.v_mps);
+        h.f64(v.a_mps2);
+        h.f64(v.lateral_m);
+    }
+}
+
+/// Feeds the world's counters (spawned, removed, lane changes) into `h`.
+pub fn hash_stats(w: &World, h: &mut Fnv) {
+    let st = w.stats();
+    h.u64(st.spawned);
+    h.u64(st.removed);
+    h.u64(st.lane_changes);
+}
+
 /// Digest of `steps` steps of 0.1 s of `map` with `preset` and `seed`; with `with_ego`, a
 /// synthetic ego in its start lane at 0.8 × the speed limit is handed in every step (it ignores
 /// traffic: the digest only exercises the world's code paths around an ego).
@@ -71,30 +104,14 @@ pub fn digest_run(
     let mut ego = start_ego(map);
     for _ in 0..steps {
         if with_ego {
-            let limit = map.road_at(ego.s_m).speed_limit_mps;
-            ego.v_mps = 0.8 * limit;
-            ego.s_m = (ego.s_m + ego.v_mps * 0.1).min(map.length_m() - 0.01);
-            if !map.lane_exists(ego.lane, ego.s_m) {
-                ego.lane = 0;
-            }
+            advance_start_ego(map, &mut ego);
             w.step(0.1, Some(&ego)).unwrap();
         } else {
             w.step(0.1, None).unwrap();
         }
-        h.u64(w.vehicle_count() as u64);
-        for v in w.vehicles() {
-            h.u64(u64::from(v.id.0));
-            h.u64(u64::from(v.lane) | (v.from_lane.map_or(0xff, u64::from) << 8));
-            h.f64(v.s_m);
-            h.f64(v.v_mps);
-            h.f64(v.a_mps2);
-            h.f64(v.lateral_m);
-        }
+        hash_state(&w, &mut h);
     }
-    let st = w.stats();
-    h.u64(st.spawned);
-    h.u64(st.removed);
-    h.u64(st.lane_changes);
+    hash_stats(&w, &mut h);
     h.finish()
 }
 
