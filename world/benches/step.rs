@@ -99,8 +99,9 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if let Some(i) = args.iter().position(|a| a == "--plain") {
         let num = |k: usize, default: usize| {
-            args.get(i + k)
-                .map_or(default, |s| s.parse().expect("--plain [WARMUP] [STEPS]: integers"))
+            args.get(i + k).map_or(default, |s| {
+                s.parse().expect("--plain [WARMUP] [STEPS]: integers")
+            })
         };
         plain(num(1, 600), num(2, 1000));
         return;

@@ -4,6 +4,7 @@
 //! contents in SI units. Lane 0 is the rightmost lane. Lanes of consecutive segments are aligned at
 //! the right edge: lane `i` of one segment continues as lane `i` of the next if that has it.
 
+mod cell_index;
 mod error;
 pub(crate) mod file;
 mod lanes;

@@ -1,5 +1,7 @@
 //! Piecewise-linear profiles over distance (grade, curvature).
 
+use super::cell_index::CellIndex;
+
 /// A piecewise-linear function of distance: value at breakpoints `s` \[m\], linear in between,
 /// held constant before the first and after the last breakpoint. An empty profile is zero.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -8,6 +10,8 @@ pub struct Profile {
     s_m: Vec<f64>,
     /// Values at the breakpoints (unit of the quantity, SI).
     values: Vec<f64>,
+    /// Finds the interval of `s_m` holding a position (same answer as a binary search).
+    index: CellIndex,
 }
 
 impl Profile {
@@ -15,7 +19,8 @@ impl Profile {
     /// vectors have the same length (the map loader checks this).
     pub(crate) fn new(s_m: Vec<f64>, values: Vec<f64>) -> Self {
         debug_assert_eq!(s_m.len(), values.len());
-        Self { s_m, values }
+        let index = CellIndex::new(&s_m);
+        Self { s_m, values, index }
     }
 
     /// A profile that is `value` everywhere.
@@ -41,7 +46,7 @@ impl Profile {
             return self.values[n - 1];
         }
         // First breakpoint strictly greater than s; 1 <= i <= n-1 here.
-        let i = self.s_m.partition_point(|&x| x <= s);
+        let i = self.index.partition_point(&self.s_m, s);
         let (s0, s1) = (self.s_m[i - 1], self.s_m[i]);
         let (v0, v1) = (self.values[i - 1], self.values[i]);
         v0 + (v1 - v0) * (s - s0) / (s1 - s0)

@@ -72,6 +72,12 @@ pub fn is_safe(p: &MobilParams, acc: &LaneChangeAccels) -> bool {
     acc.new_follower_after >= -p.safe_decel_mps2 && acc.own_after >= -p.safe_decel_mps2
 }
 
+/// The changing vehicle's half of [`is_safe`]: it does not have to brake harder than `b_safe`
+/// after the change (`is_safe` is false whenever this is).
+pub fn is_own_safe(p: &MobilParams, acc: &LaneChangeAccels) -> bool {
+    acc.own_after >= -p.safe_decel_mps2
+}
+
 /// Incentive [m/s²]: own advantage plus the politeness-weighted advantage of the follower that
 /// the direction concerns, with the keep-right bias for `dir`, minus the threshold. Positive
 /// means the change is worthwhile.

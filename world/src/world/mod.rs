@@ -112,6 +112,12 @@ pub struct World {
     /// integration (computed once per step; the accelerations and every lane-change decision
     /// of the step read it).
     v0: Vec<f64>,
+    /// Scratch: per-vehicle signal obstacle of the current step ([`World::signal_obstacle`] at
+    /// its position before integration; the same in every lane, so found once per step).
+    signal_lead: Vec<Option<model::Lead>>,
+    /// Per segment of the map, the desired speed [m/s] up to which no curve there lowers it
+    /// (`model::curve_free_speed_mps`; the map and the parameters never change in a world).
+    curve_free_speed_mps: Vec<f64>,
     /// Scratch: per lane, the front positions \[m\] of the vehicles in `lanes` (same order),
     /// mirrored while lane changes are decided so that the neighbour searches read one
     /// contiguous array instead of the vehicles.
@@ -176,6 +182,11 @@ impl World {
             o.apply(&mut params);
         }
         let lanes = vec![Vec::new(); map.max_lanes() as usize];
+        let curve_free_speed_mps = map
+            .segments
+            .iter()
+            .map(|seg| model::curve_free_speed_mps(seg, params.lateral_accel_max_mps2))
+            .collect();
         let mut w = World {
             map: map.clone(),
             params,
@@ -195,6 +206,8 @@ impl World {
             stats: WorldStats::default(),
             acc: Vec::new(),
             v0: Vec::new(),
+            signal_lead: Vec::new(),
+            curve_free_speed_mps,
             lane_s: Vec::new(),
             lane_hint: Vec::new(),
             remove: Vec::new(),

@@ -2,7 +2,7 @@
 //! (lane ends, signals), IDM or scripted acceleration.
 
 use super::World;
-use crate::map::{LaneEnd, SignalState, VehicleKind};
+use crate::map::{LaneEnd, Segment, SignalState, VehicleKind};
 use crate::traffic::{Vehicle, idm, power};
 
 /// A leader as the car-following model sees it.
@@ -31,6 +31,11 @@ impl World {
                 let d = (seg.end_m - s).max(0.0);
                 v0 = v0.min((v0n * v0n + 2.0 * p.anticipation_decel_mps2 * d).sqrt());
             }
+        }
+        // No curve of the segment can lower v0 (see `curve_free_speed_mps`): the lookups below
+        // would leave it as it is.
+        if v0 <= self.curve_free_speed_mps[k] {
+            return v0.min(v.max_speed_mps);
         }
         let local = s - seg.start_m;
         let ahead = (local + v.v_mps * p.curvature_preview_s).min(seg.length_m());
@@ -141,6 +146,19 @@ impl World {
 
     /// Acceleration of `v` in `lane` behind `lead`, including that lane's end and the signals.
     pub(crate) fn accel_in_lane(&self, v: &Vehicle, v0: f64, lane: u8, lead: Option<Lead>) -> f64 {
+        self.accel_in_lane_with_signal(v, v0, lane, lead, self.signal_obstacle(v))
+    }
+
+    /// [`Self::accel_in_lane`] with the signal obstacle `signal` already found
+    /// ([`Self::signal_obstacle`] of `v` now: it does not depend on the lane).
+    pub(crate) fn accel_in_lane_with_signal(
+        &self,
+        v: &Vehicle,
+        v0: f64,
+        lane: u8,
+        lead: Option<Lead>,
+        signal: Option<Lead>,
+    ) -> f64 {
         let v0 = if self.map.lane_slowdowns.is_empty() {
             v0
         } else {
@@ -150,9 +168,32 @@ impl World {
         if let Some(o) = self.lane_end_obstacle(v, lane) {
             a = a.min(self.follow_accel(v, v0, Some(o)));
         }
-        if let Some(o) = self.signal_obstacle(v) {
+        if let Some(o) = signal {
             a = a.min(self.follow_accel(v, v0, Some(o)));
         }
         a
     }
+}
+
+/// Relative margin by which a segment's largest |κ| is raised in [`curve_free_speed_mps`]: far
+/// above the rounding of a profile's interpolation (a few ulps), so the raised value bounds
+/// every |κ| that `Profile::at` can return on the segment.
+const CURVATURE_BOUND_MARGIN: f64 = 1e-6;
+
+/// The desired speed [m/s] up to which no curve of `seg` lowers a vehicle's desired speed:
+/// √(a_lat / κ_b), κ_b the largest |κ| over the segment's curvature breakpoints (a
+/// piecewise-linear profile is largest at one of them) raised by [`CURVATURE_BOUND_MARGIN`];
+/// infinite on a straight segment. For v0 ≤ this, `v0.min(√(a_lat / κ))` is v0 at every κ of
+/// the segment (division and square root round monotonically), so the lookups can be skipped
+/// without changing a bit.
+pub(super) fn curve_free_speed_mps(seg: &Segment, lateral_accel_max_mps2: f64) -> f64 {
+    let kappa_max_1pm = seg
+        .curvature_1pm
+        .points()
+        .map(|(_, k)| k.abs())
+        .fold(0.0, f64::max); // finite: curvatures are range-checked on load
+    if kappa_max_1pm == 0.0 {
+        return f64::INFINITY;
+    }
+    (lateral_accel_max_mps2 / (kappa_max_1pm * (1.0 + CURVATURE_BOUND_MARGIN))).sqrt()
 }

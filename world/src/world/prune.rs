@@ -10,7 +10,7 @@ use super::World;
 use super::step::Agent;
 use crate::traffic::Vehicle;
 use crate::traffic::idm;
-use crate::traffic::mobil::Direction;
+use crate::traffic::mobil::{self, Direction, LaneChangeAccels};
 
 /// How far below zero \[m/s²\] a bound must be for the direction to be skipped (rounding of
 /// the incentive's few operations is below 1e-12 m/s²).
@@ -37,7 +37,7 @@ impl World {
             Agent::Ego => {
                 let e = self.ego?;
                 let p = &self.params.car_idm;
-                let v0 = self.map.road_at(e.s_m).speed_limit_mps;
+                let v0 = self.map.segment_at(e.s_m).speed_limit_mps;
                 Some(p.max_accel_mps2 * idm::free_road_term(p, e.v_mps, v0.max(0.1)))
             }
         }
@@ -76,5 +76,39 @@ impl World {
         };
         let bound = own + p.politeness * other + bias - p.threshold_mps2;
         bound < -PRUNE_MARGIN_MPS2
+    }
+
+    /// Whether a discretionary change in `dir` surely has no positive incentive, once the own
+    /// accelerations of `acc` are known and before any follower's is: MOBIL's incentive with
+    /// the follower term at its upper bound (left: the new follower's `min(now, after) − now`
+    /// is at most 0; right: the old follower's after-change acceleration is at most its
+    /// [`Self::follower_accel_bound`]). `old_follower`: the vehicle's follower in its own lane
+    /// now; `bias`: its keep-right bias \[m/s²\].
+    pub(super) fn surely_no_incentive_after(
+        &self,
+        acc: &LaneChangeAccels,
+        dir: Direction,
+        old_follower: Option<Agent>,
+        bias: f64,
+    ) -> bool {
+        let p = &self.params.mobil;
+        if p.politeness < 0.0 {
+            return false;
+        }
+        let mut bound = LaneChangeAccels {
+            own_now: acc.own_now,
+            own_after: acc.own_after,
+            ..Default::default()
+        };
+        if dir == Direction::Right
+            && let Some(o) = old_follower
+        {
+            let Some(b) = self.follower_accel_bound(o) else {
+                return false;
+            };
+            bound.old_follower_now = self.agent_acc_now(o);
+            bound.old_follower_after = b;
+        }
+        mobil::incentive(p, &bound, dir, bias) < -PRUNE_MARGIN_MPS2
     }
 }

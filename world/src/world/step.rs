@@ -111,7 +111,8 @@ impl World {
                     },
                 };
                 let v0 = self.v0[i as usize];
-                let a = self.accel_in_lane(v, v0, lane as u8, lead);
+                let signal = self.signal_lead[i as usize];
+                let a = self.accel_in_lane_with_signal(v, v0, lane as u8, lead, signal);
                 let slot = &mut acc[i as usize];
                 if a < *slot {
                     *slot = a;
@@ -124,11 +125,17 @@ impl World {
     /// Every vehicle's desired speed at its current position, in id order. Positions and speeds
     /// do not change until [`Self::integrate`], so one evaluation per vehicle serves the whole
     /// step (a vehicle changing lanes is listed twice, and MOBIL asks again for followers).
+    /// Also every vehicle's signal obstacle (lane-independent, read by every lane's
+    /// acceleration of the step).
     fn compute_desired_speeds(&mut self) {
         let mut v0 = std::mem::take(&mut self.v0);
         v0.clear();
         v0.extend(self.vehicles.iter().map(|v| self.desired_speed(v, v.s_m)));
         self.v0 = v0;
+        let mut signal = std::mem::take(&mut self.signal_lead);
+        signal.clear();
+        signal.extend(self.vehicles.iter().map(|v| self.signal_obstacle(v)));
+        self.signal_lead = signal;
     }
 
     /// Leader (first at or ahead of `s`) and follower (last behind `s`) in `lane`, skipping
@@ -205,7 +212,7 @@ impl World {
             }
             Agent::Ego => {
                 let Some(e) = self.ego else { return 0.0 };
-                let v0 = self.map.road_at(e.s_m).speed_limit_mps;
+                let v0 = self.map.segment_at(e.s_m).speed_limit_mps;
                 idm::acceleration(
                     &self.params.car_idm,
                     e.v_mps,
@@ -335,9 +342,22 @@ impl World {
             }
             let mut acc = LaneChangeAccels {
                 own_now,
-                own_after: self.accel_in_lane(v, v0, target, lead_after),
+                own_after: self.accel_in_lane_with_signal(
+                    v,
+                    v0,
+                    target,
+                    lead_after,
+                    self.signal_lead[i],
+                ),
                 ..Default::default()
             };
+            // Work skipped, decisions unchanged (`prune.rs`): unsafe for the vehicle itself, or
+            // no incentive whatever the followers do.
+            if !mobil::is_own_safe(&p.mobil, &acc)
+                || (!mandatory && self.surely_no_incentive_after(&acc, dir, old_follower, bias))
+            {
+                continue;
+            }
             if let Some(f) = new_follower {
                 let gap = v.rear_m() - self.agent_s(f);
                 if gap <= 0.0 {
@@ -353,7 +373,8 @@ impl World {
                     }),
                 ));
             }
-            if let Some(o) = old_follower {
+            // Only a change to the right weighs the old follower (`mobil::incentive`).
+            if let Some(o) = old_follower.filter(|_| dir == Direction::Right) {
                 acc.old_follower_now = self.agent_acc_now(o);
                 acc.old_follower_after =
                     self.agent_acc_behind(o, lane, self.lead_for(old_leader, self.agent_s(o)));

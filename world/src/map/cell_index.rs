@@ -1,0 +1,111 @@
+//! Where a position falls among sorted breakpoints, without a binary search: a uniform grid of
+//! cells over the breakpoints' range, each remembering a starting guess, corrected by stepping.
+//!
+//! [`CellIndex::partition_point`] always equals `keys.partition_point(|&x| x <= s)` (the split
+//! of a sorted slice is unique, so the guess only decides how many steps are taken, never the
+//! answer); for breakpoints spread about evenly it takes one or two steps.
+
+/// Cells per breakpoint (a few, so that a cell rarely holds more than one breakpoint).
+const CELLS_PER_KEY: usize = 4;
+
+/// Most cells of one index (bounds the memory of long, dense profiles).
+const MAX_CELLS: usize = 4096;
+
+/// The grid of an ascending key slice \[m\] (the slice itself is not stored: pass the same one
+/// to [`CellIndex::partition_point`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct CellIndex {
+    /// First key \[m\].
+    lo_m: f64,
+    /// Cells per metre \[1/m\].
+    cells_per_m: f64,
+    /// Per cell, `keys.partition_point(|&x| x <= cell start)`.
+    first: Vec<u32>,
+}
+
+impl CellIndex {
+    /// The grid for `keys` (ascending, finite; any other slice gives a valid but slow index).
+    pub(crate) fn new(keys: &[f64]) -> Self {
+        let (Some(&lo), Some(&hi)) = (keys.first(), keys.last()) else {
+            return Self::default();
+        };
+        let cells = (CELLS_PER_KEY * keys.len()).clamp(1, MAX_CELLS);
+        let span_m = hi - lo;
+        if !(span_m.is_finite() && span_m > 0.0) {
+            return Self {
+                lo_m: lo,
+                cells_per_m: 0.0,
+                first: vec![0],
+            };
+        }
+        let cells_per_m = cells as f64 / span_m;
+        let first = (0..cells)
+            .map(|c| {
+                let start_m = lo + c as f64 / cells_per_m;
+                keys.partition_point(|&x| x <= start_m) as u32
+            })
+            .collect();
+        Self {
+            lo_m: lo,
+            cells_per_m,
+            first,
+        }
+    }
+
+    /// `keys.partition_point(|&x| x <= s)`: the number of keys at or before `s`. `keys` must be
+    /// the slice the index was built from.
+    pub(crate) fn partition_point(&self, keys: &[f64], s: f64) -> usize {
+        let cell = ((s - self.lo_m) * self.cells_per_m) as usize; // saturating; NaN → 0
+        let mut p = self
+            .first
+            .get(cell.min(self.first.len().saturating_sub(1)))
+            .map_or(0, |&p| p as usize)
+            .min(keys.len());
+        while p > 0 && !(keys[p - 1] <= s) {
+            p -= 1;
+        }
+        while p < keys.len() && keys[p] <= s {
+            p += 1;
+        }
+        p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::CellIndex;
+
+    #[test]
+    fn equals_the_binary_search_for_every_position() {
+        // Uneven keys (clusters, wide gaps) and positions on and between them, outside, ±∞.
+        let mut x = 0x9e37_79b9_7f4a_7c15_u64;
+        for len in 0..30 {
+            let mut keys: Vec<f64> = (0..len)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    let u = (x % 1000) as f64;
+                    if x % 3 == 0 { u * 0.01 } else { u * 7.3 }
+                })
+                .collect();
+            keys.sort_by(f64::total_cmp);
+            keys.dedup();
+            let index = CellIndex::new(&keys);
+            let mut probes = vec![f64::NEG_INFINITY, f64::INFINITY, -1.0e9, 1.0e9];
+            for &k in &keys {
+                probes.extend([k, k.next_down(), k.next_up(), k - 0.5, k + 0.5]);
+            }
+            for s2 in -100..8000 {
+                probes.push(s2 as f64);
+            }
+            for s in probes {
+                assert_eq!(
+                    index.partition_point(&keys, s),
+                    keys.partition_point(|&k| k <= s),
+                    "{keys:?} {s}"
+                );
+            }
+        }
+    }
+}
