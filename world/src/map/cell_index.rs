@@ -13,30 +13,41 @@ const MAX_CELLS: usize = 4096;
 
 /// The grid of an ascending key slice \[m\] (the slice itself is not stored: pass the same one
 /// to [`CellIndex::partition_point`]).
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct CellIndex {
     /// First key \[m\].
     lo_m: f64,
     /// Cells per metre \[1/m\].
     cells_per_m: f64,
-    /// Per cell, `keys.partition_point(|&x| x <= cell start)`.
+    /// Index of the last cell, as a float (positions are clamped to it before the cast).
+    last_cell: f64,
+    /// Per cell, `keys.partition_point(|&x| x <= cell start)`; never empty.
     first: Vec<u32>,
+}
+
+impl Default for CellIndex {
+    /// The index of an empty slice.
+    fn default() -> Self {
+        Self::new(&[])
+    }
 }
 
 impl CellIndex {
     /// The grid for `keys` (ascending, finite; any other slice gives a valid but slow index).
     pub(crate) fn new(keys: &[f64]) -> Self {
+        let one_cell = |lo_m: f64| Self {
+            lo_m,
+            cells_per_m: 0.0,
+            last_cell: 0.0,
+            first: vec![0],
+        };
         let (Some(&lo), Some(&hi)) = (keys.first(), keys.last()) else {
-            return Self::default();
+            return one_cell(0.0);
         };
         let cells = (CELLS_PER_KEY * keys.len()).clamp(1, MAX_CELLS);
         let span_m = hi - lo;
         if !(span_m.is_finite() && span_m > 0.0) {
-            return Self {
-                lo_m: lo,
-                cells_per_m: 0.0,
-                first: vec![0],
-            };
+            return one_cell(lo);
         }
         let cells_per_m = cells as f64 / span_m;
         let first = (0..cells)
@@ -48,6 +59,7 @@ impl CellIndex {
         Self {
             lo_m: lo,
             cells_per_m,
+            last_cell: (cells - 1) as f64,
             first,
         }
     }
@@ -55,12 +67,11 @@ impl CellIndex {
     /// `keys.partition_point(|&x| x <= s)`: the number of keys at or before `s`. `keys` must be
     /// the slice the index was built from.
     pub(crate) fn partition_point(&self, keys: &[f64], s: f64) -> usize {
-        let cell = ((s - self.lo_m) * self.cells_per_m) as usize; // saturating; NaN → 0
-        let mut p = self
-            .first
-            .get(cell.min(self.first.len().saturating_sub(1)))
-            .map_or(0, |&p| p as usize)
-            .min(keys.len());
+        // In [0, last_cell] (`max` maps NaN to 0), so the cast is exact and in range.
+        let cell = ((s - self.lo_m) * self.cells_per_m)
+            .max(0.0)
+            .min(self.last_cell) as u32;
+        let mut p = (self.first[cell as usize] as usize).min(keys.len());
         while p > 0 && !(keys[p - 1] <= s) {
             p -= 1;
         }

@@ -5,6 +5,7 @@
 //! the right edge: lane `i` of one segment continues as lane `i` of the next if that has it.
 
 mod cell_index;
+pub(crate) use cell_index::CellIndex;
 mod error;
 pub(crate) mod file;
 mod lanes;

@@ -99,10 +99,4 @@ impl Map {
             })
             .collect()
     }
-
-    /// The first signal whose stop line is strictly ahead of `s`, if any.
-    pub(crate) fn next_signal(&self, s: f64) -> Option<&super::Signal> {
-        let i = self.signals.partition_point(|g| g.stop_line_m <= s);
-        self.signals.get(i)
-    }
 }

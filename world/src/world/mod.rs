@@ -11,6 +11,7 @@ mod model;
 mod prune;
 mod queries;
 mod ramps;
+mod route_index;
 mod script;
 mod step;
 mod window;
@@ -115,6 +116,10 @@ pub struct World {
     /// Scratch: per-vehicle signal obstacle of the current step ([`World::signal_obstacle`] at
     /// its position before integration; the same in every lane, so found once per step).
     signal_lead: Vec<Option<model::Lead>>,
+    /// Scratch: every signal's state in the current step (`model::signal_states`).
+    signal_states: Vec<crate::map::SignalState>,
+    /// The segment and next-signal lookups of the step (`route_index.rs`).
+    route: route_index::RouteIndex,
     /// Per segment of the map, the desired speed [m/s] up to which no curve there lowers it
     /// (`model::curve_free_speed_mps`; the map and the parameters never change in a world).
     curve_free_speed_mps: Vec<f64>,
@@ -207,6 +212,8 @@ impl World {
             acc: Vec::new(),
             v0: Vec::new(),
             signal_lead: Vec::new(),
+            signal_states: Vec::new(),
+            route: route_index::RouteIndex::new(map),
             curve_free_speed_mps,
             lane_s: Vec::new(),
             lane_hint: Vec::new(),

@@ -2,7 +2,7 @@
 //! (lane ends, signals), IDM or scripted acceleration.
 
 use super::World;
-use crate::map::{LaneEnd, Segment, SignalState, VehicleKind};
+use crate::map::{LaneEnd, Map, Segment, SignalState, VehicleKind};
 use crate::traffic::{Vehicle, idm, power};
 
 /// A leader as the car-following model sees it.
@@ -22,7 +22,7 @@ impl World {
     /// the next segment, capped in curves and by the vehicle's own top speed.
     pub(crate) fn desired_speed(&self, v: &Vehicle, s: f64) -> f64 {
         let p = &self.params;
-        let k = self.map.segment_index_at(s);
+        let k = self.route.segment_index_at(s);
         let seg = &self.map.segments[k];
         let mut v0 = v.desired_speed_factor * seg.speed_limit_mps;
         if let Some(next) = self.map.segments.get(k + 1) {
@@ -63,12 +63,26 @@ impl World {
     /// The next stop line as a stopped leader, if its signal shows yellow or red and `v` can still
     /// stop with the allowed deceleration.
     pub(crate) fn signal_obstacle(&self, v: &Vehicle) -> Option<Lead> {
-        let g = self.map.next_signal(v.s_m)?;
+        self.signal_obstacle_with(v, None)
+    }
+
+    /// [`Self::signal_obstacle`] with every signal's state now given by index in `Map::signals`
+    /// (`None`: each from its plan; the same states, found once per step instead of once per
+    /// vehicle, by [`signal_states`]).
+    pub(crate) fn signal_obstacle_with(
+        &self,
+        v: &Vehicle,
+        states: Option<&[SignalState]>,
+    ) -> Option<Lead> {
+        let (i, g) = self.route.next_signal(&self.map, v.s_m)?;
         let d = g.stop_line_m - v.s_m;
         if d > OBSTACLE_LOOKAHEAD_M {
             return None;
         }
-        let (state, _) = g.plan.state_at(self.t_s);
+        let state = match states {
+            Some(states) => states[i],
+            None => g.plan.state_at(self.t_s).0,
+        };
         let limit = match state {
             SignalState::Green => return None,
             SignalState::Yellow => self.params.yellow_stop_decel_mps2,
@@ -173,6 +187,12 @@ impl World {
         }
         a
     }
+}
+
+/// The state of every signal of `map` at `t_s` \[s\], in the order of `Map::signals`.
+pub(super) fn signal_states(map: &Map, t_s: f64, out: &mut Vec<SignalState>) {
+    out.clear();
+    out.extend(map.signals.iter().map(|g| g.plan.state_at(t_s).0));
 }
 
 /// Relative margin by which a segment's largest |κ| is raised in [`curve_free_speed_mps`]: far

@@ -132,10 +132,17 @@ impl World {
         v0.clear();
         v0.extend(self.vehicles.iter().map(|v| self.desired_speed(v, v.s_m)));
         self.v0 = v0;
+        let mut states = std::mem::take(&mut self.signal_states);
+        super::model::signal_states(&self.map, self.t_s, &mut states);
         let mut signal = std::mem::take(&mut self.signal_lead);
         signal.clear();
-        signal.extend(self.vehicles.iter().map(|v| self.signal_obstacle(v)));
+        signal.extend(
+            self.vehicles
+                .iter()
+                .map(|v| self.signal_obstacle_with(v, Some(&states))),
+        );
         self.signal_lead = signal;
+        self.signal_states = states;
     }
 
     /// Leader (first at or ahead of `s`) and follower (last behind `s`) in `lane`, skipping
