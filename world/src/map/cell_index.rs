@@ -72,10 +72,12 @@ impl CellIndex {
             .max(0.0)
             .min(self.last_cell) as u32;
         let mut p = (self.first[cell as usize] as usize).min(keys.len());
-        while p > 0 && !(keys[p - 1] <= s) {
+        // The predicate of the binary search, negated as such (a NaN `s` is before every key).
+        let at_or_before = |x: f64| x <= s;
+        while p > 0 && !at_or_before(keys[p - 1]) {
             p -= 1;
         }
-        while p < keys.len() && keys[p] <= s {
+        while p < keys.len() && at_or_before(keys[p]) {
             p += 1;
         }
         p

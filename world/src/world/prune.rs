@@ -43,15 +43,31 @@ impl World {
         }
     }
 
+    /// The old follower's side of a change to the right, bounded (`old_follower`: the
+    /// vehicle's follower in its own lane now). The same for every bound of one decision, so
+    /// found once per decision.
+    pub(super) fn old_follower_bound(&self, old_follower: Option<Agent>) -> OldFollowerBound {
+        match old_follower {
+            None => OldFollowerBound::Absent,
+            Some(o) => match self.follower_accel_bound(o) {
+                Some(b) => OldFollowerBound::Bounded {
+                    now_mps2: self.agent_acc_now(o),
+                    after_max_mps2: b,
+                },
+                None => OldFollowerBound::Unbounded,
+            },
+        }
+    }
+
     /// Whether a discretionary change of vehicle `i` in `dir` surely has no positive incentive.
-    /// `own_bound`: [`Self::free_accel_bound`] of the vehicle; `old_follower`: its follower in
-    /// its own lane now; `bias`: its keep-right bias \[m/s²\].
+    /// `own_bound`: [`Self::free_accel_bound`] of the vehicle; `old`: its old follower's bound
+    /// ([`Self::old_follower_bound`]); `bias`: its keep-right bias \[m/s²\].
     pub(super) fn surely_no_incentive(
         &self,
         i: usize,
         dir: Direction,
         own_bound: f64,
-        old_follower: Option<Agent>,
+        old: OldFollowerBound,
         bias: f64,
     ) -> bool {
         let p = &self.params.mobil;
@@ -64,12 +80,13 @@ impl World {
         let (other, bias) = match dir {
             Direction::Left => (0.0, -bias),
             Direction::Right => {
-                let other = match old_follower {
-                    None => 0.0,
-                    Some(o) => match self.follower_accel_bound(o) {
-                        Some(b) => b - self.agent_acc_now(o),
-                        None => return false,
-                    },
+                let other = match old {
+                    OldFollowerBound::Absent => 0.0,
+                    OldFollowerBound::Bounded {
+                        now_mps2,
+                        after_max_mps2,
+                    } => after_max_mps2 - now_mps2,
+                    OldFollowerBound::Unbounded => return false,
                 };
                 (other, bias)
             }
@@ -82,13 +99,13 @@ impl World {
     /// accelerations of `acc` are known and before any follower's is: MOBIL's incentive with
     /// the follower term at its upper bound (left: the new follower's `min(now, after) − now`
     /// is at most 0; right: the old follower's after-change acceleration is at most its
-    /// [`Self::follower_accel_bound`]). `old_follower`: the vehicle's follower in its own lane
-    /// now; `bias`: its keep-right bias \[m/s²\].
+    /// [`Self::follower_accel_bound`]). `old`: [`Self::old_follower_bound`]; `bias`: the
+    /// vehicle's keep-right bias \[m/s²\].
     pub(super) fn surely_no_incentive_after(
         &self,
         acc: &LaneChangeAccels,
         dir: Direction,
-        old_follower: Option<Agent>,
+        old: OldFollowerBound,
         bias: f64,
     ) -> bool {
         let p = &self.params.mobil;
@@ -100,15 +117,35 @@ impl World {
             own_after: acc.own_after,
             ..Default::default()
         };
-        if dir == Direction::Right
-            && let Some(o) = old_follower
-        {
-            let Some(b) = self.follower_accel_bound(o) else {
-                return false;
-            };
-            bound.old_follower_now = self.agent_acc_now(o);
-            bound.old_follower_after = b;
+        if dir == Direction::Right {
+            match old {
+                OldFollowerBound::Absent => {}
+                OldFollowerBound::Bounded {
+                    now_mps2,
+                    after_max_mps2,
+                } => {
+                    bound.old_follower_now = now_mps2;
+                    bound.old_follower_after = after_max_mps2;
+                }
+                OldFollowerBound::Unbounded => return false,
+            }
         }
         mobil::incentive(p, &bound, dir, bias) < -PRUNE_MARGIN_MPS2
     }
+}
+
+/// The old follower's side of a change to the right, for the bounds above.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum OldFollowerBound {
+    /// No old follower: its term is 0.
+    Absent,
+    /// Its acceleration now and the largest it can have after the change \[m/s²\].
+    Bounded {
+        /// Acceleration now \[m/s²\].
+        now_mps2: f64,
+        /// Upper bound of the acceleration after the change \[m/s²\].
+        after_max_mps2: f64,
+    },
+    /// No cheap bound (a scripted follower): nothing to the right may be skipped.
+    Unbounded,
 }

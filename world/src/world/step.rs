@@ -2,6 +2,7 @@
 //! bookkeeping, outflow and inflow.
 
 use super::model::Lead;
+use super::prune::OldFollowerBound;
 use super::{World, WorldError};
 use crate::Ego;
 use crate::map::LaneEnd;
@@ -314,6 +315,11 @@ impl World {
             p.mobil.keep_right_bias_mps2
         };
         let own_bound = self.free_accel_bound(v, v0);
+        let old_bound = if lane > 0 && !mandatory {
+            self.old_follower_bound(old_follower)
+        } else {
+            OldFollowerBound::Unbounded // not read: no discretionary change to the right
+        };
         let mut best: Option<(u8, f64)> = None;
         for dir in [Direction::Right, Direction::Left] {
             let target = match dir {
@@ -322,7 +328,7 @@ impl World {
                 _ => continue,
             };
             // Work skipped, decisions unchanged: see `prune.rs`.
-            if !mandatory && self.surely_no_incentive(i, dir, own_bound, old_follower, bias) {
+            if !mandatory && self.surely_no_incentive(i, dir, own_bound, old_bound, bias) {
                 continue;
             }
             if !mandatory && v.kind == crate::map::VehicleKind::Truck && target > p.truck_max_lane {
@@ -361,7 +367,7 @@ impl World {
             // Work skipped, decisions unchanged (`prune.rs`): unsafe for the vehicle itself, or
             // no incentive whatever the followers do.
             if !mobil::is_own_safe(&p.mobil, &acc)
-                || (!mandatory && self.surely_no_incentive_after(&acc, dir, old_follower, bias))
+                || (!mandatory && self.surely_no_incentive_after(&acc, dir, old_bound, bias))
             {
                 continue;
             }
