@@ -1,5 +1,7 @@
-//! Upper bounds of MOBIL's incentive that need no neighbour search: a discretionary lane change
-//! whose incentive cannot be positive is rejected before the target lane is searched.
+//! Upper bounds of MOBIL's incentive: a discretionary lane change whose incentive cannot be
+//! positive is rejected before the target lane is searched (bounds that need no neighbour
+//! search), or, once the vehicle's own acceleration after the change is known, before any
+//! follower's acceleration is computed (the follower's term at its bound).
 //!
 //! The bounds only use that IDM's interaction term `(s*/s)²` is never negative, so an IDM
 //! acceleration is at most its free-road value `a·(1 − (v/v0)^δ)`, and that lane slowdowns only
