@@ -217,3 +217,57 @@ pub(super) fn curve_free_speed_mps(seg: &Segment, lateral_accel_max_mps2: f64) -
     }
     (lateral_accel_max_mps2 / (kappa_max_1pm * (1.0 + CURVATURE_BOUND_MARGIN))).sqrt()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::curve_free_speed_mps;
+    use crate::map::Map;
+
+    /// The skip in `World::desired_speed` is exact only if no |κ| that `Profile::at` returns on
+    /// a segment caps a desired speed at or below `curve_free_speed_mps`: checked on every
+    /// segment of the shipped maps and of a map with sign changes and sharp curves, on a 0.25 m
+    /// grid and next to every breakpoint.
+    #[test]
+    fn no_curvature_on_a_segment_caps_below_its_curve_free_speed() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../maps");
+        let mut maps: Vec<Map> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .filter(|p| p.file_name().is_some_and(|n| n != "traffic.toml"))
+            .map(|p| Map::load(&p).unwrap())
+            .collect();
+        let curvy = "name = \"curvy\"\n[ego]\nstart_s_m = 0\n[[segment]]\nkind = \"highway\"\n\
+            length_m = 900\nlanes = 2\nspeed_limit_kmh = 100\ncurvature = [\n\
+            { s_m = 0, curvature_1pm = 0.0 },\n{ s_m = 133.3, curvature_1pm = 0.0123 },\n\
+            { s_m = 400.1, curvature_1pm = -0.0311 },\n{ s_m = 401, curvature_1pm = 0.0007 },\n\
+            { s_m = 900, curvature_1pm = -0.0004 },\n]\n";
+        maps.push(Map::from_toml_str(curvy, "curvy.toml").unwrap());
+        let a_lat = crate::traffic::TrafficParams::default().lateral_accel_max_mps2;
+        let mut checked = 0;
+        for map in &maps {
+            for seg in &map.segments {
+                let cap = curve_free_speed_mps(seg, a_lat);
+                let mut at: Vec<f64> = (0..=(seg.length_m() * 4.0) as usize)
+                    .map(|k| k as f64 * 0.25)
+                    .collect();
+                for (s, _) in seg.curvature_1pm.points() {
+                    at.extend([s.next_down(), s, s.next_up()]);
+                }
+                for local in at {
+                    let kappa = seg.curvature_1pm.at(local).abs();
+                    if kappa > 1e-9 {
+                        assert!(
+                            (a_lat / kappa).sqrt() >= cap,
+                            "{} {}: κ {kappa} at {local} m caps below {cap}",
+                            map.name,
+                            seg.name
+                        );
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(checked > 10_000, "{checked}");
+    }
+}
