@@ -2,7 +2,7 @@
 //! (lane ends, signals), IDM or scripted acceleration.
 
 use super::World;
-use crate::map::{LaneEnd, SignalState, VehicleKind};
+use crate::map::{LaneEnd, Map, Segment, SignalState, VehicleKind};
 use crate::traffic::{Vehicle, idm, power};
 
 /// A leader as the car-following model sees it.
@@ -22,7 +22,7 @@ impl World {
     /// the next segment, capped in curves and by the vehicle's own top speed.
     pub(crate) fn desired_speed(&self, v: &Vehicle, s: f64) -> f64 {
         let p = &self.params;
-        let k = self.map.segment_index_at(s);
+        let k = self.route.segment_index_at(s);
         let seg = &self.map.segments[k];
         let mut v0 = v.desired_speed_factor * seg.speed_limit_mps;
         if let Some(next) = self.map.segments.get(k + 1) {
@@ -31,6 +31,11 @@ impl World {
                 let d = (seg.end_m - s).max(0.0);
                 v0 = v0.min((v0n * v0n + 2.0 * p.anticipation_decel_mps2 * d).sqrt());
             }
+        }
+        // No curve of the segment can lower v0 (see `curve_free_speed_mps`): the lookups below
+        // would leave it as it is.
+        if v0 <= self.curve_free_speed_mps[k] {
+            return v0.min(v.max_speed_mps);
         }
         let local = s - seg.start_m;
         let ahead = (local + v.v_mps * p.curvature_preview_s).min(seg.length_m());
@@ -58,12 +63,26 @@ impl World {
     /// The next stop line as a stopped leader, if its signal shows yellow or red and `v` can still
     /// stop with the allowed deceleration.
     pub(crate) fn signal_obstacle(&self, v: &Vehicle) -> Option<Lead> {
-        let g = self.map.next_signal(v.s_m)?;
+        self.signal_obstacle_with(v, None)
+    }
+
+    /// [`Self::signal_obstacle`] with every signal's state now given by index in `Map::signals`
+    /// (`None`: each from its plan; the same states, found once per step instead of once per
+    /// vehicle, by [`signal_states`]).
+    pub(crate) fn signal_obstacle_with(
+        &self,
+        v: &Vehicle,
+        states: Option<&[SignalState]>,
+    ) -> Option<Lead> {
+        let (i, g) = self.route.next_signal(&self.map, v.s_m)?;
         let d = g.stop_line_m - v.s_m;
         if d > OBSTACLE_LOOKAHEAD_M {
             return None;
         }
-        let (state, _) = g.plan.state_at(self.t_s);
+        let state = match states {
+            Some(states) => states[i],
+            None => g.plan.state_at(self.t_s).0,
+        };
         let limit = match state {
             SignalState::Green => return None,
             SignalState::Yellow => self.params.yellow_stop_decel_mps2,
@@ -141,6 +160,19 @@ impl World {
 
     /// Acceleration of `v` in `lane` behind `lead`, including that lane's end and the signals.
     pub(crate) fn accel_in_lane(&self, v: &Vehicle, v0: f64, lane: u8, lead: Option<Lead>) -> f64 {
+        self.accel_in_lane_with_signal(v, v0, lane, lead, self.signal_obstacle(v))
+    }
+
+    /// [`Self::accel_in_lane`] with the signal obstacle `signal` already found
+    /// ([`Self::signal_obstacle`] of `v` now: it does not depend on the lane).
+    pub(crate) fn accel_in_lane_with_signal(
+        &self,
+        v: &Vehicle,
+        v0: f64,
+        lane: u8,
+        lead: Option<Lead>,
+        signal: Option<Lead>,
+    ) -> f64 {
         let v0 = if self.map.lane_slowdowns.is_empty() {
             v0
         } else {
@@ -150,9 +182,92 @@ impl World {
         if let Some(o) = self.lane_end_obstacle(v, lane) {
             a = a.min(self.follow_accel(v, v0, Some(o)));
         }
-        if let Some(o) = self.signal_obstacle(v) {
+        if let Some(o) = signal {
             a = a.min(self.follow_accel(v, v0, Some(o)));
         }
         a
+    }
+}
+
+/// The state of every signal of `map` at `t_s` \[s\], in the order of `Map::signals`.
+pub(super) fn signal_states(map: &Map, t_s: f64, out: &mut Vec<SignalState>) {
+    out.clear();
+    out.extend(map.signals.iter().map(|g| g.plan.state_at(t_s).0));
+}
+
+/// Relative margin by which a segment's largest |κ| is raised in [`curve_free_speed_mps`]: far
+/// above the rounding of a profile's interpolation (a few ulps), so the raised value bounds
+/// every |κ| that `Profile::at` can return on the segment.
+const CURVATURE_BOUND_MARGIN: f64 = 1e-6;
+
+/// The desired speed [m/s] up to which no curve of `seg` lowers a vehicle's desired speed:
+/// √(a_lat / κ_b), κ_b the largest |κ| over the segment's curvature breakpoints (a
+/// piecewise-linear profile is largest at one of them) raised by [`CURVATURE_BOUND_MARGIN`];
+/// infinite on a straight segment. For v0 ≤ this, `v0.min(√(a_lat / κ))` is v0 at every κ of
+/// the segment (division and square root round monotonically), so the lookups can be skipped
+/// without changing a bit.
+pub(super) fn curve_free_speed_mps(seg: &Segment, lateral_accel_max_mps2: f64) -> f64 {
+    let kappa_max_1pm = seg
+        .curvature_1pm
+        .points()
+        .map(|(_, k)| k.abs())
+        .fold(0.0, f64::max); // finite: curvatures are range-checked on load
+    if kappa_max_1pm == 0.0 {
+        return f64::INFINITY;
+    }
+    (lateral_accel_max_mps2 / (kappa_max_1pm * (1.0 + CURVATURE_BOUND_MARGIN))).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::curve_free_speed_mps;
+    use crate::map::Map;
+
+    /// The skip in `World::desired_speed` is exact only if no |κ| that `Profile::at` returns on
+    /// a segment caps a desired speed at or below `curve_free_speed_mps`: checked on every
+    /// segment of the shipped maps and of a map with sign changes and sharp curves, on a 0.25 m
+    /// grid and next to every breakpoint.
+    #[test]
+    fn no_curvature_on_a_segment_caps_below_its_curve_free_speed() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../maps");
+        let mut maps: Vec<Map> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .filter(|p| p.file_name().is_some_and(|n| n != "traffic.toml"))
+            .map(|p| Map::load(&p).unwrap())
+            .collect();
+        let curvy = "name = \"curvy\"\n[ego]\nstart_s_m = 0\n[[segment]]\nkind = \"highway\"\n\
+            length_m = 900\nlanes = 2\nspeed_limit_kmh = 100\ncurvature = [\n\
+            { s_m = 0, curvature_1pm = 0.0 },\n{ s_m = 133.3, curvature_1pm = 0.0123 },\n\
+            { s_m = 400.1, curvature_1pm = -0.0311 },\n{ s_m = 401, curvature_1pm = 0.0007 },\n\
+            { s_m = 900, curvature_1pm = -0.0004 },\n]\n";
+        maps.push(Map::from_toml_str(curvy, "curvy.toml").unwrap());
+        let a_lat = crate::traffic::TrafficParams::default().lateral_accel_max_mps2;
+        let mut checked = 0;
+        for map in &maps {
+            for seg in &map.segments {
+                let cap = curve_free_speed_mps(seg, a_lat);
+                let mut at: Vec<f64> = (0..=(seg.length_m() * 4.0) as usize)
+                    .map(|k| k as f64 * 0.25)
+                    .collect();
+                for (s, _) in seg.curvature_1pm.points() {
+                    at.extend([s.next_down(), s, s.next_up()]);
+                }
+                for local in at {
+                    let kappa = seg.curvature_1pm.at(local).abs();
+                    if kappa > 1e-9 {
+                        assert!(
+                            (a_lat / kappa).sqrt() >= cap,
+                            "{} {}: κ {kappa} at {local} m caps below {cap}",
+                            map.name,
+                            seg.name
+                        );
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(checked > 10_000, "{checked}");
     }
 }

@@ -1,5 +1,7 @@
-//! Upper bounds of MOBIL's incentive that need no neighbour search: a discretionary lane change
-//! whose incentive cannot be positive is rejected before the target lane is searched.
+//! Upper bounds of MOBIL's incentive: a discretionary lane change whose incentive cannot be
+//! positive is rejected before the target lane is searched (bounds that need no neighbour
+//! search), or, once the vehicle's own acceleration after the change is known, before any
+//! follower's acceleration is computed (the follower's term at its bound).
 //!
 //! The bounds only use that IDM's interaction term `(s*/s)²` is never negative, so an IDM
 //! acceleration is at most its free-road value `a·(1 − (v/v0)^δ)`, and that lane slowdowns only
@@ -10,7 +12,7 @@ use super::World;
 use super::step::Agent;
 use crate::traffic::Vehicle;
 use crate::traffic::idm;
-use crate::traffic::mobil::Direction;
+use crate::traffic::mobil::{self, Direction, LaneChangeAccels};
 
 /// How far below zero \[m/s²\] a bound must be for the direction to be skipped (rounding of
 /// the incentive's few operations is below 1e-12 m/s²).
@@ -37,21 +39,37 @@ impl World {
             Agent::Ego => {
                 let e = self.ego?;
                 let p = &self.params.car_idm;
-                let v0 = self.map.road_at(e.s_m).speed_limit_mps;
+                let v0 = self.map.segment_at(e.s_m).speed_limit_mps;
                 Some(p.max_accel_mps2 * idm::free_road_term(p, e.v_mps, v0.max(0.1)))
             }
         }
     }
 
+    /// The old follower's side of a change to the right, bounded (`old_follower`: the
+    /// vehicle's follower in its own lane now). The same for every bound of one decision, so
+    /// found once per decision.
+    pub(super) fn old_follower_bound(&self, old_follower: Option<Agent>) -> OldFollowerBound {
+        match old_follower {
+            None => OldFollowerBound::Absent,
+            Some(o) => match self.follower_accel_bound(o) {
+                Some(b) => OldFollowerBound::Bounded {
+                    now_mps2: self.agent_acc_now(o),
+                    after_max_mps2: b,
+                },
+                None => OldFollowerBound::Unbounded,
+            },
+        }
+    }
+
     /// Whether a discretionary change of vehicle `i` in `dir` surely has no positive incentive.
-    /// `own_bound`: [`Self::free_accel_bound`] of the vehicle; `old_follower`: its follower in
-    /// its own lane now; `bias`: its keep-right bias \[m/s²\].
+    /// `own_bound`: [`Self::free_accel_bound`] of the vehicle; `old`: its old follower's bound
+    /// ([`Self::old_follower_bound`]); `bias`: its keep-right bias \[m/s²\].
     pub(super) fn surely_no_incentive(
         &self,
         i: usize,
         dir: Direction,
         own_bound: f64,
-        old_follower: Option<Agent>,
+        old: OldFollowerBound,
         bias: f64,
     ) -> bool {
         let p = &self.params.mobil;
@@ -64,12 +82,13 @@ impl World {
         let (other, bias) = match dir {
             Direction::Left => (0.0, -bias),
             Direction::Right => {
-                let other = match old_follower {
-                    None => 0.0,
-                    Some(o) => match self.follower_accel_bound(o) {
-                        Some(b) => b - self.agent_acc_now(o),
-                        None => return false,
-                    },
+                let other = match old {
+                    OldFollowerBound::Absent => 0.0,
+                    OldFollowerBound::Bounded {
+                        now_mps2,
+                        after_max_mps2,
+                    } => after_max_mps2 - now_mps2,
+                    OldFollowerBound::Unbounded => return false,
                 };
                 (other, bias)
             }
@@ -77,4 +96,58 @@ impl World {
         let bound = own + p.politeness * other + bias - p.threshold_mps2;
         bound < -PRUNE_MARGIN_MPS2
     }
+
+    /// Whether a discretionary change in `dir` surely has no positive incentive, once the own
+    /// accelerations of `acc` are known and before any follower's is: MOBIL's incentive with
+    /// the follower term at its upper bound (left: the new follower's `min(now, after) − now`
+    /// is at most 0; right: the old follower's after-change acceleration is at most its
+    /// [`Self::follower_accel_bound`]). `old`: [`Self::old_follower_bound`]; `bias`: the
+    /// vehicle's keep-right bias \[m/s²\].
+    pub(super) fn surely_no_incentive_after(
+        &self,
+        acc: &LaneChangeAccels,
+        dir: Direction,
+        old: OldFollowerBound,
+        bias: f64,
+    ) -> bool {
+        let p = &self.params.mobil;
+        if p.politeness < 0.0 {
+            return false;
+        }
+        let mut bound = LaneChangeAccels {
+            own_now: acc.own_now,
+            own_after: acc.own_after,
+            ..Default::default()
+        };
+        if dir == Direction::Right {
+            match old {
+                OldFollowerBound::Absent => {}
+                OldFollowerBound::Bounded {
+                    now_mps2,
+                    after_max_mps2,
+                } => {
+                    bound.old_follower_now = now_mps2;
+                    bound.old_follower_after = after_max_mps2;
+                }
+                OldFollowerBound::Unbounded => return false,
+            }
+        }
+        mobil::incentive(p, &bound, dir, bias) < -PRUNE_MARGIN_MPS2
+    }
+}
+
+/// The old follower's side of a change to the right, for the bounds above.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum OldFollowerBound {
+    /// No old follower: its term is 0.
+    Absent,
+    /// Its acceleration now and the largest it can have after the change \[m/s²\].
+    Bounded {
+        /// Acceleration now \[m/s²\].
+        now_mps2: f64,
+        /// Upper bound of the acceleration after the change \[m/s²\].
+        after_max_mps2: f64,
+    },
+    /// No cheap bound (a scripted follower): nothing to the right may be skipped.
+    Unbounded,
 }
