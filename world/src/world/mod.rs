@@ -11,6 +11,7 @@ mod model;
 mod prune;
 mod queries;
 mod ramps;
+mod route_index;
 mod script;
 mod step;
 mod window;
@@ -112,6 +113,16 @@ pub struct World {
     /// integration (computed once per step; the accelerations and every lane-change decision
     /// of the step read it).
     v0: Vec<f64>,
+    /// Scratch: per-vehicle signal obstacle of the current step ([`World::signal_obstacle`] at
+    /// its position before integration; the same in every lane, so found once per step).
+    signal_lead: Vec<Option<model::Lead>>,
+    /// Scratch: every signal's state in the current step (`model::signal_states`).
+    signal_states: Vec<crate::map::SignalState>,
+    /// The segment and next-signal lookups of the step (`route_index.rs`).
+    route: route_index::RouteIndex,
+    /// Per segment of the map, the desired speed [m/s] up to which no curve there lowers it
+    /// (`model::curve_free_speed_mps`; the map and the parameters never change in a world).
+    curve_free_speed_mps: Vec<f64>,
     /// Scratch: per lane, the front positions \[m\] of the vehicles in `lanes` (same order),
     /// mirrored while lane changes are decided so that the neighbour searches read one
     /// contiguous array instead of the vehicles.
@@ -176,6 +187,11 @@ impl World {
             o.apply(&mut params);
         }
         let lanes = vec![Vec::new(); map.max_lanes() as usize];
+        let curve_free_speed_mps = map
+            .segments
+            .iter()
+            .map(|seg| model::curve_free_speed_mps(seg, params.lateral_accel_max_mps2))
+            .collect();
         let mut w = World {
             map: map.clone(),
             params,
@@ -195,6 +211,10 @@ impl World {
             stats: WorldStats::default(),
             acc: Vec::new(),
             v0: Vec::new(),
+            signal_lead: Vec::new(),
+            signal_states: Vec::new(),
+            route: route_index::RouteIndex::new(map),
+            curve_free_speed_mps,
             lane_s: Vec::new(),
             lane_hint: Vec::new(),
             remove: Vec::new(),

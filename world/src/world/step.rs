@@ -2,6 +2,7 @@
 //! bookkeeping, outflow and inflow.
 
 use super::model::Lead;
+use super::prune::OldFollowerBound;
 use super::{World, WorldError};
 use crate::Ego;
 use crate::map::LaneEnd;
@@ -111,7 +112,8 @@ impl World {
                     },
                 };
                 let v0 = self.v0[i as usize];
-                let a = self.accel_in_lane(v, v0, lane as u8, lead);
+                let signal = self.signal_lead[i as usize];
+                let a = self.accel_in_lane_with_signal(v, v0, lane as u8, lead, signal);
                 let slot = &mut acc[i as usize];
                 if a < *slot {
                     *slot = a;
@@ -124,11 +126,24 @@ impl World {
     /// Every vehicle's desired speed at its current position, in id order. Positions and speeds
     /// do not change until [`Self::integrate`], so one evaluation per vehicle serves the whole
     /// step (a vehicle changing lanes is listed twice, and MOBIL asks again for followers).
+    /// Also every vehicle's signal obstacle (lane-independent, read by every lane's
+    /// acceleration of the step).
     fn compute_desired_speeds(&mut self) {
         let mut v0 = std::mem::take(&mut self.v0);
         v0.clear();
         v0.extend(self.vehicles.iter().map(|v| self.desired_speed(v, v.s_m)));
         self.v0 = v0;
+        let mut states = std::mem::take(&mut self.signal_states);
+        super::model::signal_states(&self.map, self.t_s, &mut states);
+        let mut signal = std::mem::take(&mut self.signal_lead);
+        signal.clear();
+        signal.extend(
+            self.vehicles
+                .iter()
+                .map(|v| self.signal_obstacle_with(v, Some(&states))),
+        );
+        self.signal_lead = signal;
+        self.signal_states = states;
     }
 
     /// Leader (first at or ahead of `s`) and follower (last behind `s`) in `lane`, skipping
@@ -205,7 +220,7 @@ impl World {
             }
             Agent::Ego => {
                 let Some(e) = self.ego else { return 0.0 };
-                let v0 = self.map.road_at(e.s_m).speed_limit_mps;
+                let v0 = self.map.segment_at(e.s_m).speed_limit_mps;
                 idm::acceleration(
                     &self.params.car_idm,
                     e.v_mps,
@@ -300,6 +315,11 @@ impl World {
             p.mobil.keep_right_bias_mps2
         };
         let own_bound = self.free_accel_bound(v, v0);
+        let old_bound = if lane > 0 && !mandatory {
+            self.old_follower_bound(old_follower)
+        } else {
+            OldFollowerBound::Unbounded // not read: no discretionary change to the right
+        };
         let mut best: Option<(u8, f64)> = None;
         for dir in [Direction::Right, Direction::Left] {
             let target = match dir {
@@ -308,7 +328,7 @@ impl World {
                 _ => continue,
             };
             // Work skipped, decisions unchanged: see `prune.rs`.
-            if !mandatory && self.surely_no_incentive(i, dir, own_bound, old_follower, bias) {
+            if !mandatory && self.surely_no_incentive(i, dir, own_bound, old_bound, bias) {
                 continue;
             }
             if !mandatory && v.kind == crate::map::VehicleKind::Truck && target > p.truck_max_lane {
@@ -335,9 +355,22 @@ impl World {
             }
             let mut acc = LaneChangeAccels {
                 own_now,
-                own_after: self.accel_in_lane(v, v0, target, lead_after),
+                own_after: self.accel_in_lane_with_signal(
+                    v,
+                    v0,
+                    target,
+                    lead_after,
+                    self.signal_lead[i],
+                ),
                 ..Default::default()
             };
+            // Work skipped, decisions unchanged (`prune.rs`): unsafe for the vehicle itself, or
+            // no incentive whatever the followers do.
+            if !mobil::is_own_safe(&p.mobil, &acc)
+                || (!mandatory && self.surely_no_incentive_after(&acc, dir, old_bound, bias))
+            {
+                continue;
+            }
             if let Some(f) = new_follower {
                 let gap = v.rear_m() - self.agent_s(f);
                 if gap <= 0.0 {
@@ -353,7 +386,8 @@ impl World {
                     }),
                 ));
             }
-            if let Some(o) = old_follower {
+            // Only a change to the right weighs the old follower (`mobil::incentive`).
+            if let Some(o) = old_follower.filter(|_| dir == Direction::Right) {
                 acc.old_follower_now = self.agent_acc_now(o);
                 acc.old_follower_after =
                     self.agent_acc_behind(o, lane, self.lead_for(old_leader, self.agent_s(o)));
