@@ -5,7 +5,8 @@
 //! sampled run printing the median, p90 and p99 of single ticks of both planners (criterion
 //! reports means and confidence intervals, not tail percentiles), then the candidate counts.
 //!
-//! `TICK_PROFILE=mc:200` (or `lf:200`) runs only 200 ticks of one planner, for callgrind.
+//! `TICK_PROFILE=mc:200` (or `mc3:200`, `lf:200`) runs only 200 ticks of one planner, for
+//! callgrind.
 //!
 //! Figures (before/after, side by side) are in the README's "Performance" table and in
 //! planner/README.md; on this shared machine instruction counts (callgrind) are the steadier
@@ -185,18 +186,28 @@ fn breakdown(n: usize) {
     }
 }
 
-/// `TICK_PROFILE=mc:N` or `lf:N`: only `N` ticks of one planner (MultiCruise or lane-following)
-/// on the heavy observation, for `valgrind --tool=callgrind` (instructions of `N` ticks minus
-/// those of 0 ticks, over `N`); `None` without the variable.
+/// `TICK_PROFILE=mc:N`, `mc3:N` or `lf:N`: only `N` ticks of one planner (MultiCruise on the
+/// heavy observation, MultiCruise with three lanes compared and the change refused, or
+/// lane-following), for `valgrind --tool=callgrind` (instructions of `N` ticks minus those of
+/// 0 ticks, over `N`); `None` without the variable or with another value.
 fn profile_ticks() -> Option<()> {
     let spec = std::env::var("TICK_PROFILE").ok()?;
     let (which, n) = spec.split_once(':')?;
     let n: usize = n.parse().ok()?;
-    let obs = heavy_observation();
     let (params, table) = (PlannerParams::default(), synthetic_fuel_table());
-    let mut planner: Box<dyn Planner> = match which {
-        "mc" => Box::new(MultiCruise::new(params, table).ok()?),
-        "lf" => Box::new(LaneFollowing::new(params, table).ok()?),
+    let (obs, mut planner): (Observation, Box<dyn Planner>) = match which {
+        "mc" => (
+            heavy_observation(),
+            Box::new(MultiCruise::new(params, table).ok()?),
+        ),
+        "mc3" => (
+            heavy_observation_change_refused(),
+            Box::new(MultiCruise::new(params, table).ok()?),
+        ),
+        "lf" => (
+            heavy_observation(),
+            Box::new(LaneFollowing::new(params, table).ok()?),
+        ),
         _ => return None,
     };
     for _ in 0..n {
@@ -208,7 +219,7 @@ fn profile_ticks() -> Option<()> {
 fn main() {
     if std::env::var_os("TICK_PROFILE").is_some() {
         if profile_ticks().is_none() {
-            eprintln!("TICK_PROFILE must be mc:N or lf:N (N ticks)");
+            eprintln!("TICK_PROFILE must be mc:N, mc3:N or lf:N (N ticks)");
             std::process::exit(2);
         }
         return;
