@@ -263,6 +263,11 @@ impl RoadTable {
         self.spacing_m = spacing_m;
     }
 
+    /// Route position of the first sample [m].
+    pub fn start_s_m(&self) -> f64 {
+        self.start_s_m
+    }
+
     /// The lowest cap over the resampled stretch [m/s].
     pub fn min_cap_mps(&self) -> f64 {
         self.min_cap_mps
@@ -296,6 +301,16 @@ impl RoadTable {
         self.sin_variation[self.ceil_index(s_m)]
     }
 
+    /// A bound of the total variation of `sin θ` [-] between `from` and `to` [m]
+    /// (`from ≤ to`; widened to the samples around them, and against rounding).
+    pub fn sin_variation_between(&self, from_s_m: f64, to_s_m: f64) -> f64 {
+        let (lo, hi) = (
+            self.sin_variation[self.floor_index(from_s_m)],
+            self.sin_variation[self.ceil_index(to_s_m)],
+        );
+        (hi - lo).max(0.0) * (1.0 + 1e-12) + 1e-15 * hi.abs()
+    }
+
     /// Index of the sample at or before `s` [m] (`⌊·⌋`), clamped into the table.
     #[inline(always)]
     fn floor_index(&self, s_m: f64) -> usize {
@@ -311,10 +326,13 @@ impl RoadTable {
     #[inline(always)]
     fn ceil_index(&self, s_m: f64) -> usize {
         let last = (self.samples.len() - 1) as f64;
-        ((s_m - self.start_s_m) * self.inv_spacing)
+        let u = ((s_m - self.start_s_m) * self.inv_spacing)
             .max(0.0)
-            .min(last)
-            .ceil() as u32 as usize
+            .min(last);
+        // `⌈u⌉` for u ∈ [0, last] without the library call: the truncation, plus one below a
+        // fraction.
+        let i = u as u32;
+        (i + u32::from(f64::from(i) < u)) as usize
     }
 
     /// `(cap, sin θ)` if the road is the same everywhere in `[s_a, s_b]` [m] (`s_a ≤ s_b`).

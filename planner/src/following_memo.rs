@@ -6,10 +6,10 @@
 //! is planned for more than once per tick: while the ego straddles two lanes the corridor
 //! holds the leads of both, which were planned for in their own lanes already, and a stop line
 //! is a lead of every lane. Eco-Cruise keeps here, per candidate, how far its summation got
-//! (and its sums), that it is infeasible against the road, or its finished Γ; a later lane
-//! resumes from there, after checking its own gaps over the samples already summed. The
-//! samples are added in the same order either way, so a Γ that is completed has the same bits
-//! as one summed in a single pass.
+//! (and its sums, and a lower bound of its Γ), that it is infeasible against the road, or its
+//! finished Γ; a later lane resumes from there, after checking its own gaps over the samples
+//! already summed. The samples are added in the same order either way, so a Γ that is
+//! completed has the same bits as one summed in a single pass.
 
 use crate::cost::{CostAccumulator, CostBreakdown};
 use crate::feasibility::{LeadPrediction, LeadSource};
@@ -27,6 +27,11 @@ pub enum FollowingCost {
         v_end_mps: f64,
         /// Cap at the last sample summed [m/s].
         cap_end_mps: f64,
+        /// A lower bound of Γ [g] (`−∞`: none yet): the tight bound
+        /// ([`crate::lower_bound::candidate_lower_bound_g`]) or where the summation stopped.
+        lower_bound_g: f64,
+        /// Whether the tight bound is in `lower_bound_g` (computed once per tick).
+        bounded: bool,
     },
     /// A sample violates the road constraints: infeasible in every lane.
     RoadInfeasible,
@@ -95,6 +100,8 @@ impl FollowingCost {
             acc: CostAccumulator::default(),
             v_end_mps: f64::NAN,
             cap_end_mps: f64::NAN,
+            lower_bound_g: f64::NEG_INFINITY,
+            bounded: false,
         }
     }
 }
