@@ -160,17 +160,8 @@ impl World {
         let list = &self.lanes[lane as usize];
         debug_assert_eq!(self.lane_s[lane as usize].len(), list.len());
         let p = partition_point_from(&self.lane_s[lane as usize], s, hint as usize);
-        let mut leader = list[p..]
-            .iter()
-            .map(|&j| j as usize)
-            .find(|&j| j != skip)
-            .map(Agent::Traffic);
-        let mut follower = list[..p]
-            .iter()
-            .rev()
-            .map(|&j| j as usize)
-            .find(|&j| j != skip)
-            .map(Agent::Traffic);
+        let mut leader = first_other(&list[p..], skip).map(Agent::Traffic);
+        let mut follower = first_other_rev(&list[..p], skip).map(Agent::Traffic);
         if let Some(e) = self.ego.filter(|e| e.occupies(lane)) {
             if e.s_m >= s {
                 if leader.is_none_or(|l| e.s_m < self.agent_s(l)) {
@@ -308,7 +299,12 @@ impl World {
         let v0 = self.v0[i];
         let own_now = self.acc[i];
         let hint = self.lane_hint[i];
-        let (old_leader, old_follower) = self.neighbours(lane, v.s_m, i, hint[1]);
+        // The own lane's neighbours weigh only in a change to the right (the old follower).
+        let (old_leader, old_follower) = if lane > 0 {
+            self.neighbours(lane, v.s_m, i, hint[1])
+        } else {
+            (None, None)
+        };
         let bias = if v.kind == crate::map::VehicleKind::Truck {
             p.truck_keep_right_bias_mps2
         } else {
@@ -508,6 +504,26 @@ pub(super) fn integrate_one(v: &mut Vehicle, a: f64, dt: f64) {
         v.s_m += v.v_mps * dt + 0.5 * a * dt * dt;
         v.v_mps = v_new;
         v.a_mps2 = a;
+    }
+}
+
+/// The first entry of `list` other than `skip` (a vehicle is listed at most once in a lane, so
+/// the first or the second entry): `list.iter().find(|&&j| j != skip)`.
+fn first_other(list: &[u32], skip: usize) -> Option<usize> {
+    match list {
+        [j, ..] if *j as usize != skip => Some(*j as usize),
+        [_, j, ..] => Some(*j as usize),
+        _ => None,
+    }
+}
+
+/// The last entry of `list` other than `skip` (the last or the one before it, as in
+/// [`first_other`]): `list.iter().rev().find(|&&j| j != skip)`.
+fn first_other_rev(list: &[u32], skip: usize) -> Option<usize> {
+    match list {
+        [.., j] if *j as usize != skip => Some(*j as usize),
+        [.., j, _] => Some(*j as usize),
+        _ => None,
     }
 }
 
