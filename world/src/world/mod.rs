@@ -7,6 +7,7 @@
 //! each step by insertion sort, which is O(n) since order barely changes.
 
 mod boundary;
+mod interval_sweep;
 mod model;
 mod prune;
 mod queries;

@@ -2,7 +2,7 @@
 //! (lane ends, signals), IDM or scripted acceleration.
 
 use super::World;
-use crate::map::{LaneEnd, Map, Segment, SignalState, VehicleKind};
+use crate::map::{LaneEnd, LaneInterval, Map, Segment, SignalState, VehicleKind};
 use crate::traffic::{Vehicle, idm, power};
 
 /// A leader as the car-following model sees it.
@@ -50,9 +50,15 @@ impl World {
         v0.min(v.max_speed_mps)
     }
 
-    /// The end of `lane` ahead of `v` as a stopped leader, if the lane drops within look-ahead.
-    pub(crate) fn lane_end_obstacle(&self, v: &Vehicle, lane: u8) -> Option<Lead> {
-        let iv = self.map.lane_interval_at(lane, v.s_m)?;
+    /// The end of a lane ahead of `v` as a stopped leader, if the lane drops within look-ahead.
+    /// `here`: the lane's stretch at `v` (`Map::lane_interval_at(lane, v.s_m)`), found by the
+    /// caller.
+    pub(crate) fn lane_end_obstacle(
+        &self,
+        v: &Vehicle,
+        here: Option<&LaneInterval>,
+    ) -> Option<Lead> {
+        let iv = here?;
         let d = iv.end_m - v.s_m;
         (iv.end == LaneEnd::Drop && d < OBSTACLE_LOOKAHEAD_M).then_some(Lead {
             gap_m: d + v.idm.min_gap_m - self.params.stop_line_margin_m,
@@ -160,16 +166,19 @@ impl World {
 
     /// Acceleration of `v` in `lane` behind `lead`, including that lane's end and the signals.
     pub(crate) fn accel_in_lane(&self, v: &Vehicle, v0: f64, lane: u8, lead: Option<Lead>) -> f64 {
-        self.accel_in_lane_with_signal(v, v0, lane, lead, self.signal_obstacle(v))
+        let here = self.map.lane_interval_at(lane, v.s_m);
+        self.accel_in_lane_with_signal(v, v0, lane, here, lead, self.signal_obstacle(v))
     }
 
     /// [`Self::accel_in_lane`] with the signal obstacle `signal` already found
-    /// ([`Self::signal_obstacle`] of `v` now: it does not depend on the lane).
+    /// ([`Self::signal_obstacle`] of `v` now: it does not depend on the lane) and the lane's
+    /// stretch at `v` (`here`: `Map::lane_interval_at(lane, v.s_m)`).
     pub(crate) fn accel_in_lane_with_signal(
         &self,
         v: &Vehicle,
         v0: f64,
         lane: u8,
+        here: Option<&LaneInterval>,
         lead: Option<Lead>,
         signal: Option<Lead>,
     ) -> f64 {
@@ -179,7 +188,7 @@ impl World {
             self.lane_desired_speed(v, v0, lane)
         };
         let mut a = self.follow_accel(v, v0, lead);
-        if let Some(o) = self.lane_end_obstacle(v, lane) {
+        if let Some(o) = self.lane_end_obstacle(v, here) {
             a = a.min(self.follow_accel(v, v0, Some(o)));
         }
         if let Some(o) = signal {

@@ -1,6 +1,7 @@
 //! One fixed step of the traffic: accelerations, lane-change decisions, integration, lane
 //! bookkeeping, outflow and inflow.
 
+use super::interval_sweep::IntervalSweep;
 use super::model::Lead;
 use super::prune::OldFollowerBound;
 use super::{World, WorldError};
@@ -91,8 +92,10 @@ impl World {
             let ego_rank = ego.map_or(usize::MAX, |e| {
                 list.partition_point(|&j| self.vehicles[j as usize].s_m < e.s_m)
             });
+            let mut stretches = IntervalSweep::new(self.map.lane_intervals(lane as u8));
             for (k, &i) in list.iter().enumerate() {
                 let v = &self.vehicles[i as usize];
+                let here = stretches.at(v.s_m);
                 let lead = match ego {
                     Some(e) if k + 1 == ego_rank => Some(Lead {
                         gap_m: e.rear_m() - v.s_m,
@@ -113,7 +116,7 @@ impl World {
                 };
                 let v0 = self.v0[i as usize];
                 let signal = self.signal_lead[i as usize];
-                let a = self.accel_in_lane_with_signal(v, v0, lane as u8, lead, signal);
+                let a = self.accel_in_lane_with_signal(v, v0, lane as u8, here, lead, signal);
                 let slot = &mut acc[i as usize];
                 if a < *slot {
                     *slot = a;
@@ -355,6 +358,7 @@ impl World {
                     v,
                     v0,
                     target,
+                    Some(tiv),
                     lead_after,
                     self.signal_lead[i],
                 ),
