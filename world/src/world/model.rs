@@ -101,10 +101,11 @@ impl World {
             v_mps: 0.0,
         })
     }
+
     /// Acceleration of `v` behind `lead` alone (no obstacles) with desired speed `v0` [m/s²].
-    /// Always inlined: called up to four times per vehicle and step, and the call itself cost
-    /// about as many instructions as the IDM (callgrind, `benches/step.rs`).
-    /// Acceleration of `v` behind `lead` alone (no obstacles) with desired speed `v0` [m/s²].
+    /// Always inlined: called up to four times per vehicle and step, and the call itself (about
+    /// 15 instructions of saving and restoring registers) was 2 % of the step (callgrind,
+    /// `benches/step.rs`).
     #[inline(always)]
     pub(crate) fn follow_accel(&self, v: &Vehicle, v0: f64, lead: Option<Lead>) -> f64 {
         let a = match v.scripted {
