@@ -270,22 +270,29 @@ impl World {
         for lane in 0..n {
             let list = &self.lanes[lane];
             let keys = &self.lane_s[lane];
-            for (slot, other) in [lane.checked_sub(1), Some(lane), Some(lane + 1)]
+            // Own lane: the first index whose key is not below the entry's own key, i.e. the
+            // entry's index less the equal keys before it.
+            let mut q = 0;
+            for (k, &j) in list.iter().enumerate() {
+                if k > 0 && keys[k - 1] < keys[k] {
+                    q = k;
+                }
+                self.lane_hint[j as usize][1] = q as u32;
+            }
+            // Neighbouring lanes: one merge sweep each. (A vehicle listed here while changing
+            // to another lane gets hints it never reads: it decides no change this step.)
+            for (slot, other) in [lane.checked_sub(1), Some(lane + 1)]
                 .into_iter()
-                .enumerate()
+                .zip([0, 2])
+                .filter_map(|(o, slot)| o.filter(|&o| o < n).map(|o| (slot, o)))
             {
-                let Some(other) = other.filter(|&o| o < n) else {
-                    continue;
-                };
                 let other_keys = &self.lane_s[other];
                 let mut q = 0;
                 for (&j, &s) in list.iter().zip(keys) {
                     while q < other_keys.len() && other_keys[q] < s {
                         q += 1;
                     }
-                    if vs[j as usize].lane as usize == lane {
-                        self.lane_hint[j as usize][slot] = q as u32;
-                    }
+                    self.lane_hint[j as usize][slot] = q as u32;
                 }
             }
         }
