@@ -20,6 +20,8 @@ const OBSTACLE_LOOKAHEAD_M: f64 = 250.0;
 impl World {
     /// Desired speed [m/s] of `v` at `s`: its factor × the limit, anticipating a lower limit in
     /// the next segment, capped in curves and by the vehicle's own top speed.
+    /// Always inlined (see [`Self::follow_accel`]): once per vehicle and step.
+    #[inline(always)]
     pub(crate) fn desired_speed(&self, v: &Vehicle, s: f64) -> f64 {
         let p = &self.params;
         let k = self.route.segment_index_at(s);
@@ -75,6 +77,8 @@ impl World {
     /// [`Self::signal_obstacle`] with every signal's state now given by index in `Map::signals`
     /// (`None`: each from its plan; the same states, found once per step instead of once per
     /// vehicle, by [`signal_states`]).
+    /// Always inlined (see [`Self::follow_accel`]): once per vehicle and step.
+    #[inline(always)]
     pub(crate) fn signal_obstacle_with(
         &self,
         v: &Vehicle,
