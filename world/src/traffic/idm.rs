@@ -50,10 +50,21 @@ fn pow_delta(x: f64, delta: f64) -> f64 {
     }
 }
 
+/// The braking scale `2·√(a_max·b)` [m/s²] of the desired gap: a constant of the driver, so
+/// callers that evaluate the IDM often for one driver keep it (`Vehicle::idm_braking_scale_mps2`)
+/// and pass it to the `_with_scale` functions, which give the same bits as those without.
+pub fn braking_scale_mps2(p: &IdmParams) -> f64 {
+    2.0 * (p.max_accel_mps2 * p.comfortable_decel_mps2).sqrt()
+}
+
 /// Desired dynamic gap s*(v, Δv) \[m\]; `dv_mps` = own speed − leader speed.
 pub fn desired_gap(p: &IdmParams, v_mps: f64, dv_mps: f64) -> f64 {
-    let dynamic = v_mps * p.time_headway_s
-        + v_mps * dv_mps / (2.0 * (p.max_accel_mps2 * p.comfortable_decel_mps2).sqrt());
+    desired_gap_with_scale(p, braking_scale_mps2(p), v_mps, dv_mps)
+}
+
+/// [`desired_gap`] with the driver's [`braking_scale_mps2`] given.
+pub fn desired_gap_with_scale(p: &IdmParams, scale_mps2: f64, v_mps: f64, dv_mps: f64) -> f64 {
+    let dynamic = v_mps * p.time_headway_s + v_mps * dv_mps / scale_mps2;
     p.min_gap_m + dynamic.max(0.0)
 }
 
@@ -64,15 +75,39 @@ pub fn free_road_term(p: &IdmParams, v_mps: f64, v0_mps: f64) -> f64 {
 
 /// Interaction term `(s*/s)²` for a leader at `gap_m` closing at `dv_mps`.
 pub fn interaction_term(p: &IdmParams, v_mps: f64, dv_mps: f64, gap_m: f64) -> f64 {
-    let r = desired_gap(p, v_mps, dv_mps) / gap_m.max(MIN_EFFECTIVE_GAP_M);
+    interaction_term_with_scale(p, braking_scale_mps2(p), v_mps, dv_mps, gap_m)
+}
+
+/// [`interaction_term`] with the driver's [`braking_scale_mps2`] given.
+pub fn interaction_term_with_scale(
+    p: &IdmParams,
+    scale_mps2: f64,
+    v_mps: f64,
+    dv_mps: f64,
+    gap_m: f64,
+) -> f64 {
+    let r = desired_gap_with_scale(p, scale_mps2, v_mps, dv_mps) / gap_m.max(MIN_EFFECTIVE_GAP_M);
     r * r
 }
 
 /// IDM acceleration [m/s²] with desired speed `v0_mps`, optionally behind a leader
 /// `(gap_m, dv_mps)`.
 pub fn acceleration(p: &IdmParams, v_mps: f64, v0_mps: f64, leader: Option<(f64, f64)>) -> f64 {
+    acceleration_with_scale(p, braking_scale_mps2(p), v_mps, v0_mps, leader)
+}
+
+/// [`acceleration`] with the driver's [`braking_scale_mps2`] given.
+pub fn acceleration_with_scale(
+    p: &IdmParams,
+    scale_mps2: f64,
+    v_mps: f64,
+    v0_mps: f64,
+    leader: Option<(f64, f64)>,
+) -> f64 {
     let free = free_road_term(p, v_mps, v0_mps.max(0.1));
-    let inter = leader.map_or(0.0, |(gap, dv)| interaction_term(p, v_mps, dv, gap));
+    let inter = leader.map_or(0.0, |(gap, dv)| {
+        interaction_term_with_scale(p, scale_mps2, v_mps, dv, gap)
+    });
     p.max_accel_mps2 * (free - inter)
 }
 
@@ -125,6 +160,40 @@ mod tests {
         let same = acceleration(&p, 25.0, 30.0, Some((60.0, 0.0)));
         let closing = acceleration(&p, 25.0, 30.0, Some((60.0, 10.0)));
         assert!(closing < same);
+    }
+
+    #[test]
+    fn the_kept_braking_scale_gives_the_same_bits() {
+        let mut x = 0x853c_49e6_748f_ea9b_u64;
+        let mut draw = |lo: f64, hi: f64| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            lo + (hi - lo) * (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..10_000 {
+            let p = IdmParams {
+                max_accel_mps2: draw(0.3, 3.0),
+                comfortable_decel_mps2: draw(0.5, 4.0),
+                time_headway_s: draw(0.5, 2.5),
+                ..IdmParams::default()
+            };
+            let scale = braking_scale_mps2(&p);
+            let (v, v0, gap, dv) = (
+                draw(0.0, 40.0),
+                draw(0.0, 40.0),
+                draw(-1.0, 200.0),
+                draw(-20.0, 20.0),
+            );
+            assert_eq!(
+                acceleration(&p, v, v0, Some((gap, dv))).to_bits(),
+                acceleration_with_scale(&p, scale, v, v0, Some((gap, dv))).to_bits()
+            );
+            assert_eq!(
+                desired_gap(&p, v, dv).to_bits(),
+                desired_gap_with_scale(&p, scale, v, dv).to_bits()
+            );
+        }
     }
 
     #[test]

@@ -47,6 +47,9 @@ pub struct Vehicle {
     pub width_m: f64,
     /// Driver's IDM parameters (`desired_speed_mps` unused: see `desired_speed_factor`).
     pub idm: IdmParams,
+    /// `idm::braking_scale_mps2(&idm)` [m/s²], kept with the driver (set with `idm`, which
+    /// never changes after the vehicle is made).
+    pub idm_braking_scale_mps2: f64,
     /// Desired speed as a multiple of the speed limit.
     pub desired_speed_factor: f64,
     /// Top desired speed [m/s] whatever the limit (trucks), else infinite.

@@ -291,6 +291,7 @@ impl World {
             length_m,
             width_m,
             idm,
+            idm_braking_scale_mps2: crate::traffic::idm::braking_scale_mps2(&idm),
             desired_speed_factor: factor,
             max_speed_mps: max_speed,
             cooldown_s: 0.0,
@@ -301,6 +302,11 @@ impl World {
     /// Scripted vehicles from the map, at their start positions and initial scheduled speed.
     fn spawn_scripted(&mut self) {
         for (i, sv) in self.map.scripted.clone().iter().enumerate() {
+            let idm = if sv.kind == VehicleKind::Truck {
+                self.params.truck_idm
+            } else {
+                self.params.car_idm
+            };
             let v = Vehicle {
                 id: VehicleId(u32::MAX),
                 kind: sv.kind,
@@ -313,11 +319,8 @@ impl World {
                 lane_change: None,
                 length_m: sv.length_m,
                 width_m: sv.width_m,
-                idm: if sv.kind == VehicleKind::Truck {
-                    self.params.truck_idm
-                } else {
-                    self.params.car_idm
-                },
+                idm,
+                idm_braking_scale_mps2: crate::traffic::idm::braking_scale_mps2(&idm),
                 desired_speed_factor: 1.0,
                 max_speed_mps: f64::INFINITY,
                 cooldown_s: 0.0,
@@ -515,6 +518,7 @@ impl World {
             length_m: length,
             width_m: width,
             idm,
+            idm_braking_scale_mps2: crate::traffic::idm::braking_scale_mps2(&idm),
             desired_speed_factor: spec.desired_speed_factor,
             max_speed_mps: max_speed,
             cooldown_s: 0.0,

@@ -133,8 +133,9 @@ impl World {
                 }
             }
             None => {
-                let a = idm::acceleration(
+                let a = idm::acceleration_with_scale(
                     &v.idm,
+                    v.idm_braking_scale_mps2,
                     v.v_mps,
                     v0,
                     lead.map(|l| (l.gap_m, v.v_mps - l.v_mps)),

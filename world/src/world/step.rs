@@ -557,7 +557,22 @@ pub(crate) fn partition_point_from(keys: &[f64], s: f64, hint: usize) -> usize {
 
 #[cfg(test)]
 mod tests {
-    use super::partition_point_from;
+    use super::{first_other, first_other_rev, partition_point_from};
+
+    /// On lists without repeated entries (a vehicle is listed at most once in a lane), the
+    /// two-entry lookups give the answers of the iterator searches, for every `skip`.
+    #[test]
+    fn first_other_equals_the_search_on_lists_without_repeats() {
+        for len in 0..6u32 {
+            let list: Vec<u32> = (0..len).map(|k| (k * 7 + 3) % 11).collect();
+            for skip in 0..12usize {
+                let want = list.iter().map(|&j| j as usize).find(|&j| j != skip);
+                let want_rev = list.iter().rev().map(|&j| j as usize).find(|&j| j != skip);
+                assert_eq!(first_other(&list, skip), want, "{list:?} {skip}");
+                assert_eq!(first_other_rev(&list, skip), want_rev, "{list:?} {skip}");
+            }
+        }
+    }
 
     #[test]
     fn partition_from_any_hint_equals_the_binary_search() {
