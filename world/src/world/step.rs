@@ -466,12 +466,22 @@ impl World {
     fn sort_lanes(&mut self) {
         let vs = &self.vehicles;
         for list in &mut self.lanes {
+            // `prev`: the position of `list[a - 1]`, so that an entry already in order (nearly
+            // all) costs one position read.
+            let mut prev = list.first().map_or(0.0, |&j| vs[j as usize].s_m);
             for a in 1..list.len() {
+                let s = vs[list[a] as usize].s_m;
+                let out_of_order = prev > s; // as the swap test below (false with a NaN)
+                if !out_of_order {
+                    prev = s;
+                    continue;
+                }
                 let mut b = a;
                 while b > 0 && vs[list[b - 1] as usize].s_m > vs[list[b] as usize].s_m {
                     list.swap(b - 1, b);
                     b -= 1;
                 }
+                prev = vs[list[a] as usize].s_m;
             }
         }
     }
