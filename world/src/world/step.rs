@@ -152,7 +152,9 @@ impl World {
     /// Leader (first at or ahead of `s`) and follower (last behind `s`) in `lane`, skipping
     /// vehicle `skip`, the ego included if it occupies the lane. Reads the position mirror
     /// `lane_s`, so only while lane changes are decided.
-    /// `hint` is a guess of the split index (any value gives the same answer).
+    /// `hint` is a guess of the split index (any value gives the same answer). A vehicle is
+    /// listed at most once in a lane, so `skip` is looked for among the two entries next to the
+    /// split only ([`first_other`]).
     pub(crate) fn neighbours(
         &self,
         lane: u8,
