@@ -1,6 +1,7 @@
 //! One fixed step of the traffic: accelerations, lane-change decisions, integration, lane
 //! bookkeeping, outflow and inflow.
 
+use super::interval_sweep::IntervalSweep;
 use super::model::Lead;
 use super::prune::OldFollowerBound;
 use super::{World, WorldError};
@@ -91,8 +92,10 @@ impl World {
             let ego_rank = ego.map_or(usize::MAX, |e| {
                 list.partition_point(|&j| self.vehicles[j as usize].s_m < e.s_m)
             });
+            let mut stretches = IntervalSweep::new(self.map.lane_intervals(lane as u8));
             for (k, &i) in list.iter().enumerate() {
                 let v = &self.vehicles[i as usize];
+                let here = stretches.at(v.s_m);
                 let lead = match ego {
                     Some(e) if k + 1 == ego_rank => Some(Lead {
                         gap_m: e.rear_m() - v.s_m,
@@ -113,7 +116,7 @@ impl World {
                 };
                 let v0 = self.v0[i as usize];
                 let signal = self.signal_lead[i as usize];
-                let a = self.accel_in_lane_with_signal(v, v0, lane as u8, lead, signal);
+                let a = self.accel_in_lane_with_signal(v, v0, lane as u8, here, lead, signal);
                 let slot = &mut acc[i as usize];
                 if a < *slot {
                     *slot = a;
@@ -149,7 +152,9 @@ impl World {
     /// Leader (first at or ahead of `s`) and follower (last behind `s`) in `lane`, skipping
     /// vehicle `skip`, the ego included if it occupies the lane. Reads the position mirror
     /// `lane_s`, so only while lane changes are decided.
-    /// `hint` is a guess of the split index (any value gives the same answer).
+    /// `hint` is a guess of the split index (any value gives the same answer). A vehicle is
+    /// listed at most once in a lane, so `skip` is looked for among the two entries next to the
+    /// split only ([`first_other`]).
     pub(crate) fn neighbours(
         &self,
         lane: u8,
@@ -160,17 +165,8 @@ impl World {
         let list = &self.lanes[lane as usize];
         debug_assert_eq!(self.lane_s[lane as usize].len(), list.len());
         let p = partition_point_from(&self.lane_s[lane as usize], s, hint as usize);
-        let mut leader = list[p..]
-            .iter()
-            .map(|&j| j as usize)
-            .find(|&j| j != skip)
-            .map(Agent::Traffic);
-        let mut follower = list[..p]
-            .iter()
-            .rev()
-            .map(|&j| j as usize)
-            .find(|&j| j != skip)
-            .map(Agent::Traffic);
+        let mut leader = first_other(&list[p..], skip).map(Agent::Traffic);
+        let mut follower = first_other_rev(&list[..p], skip).map(Agent::Traffic);
         if let Some(e) = self.ego.filter(|e| e.occupies(lane)) {
             if e.s_m >= s {
                 if leader.is_none_or(|l| e.s_m < self.agent_s(l)) {
@@ -276,22 +272,29 @@ impl World {
         for lane in 0..n {
             let list = &self.lanes[lane];
             let keys = &self.lane_s[lane];
-            for (slot, other) in [lane.checked_sub(1), Some(lane), Some(lane + 1)]
+            // Own lane: the first index whose key is not below the entry's own key, i.e. the
+            // entry's index less the equal keys before it.
+            let mut q = 0;
+            for (k, &j) in list.iter().enumerate() {
+                if k > 0 && keys[k - 1] < keys[k] {
+                    q = k;
+                }
+                self.lane_hint[j as usize][1] = q as u32;
+            }
+            // Neighbouring lanes: one merge sweep each. (A vehicle listed here while changing
+            // to another lane gets hints it never reads: it decides no change this step.)
+            for (slot, other) in [lane.checked_sub(1), Some(lane + 1)]
                 .into_iter()
-                .enumerate()
+                .zip([0, 2])
+                .filter_map(|(o, slot)| o.filter(|&o| o < n).map(|o| (slot, o)))
             {
-                let Some(other) = other.filter(|&o| o < n) else {
-                    continue;
-                };
                 let other_keys = &self.lane_s[other];
                 let mut q = 0;
                 for (&j, &s) in list.iter().zip(keys) {
                     while q < other_keys.len() && other_keys[q] < s {
                         q += 1;
                     }
-                    if vs[j as usize].lane as usize == lane {
-                        self.lane_hint[j as usize][slot] = q as u32;
-                    }
+                    self.lane_hint[j as usize][slot] = q as u32;
                 }
             }
         }
@@ -308,7 +311,12 @@ impl World {
         let v0 = self.v0[i];
         let own_now = self.acc[i];
         let hint = self.lane_hint[i];
-        let (old_leader, old_follower) = self.neighbours(lane, v.s_m, i, hint[1]);
+        // The own lane's neighbours weigh only in a change to the right (the old follower).
+        let (old_leader, old_follower) = if lane > 0 {
+            self.neighbours(lane, v.s_m, i, hint[1])
+        } else {
+            (None, None)
+        };
         let bias = if v.kind == crate::map::VehicleKind::Truck {
             p.truck_keep_right_bias_mps2
         } else {
@@ -359,6 +367,7 @@ impl World {
                     v,
                     v0,
                     target,
+                    Some(tiv),
                     lead_after,
                     self.signal_lead[i],
                 ),
@@ -459,12 +468,22 @@ impl World {
     fn sort_lanes(&mut self) {
         let vs = &self.vehicles;
         for list in &mut self.lanes {
+            // `prev`: the position of `list[a - 1]`, so that an entry already in order (nearly
+            // all) costs one position read.
+            let mut prev = list.first().map_or(0.0, |&j| vs[j as usize].s_m);
             for a in 1..list.len() {
+                let s = vs[list[a] as usize].s_m;
+                let out_of_order = prev > s; // as the swap test below (false with a NaN)
+                if !out_of_order {
+                    prev = s;
+                    continue;
+                }
                 let mut b = a;
                 while b > 0 && vs[list[b - 1] as usize].s_m > vs[list[b] as usize].s_m {
                     list.swap(b - 1, b);
                     b -= 1;
                 }
+                prev = vs[list[a] as usize].s_m;
             }
         }
     }
@@ -511,6 +530,26 @@ pub(super) fn integrate_one(v: &mut Vehicle, a: f64, dt: f64) {
     }
 }
 
+/// The first entry of `list` other than `skip` (a vehicle is listed at most once in a lane, so
+/// the first or the second entry): `list.iter().find(|&&j| j != skip)`.
+fn first_other(list: &[u32], skip: usize) -> Option<usize> {
+    match list {
+        [j, ..] if *j as usize != skip => Some(*j as usize),
+        [_, j, ..] => Some(*j as usize),
+        _ => None,
+    }
+}
+
+/// The last entry of `list` other than `skip` (the last or the one before it, as in
+/// [`first_other`]): `list.iter().rev().find(|&&j| j != skip)`.
+fn first_other_rev(list: &[u32], skip: usize) -> Option<usize> {
+    match list {
+        [.., j] if *j as usize != skip => Some(*j as usize),
+        [.., j, _] => Some(*j as usize),
+        _ => None,
+    }
+}
+
 /// `keys.partition_point(|&x| x < s)` for sorted `keys`, tried first at `hint` and the few
 /// indices after it (lane changes begun earlier in the step only move the split up), then by
 /// binary search: the split of a sorted slice is unique, so the answer never depends on `hint`.
@@ -530,7 +569,22 @@ pub(crate) fn partition_point_from(keys: &[f64], s: f64, hint: usize) -> usize {
 
 #[cfg(test)]
 mod tests {
-    use super::partition_point_from;
+    use super::{first_other, first_other_rev, partition_point_from};
+
+    /// On lists without repeated entries (a vehicle is listed at most once in a lane), the
+    /// two-entry lookups give the answers of the iterator searches, for every `skip`.
+    #[test]
+    fn first_other_equals_the_search_on_lists_without_repeats() {
+        for len in 0..6u32 {
+            let list: Vec<u32> = (0..len).map(|k| (k * 7 + 3) % 11).collect();
+            for skip in 0..12usize {
+                let want = list.iter().map(|&j| j as usize).find(|&j| j != skip);
+                let want_rev = list.iter().rev().map(|&j| j as usize).find(|&j| j != skip);
+                assert_eq!(first_other(&list, skip), want, "{list:?} {skip}");
+                assert_eq!(first_other_rev(&list, skip), want_rev, "{list:?} {skip}");
+            }
+        }
+    }
 
     #[test]
     fn partition_from_any_hint_equals_the_binary_search() {
