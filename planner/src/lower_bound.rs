@@ -562,6 +562,35 @@ mod tests {
         acc.finish(w, table, v_end, cap_end).total_g
     }
 
+    /// A random case's road: the ego's position [m], a graded road (curved in every third
+    /// case) with a uniform limit resampled at 1 m, and the cost weights at that limit.
+    fn random_road(rng: &mut Rng, table: &FuelTable, case: usize) -> (f64, RoadTable, CostWeights) {
+        let ego_s = rng.range(0.0, 2000.0);
+        let (amp, period, limit) = (
+            rng.range(0.0, 0.05),
+            rng.range(50.0, 400.0),
+            rng.range(15.0, 36.0),
+        );
+        let preview: Vec<PreviewPoint> = (0..60)
+            .map(|i| {
+                let s = ego_s - 5.0 + 10.0 * i as f64;
+                PreviewPoint {
+                    s_m: s,
+                    speed_limit_mps: limit,
+                    curvature_per_m: if case % 3 == 0 {
+                        (s / 70.0).sin() / 300.0
+                    } else {
+                        0.0
+                    },
+                    grade_rad: amp * (s / period).sin(),
+                }
+            })
+            .collect();
+        let road = RoadTable::new(&preview, 2.0, ego_s, 450.0, 1.0);
+        let w = CostWeights::at_speed_limit(&CostParams::default(), table, limit);
+        (ego_s, road, w)
+    }
+
     #[test]
     fn bound_never_exceeds_the_summed_gamma_and_is_tight() {
         let table = synthetic_fuel_table();
@@ -571,29 +600,7 @@ mod tests {
         let mut rng = Rng(0x5eed_1234_abcd_0001);
         let (mut checked, mut gap_sum, mut weak_gap_sum) = (0usize, 0.0, 0.0);
         for case in 0..400 {
-            let ego_s = rng.range(0.0, 2000.0);
-            let (amp, period, limit) = (
-                rng.range(0.0, 0.05),
-                rng.range(50.0, 400.0),
-                rng.range(15.0, 36.0),
-            );
-            let preview: Vec<PreviewPoint> = (0..60)
-                .map(|i| {
-                    let s = ego_s - 5.0 + 10.0 * i as f64;
-                    PreviewPoint {
-                        s_m: s,
-                        speed_limit_mps: limit,
-                        curvature_per_m: if case % 3 == 0 {
-                            (s / 70.0).sin() / 300.0
-                        } else {
-                            0.0
-                        },
-                        grade_rad: amp * (s / period).sin(),
-                    }
-                })
-                .collect();
-            let road = RoadTable::new(&preview, 2.0, ego_s, 450.0, 1.0);
-            let w = CostWeights::at_speed_limit(&CostParams::default(), &table, limit);
+            let (ego_s, road, w) = random_road(&mut rng, &table, case);
             let b = BoundContext {
                 table: &table,
                 road: &road,
@@ -647,29 +654,7 @@ mod tests {
         let mut rng = Rng(0x5eed_f011_0001);
         let (mut checked, mut gap_one, mut gap_pieces) = (0usize, 0.0, 0.0);
         for case in 0..600 {
-            let ego_s = rng.range(0.0, 2000.0);
-            let (amp, period, limit) = (
-                rng.range(0.0, 0.05),
-                rng.range(50.0, 400.0),
-                rng.range(15.0, 36.0),
-            );
-            let preview: Vec<PreviewPoint> = (0..60)
-                .map(|i| {
-                    let s = ego_s - 5.0 + 10.0 * i as f64;
-                    PreviewPoint {
-                        s_m: s,
-                        speed_limit_mps: limit,
-                        curvature_per_m: if case % 3 == 0 {
-                            (s / 70.0).sin() / 300.0
-                        } else {
-                            0.0
-                        },
-                        grade_rad: amp * (s / period).sin(),
-                    }
-                })
-                .collect();
-            let road = RoadTable::new(&preview, 2.0, ego_s, 450.0, 1.0);
-            let w = CostWeights::at_speed_limit(&CostParams::default(), &table, limit);
+            let (ego_s, road, w) = random_road(&mut rng, &table, case);
             let b = BoundContext {
                 table: &table,
                 road: &road,
@@ -724,29 +709,7 @@ mod tests {
         let mut rng = Rng(0x7a11_5eed);
         let (mut checked, mut gap_sum, mut tail_sum) = (0usize, 0.0, 0.0);
         for case in 0..400 {
-            let ego_s = rng.range(0.0, 2000.0);
-            let (amp, period, limit) = (
-                rng.range(0.0, 0.05),
-                rng.range(50.0, 400.0),
-                rng.range(15.0, 36.0),
-            );
-            let preview: Vec<PreviewPoint> = (0..60)
-                .map(|i| {
-                    let s = ego_s - 5.0 + 10.0 * i as f64;
-                    PreviewPoint {
-                        s_m: s,
-                        speed_limit_mps: limit,
-                        curvature_per_m: if case % 3 == 0 {
-                            (s / 70.0).sin() / 300.0
-                        } else {
-                            0.0
-                        },
-                        grade_rad: amp * (s / period).sin(),
-                    }
-                })
-                .collect();
-            let road = RoadTable::new(&preview, 2.0, ego_s, 450.0, 1.0);
-            let w = CostWeights::at_speed_limit(&CostParams::default(), &table, limit);
+            let (ego_s, road, w) = random_road(&mut rng, &table, case);
             let b = BoundContext {
                 table: &table,
                 road: &road,
