@@ -451,6 +451,7 @@ impl<'a> CruiseContext<'a> {
         set.speeds = speeds;
         set.terminal_memo = terminal_memo;
         set.sums.prepare(self.samples, p.horizon.sample_dt_s);
+        set.sums.prepare_durations(&p.candidates.durations_s);
         if !keep_minorants {
             set.minorants.clear();
         }

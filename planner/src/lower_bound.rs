@@ -43,6 +43,8 @@ pub struct PowerSums {
     samples: usize,
     dt_bits: u64,
     sums: Vec<[f64; POWERS]>,
+    /// `(T bits, polynomial_samples(T))` of the candidates' durations, for these samples.
+    durations: Vec<(u64, usize)>,
 }
 
 impl PowerSums {
@@ -54,6 +56,7 @@ impl PowerSums {
         }
         self.samples = samples;
         self.dt_bits = dt_s.to_bits();
+        self.durations.clear();
         self.sums.clear();
         let mut acc = [0.0; POWERS];
         self.sums.push(acc);
@@ -71,6 +74,53 @@ impl PowerSums {
     fn get(&self, k: usize) -> &[f64; POWERS] {
         &self.sums[k]
     }
+
+    /// Makes the table also hold [`polynomial_samples`] of each of the candidates' durations
+    /// `durations_s` [s] (after [`PowerSums::prepare`]; recomputed only when they change):
+    /// they depend on the parameters alone, and the bounds ask for them per candidate.
+    pub fn prepare_durations(&mut self, durations_s: &[f64]) {
+        let same = self.durations.len() == durations_s.len()
+            && self
+                .durations
+                .iter()
+                .zip(durations_s)
+                .all(|(&(bits, _), t)| bits == t.to_bits());
+        if same {
+            return;
+        }
+        let dt_s = f64::from_bits(self.dt_bits);
+        self.durations.clear();
+        self.durations.extend(
+            durations_s
+                .iter()
+                .map(|&t| (t.to_bits(), polynomial_samples(t, dt_s, self.samples))),
+        );
+    }
+
+    /// [`polynomial_samples`]`(t_end_s, dt_s, n)`, from the table when it holds it.
+    fn polynomial_samples(&self, t_end_s: f64, dt_s: f64, n: usize) -> usize {
+        if self.samples == n && self.dt_bits == dt_s.to_bits() {
+            let bits = t_end_s.to_bits();
+            if let Some(&(_, k)) = self.durations.iter().find(|(b, _)| *b == bits) {
+                return k;
+            }
+        }
+        polynomial_samples(t_end_s, dt_s, n)
+    }
+}
+
+/// Samples `k = 1 … N` (of `dt_s` [s]) on the polynomial part of a candidate lasting `t_end_s`
+/// [s] (`t_k ≤ T`, as the summation decides it); the rest are held.
+fn polynomial_samples(t_end_s: f64, dt_s: f64, n: usize) -> usize {
+    let mut k_poly = (t_end_s / dt_s).max(0.0) as usize;
+    k_poly = k_poly.min(n);
+    while k_poly < n && (k_poly + 1) as f64 * dt_s <= t_end_s {
+        k_poly += 1;
+    }
+    while k_poly > 0 && k_poly as f64 * dt_s > t_end_s {
+        k_poly -= 1;
+    }
+    k_poly
 }
 
 /// The fuel-table minorants by the grid cells they cover ([`FuelTable::minorant_cells`]):
@@ -165,14 +215,7 @@ pub fn candidate_lower_bound_g(
     }
     let t_end = tr.duration_s();
     // Samples on the polynomial (t_k ≤ T, as the summation decides it), the rest held.
-    let mut k_poly = (t_end / dt).max(0.0) as usize;
-    k_poly = k_poly.min(n);
-    while k_poly < n && (k_poly + 1) as f64 * dt <= t_end {
-        k_poly += 1;
-    }
-    while k_poly > 0 && k_poly as f64 * dt > t_end {
-        k_poly -= 1;
-    }
+    let k_poly = b.sums.polynomial_samples(t_end, dt, n);
     let k_hold = (n - k_poly) as f64;
     let v_t = tr.terminal_speed_mps();
     // v, a, j of the polynomial, and v·a (`c5 = 0` for a quartic).
