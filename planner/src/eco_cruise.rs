@@ -392,7 +392,9 @@ impl<'a> CruiseContext<'a> {
         let mut terminal_memo = std::mem::take(&mut set.terminal_memo);
         terminal_memo.clear();
         terminal_memo.resize(speeds.len(), (f64::NAN, f64::NAN, 0.0));
+        let fuel_g = self.weak_bound_fuel_g();
         for &t in &p.candidates.durations_s {
+            let counts = self.weak_bound_counts(t);
             for (iv, &v1) in speeds.iter().enumerate() {
                 generated += 1;
                 // Necessary condition: the mean acceleration (v1 − v0)/T lies within bounds.
@@ -419,7 +421,8 @@ impl<'a> CruiseContext<'a> {
                     g
                 };
                 let max_speed_mps = tr.max_speed_until_end_mps();
-                let lower_bound_g = self.lower_bound_g(&tr, terminal_g, max_speed_mps);
+                let lower_bound_g =
+                    self.lower_bound_g(&tr, terminal_g, max_speed_mps, counts, fuel_g);
                 entries.push(VkEntry {
                     trajectory: tr,
                     v1_mps: v1,
@@ -466,18 +469,43 @@ impl<'a> CruiseContext<'a> {
     /// the progress shortfall against the lowest cap within reach using the highest speed of
     /// the polynomial part and the held speed, plus the lowest fuel rate of the table over
     /// the horizon. Every other contribution to Γ is a sum of non-negative samples.
-    fn lower_bound_g(&self, tr: &SpeedTrajectory, terminal_g: f64, max_speed_mps: f64) -> f64 {
-        let p = self.params;
-        let (dt, n) = (p.horizon.sample_dt_s, self.samples);
+    /// `counts`: [`CruiseContext::weak_bound_counts`] of the candidate's duration; `fuel_g`:
+    /// [`CruiseContext::weak_bound_fuel_g`] (both the same for the whole family, so the caller
+    /// works them out once).
+    fn lower_bound_g(
+        &self,
+        tr: &SpeedTrajectory,
+        terminal_g: f64,
+        max_speed_mps: f64,
+        counts: WeakBoundCounts,
+        fuel_g: f64,
+    ) -> f64 {
+        let dt = self.params.horizon.sample_dt_s;
         let w = &self.weights;
-        // `as usize` is `⌊·⌋ as usize` (see `terminal_speeds_into`).
-        let n_poly = ((tr.duration_s() / dt + 1e-9) as usize).min(n);
         let cap_min = self.road.min_cap_mps();
         let shortfall_m = dt
-            * (n_poly as f64 * (cap_min - max_speed_mps).max(0.0)
-                + (n - n_poly) as f64 * (cap_min - tr.terminal_speed_mps()).max(0.0));
-        let fuel_g = n as f64 * dt * self.table.min_rate_gps();
+            * (counts.polynomial * (cap_min - max_speed_mps).max(0.0)
+                + counts.held * (cap_min - tr.terminal_speed_mps()).max(0.0));
         terminal_g + w.progress_g_per_m * shortfall_m + w.fuel_per_g * fuel_g - 1e-9
+    }
+
+    /// The sample counts of [`CruiseContext::lower_bound_g`] for a candidate of duration
+    /// `duration_s` [s].
+    fn weak_bound_counts(&self, duration_s: f64) -> WeakBoundCounts {
+        let (dt, n) = (self.params.horizon.sample_dt_s, self.samples);
+        // `as usize` is `⌊·⌋ as usize` (see `terminal_speeds_into`).
+        let n_poly = ((duration_s / dt + 1e-9) as usize).min(n);
+        WeakBoundCounts {
+            polynomial: n_poly as f64,
+            held: (n - n_poly) as f64,
+        }
+    }
+
+    /// The fuel term of [`CruiseContext::lower_bound_g`] [g]: the table's lowest rate over the
+    /// horizon.
+    fn weak_bound_fuel_g(&self) -> f64 {
+        let (dt, n) = (self.params.horizon.sample_dt_s, self.samples);
+        n as f64 * dt * self.table.min_rate_gps()
     }
 
     /// Eco-Cruise on a lane with the given predicted leads: the cheapest feasible candidate.
@@ -1344,6 +1372,14 @@ fn next_up(x: f64) -> f64 {
     } else {
         f64::from_bits(x.to_bits() - 1)
     }
+}
+
+/// Samples on the polynomial part and held after it, as [`CruiseContext::lower_bound_g`]
+/// counts them for one duration [-].
+#[derive(Debug, Clone, Copy)]
+struct WeakBoundCounts {
+    polynomial: f64,
+    held: f64,
 }
 
 /// Sort key of a velocity-keeping candidate: its lower bound [g] in the order of
