@@ -174,6 +174,10 @@ pub struct RoadTable {
     /// Lowest and highest `sin θ` of all samples [-].
     sin_range: (f64, f64),
     spacing_m: f64,
+    /// `(n − 2) as f64` and `(n − 1) as f64` of the `n` samples (conversions [`RoadTable::at`]
+    /// and the index lookups would otherwise make per call).
+    last_interval: f64,
+    last_index: f64,
     /// The cap at each preview point [m/s] ([`RoadTable::tabulate_point_caps`]).
     point_caps_mps: Vec<f64>,
 }
@@ -261,6 +265,9 @@ impl RoadTable {
         self.start_s_m = start_s_m;
         self.inv_spacing = 1.0 / spacing_m;
         self.spacing_m = spacing_m;
+        // n ≥ 2.
+        self.last_interval = (n - 2) as f64;
+        self.last_index = (n - 1) as f64;
     }
 
     /// Route position of the first sample [m].
@@ -316,19 +323,17 @@ impl RoadTable {
     fn floor_index(&self, s_m: f64) -> usize {
         // `min` before the conversion: the same index as clamping `⌊u⌋`, with a cheap
         // in-range conversion (u ≥ 0, NaN mapped to 0 by `max`), as in [`RoadTable::at`].
-        let last = (self.samples.len() - 1) as f64;
         ((s_m - self.start_s_m) * self.inv_spacing)
             .max(0.0)
-            .min(last) as u32 as usize
+            .min(self.last_index) as u32 as usize
     }
 
     /// Index of the sample at or after `s` [m] (`⌈·⌉`), clamped into the table.
     #[inline(always)]
     fn ceil_index(&self, s_m: f64) -> usize {
-        let last = (self.samples.len() - 1) as f64;
         let u = ((s_m - self.start_s_m) * self.inv_spacing)
             .max(0.0)
-            .min(last);
+            .min(self.last_index);
         // `⌈u⌉` for u ∈ [0, last] without the library call: the truncation, plus one below a
         // fraction.
         let i = u as u32;
@@ -365,8 +370,10 @@ impl RoadTable {
         let u = ((s_m - self.start_s_m) * self.inv_spacing).max(0.0);
         // `min` before the conversion: the same index as `min(⌊u⌋, n − 2)`, with a cheap
         // in-range conversion (u ≥ 0, NaN mapped to 0 by `max`).
-        let i = u.min((n - 2) as f64) as u32 as usize;
-        let f = (u - i as f64).min(1.0);
+        let i = u.min(self.last_interval) as u32;
+        // `f64::from` of the `u32`: the value of `i as f64`, by a cheaper conversion.
+        let f = (u - f64::from(i)).min(1.0);
+        let i = i as usize;
         let (a, b) = (self.samples[i], self.samples[i + 1]);
         (a.0 + (b.0 - a.0) * f, a.1 + (b.1 - a.1) * f)
     }
