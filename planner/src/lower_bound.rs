@@ -565,6 +565,41 @@ mod tests {
     use crate::params::CostParams;
     use crate::testing::synthetic_fuel_table;
 
+    /// The tabulated counts of samples on the polynomial are those worked out per call, for
+    /// the durations tabulated, others, other sample sets, and after the durations change.
+    #[test]
+    fn tabulated_polynomial_samples_are_those_worked_out() {
+        let durations = [4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 0.35, 12.5];
+        for (n, dt) in [(100, 0.1), (60, 0.25), (7, 0.3)] {
+            let mut sums = PowerSums::default();
+            sums.prepare(n, dt);
+            sums.prepare_durations(&durations);
+            for t in durations.iter().copied().chain([0.0, 0.1, 3.3, 4.05, 99.0]) {
+                assert_eq!(
+                    sums.polynomial_samples(t, dt, n),
+                    polynomial_samples(t, dt, n)
+                );
+                // A table asked for other samples than its own works them out.
+                assert_eq!(
+                    sums.polynomial_samples(t, dt, n + 3),
+                    polynomial_samples(t, dt, n + 3)
+                );
+            }
+            sums.prepare_durations(&[4.3]);
+            assert_eq!(
+                sums.polynomial_samples(4.3, dt, n),
+                polynomial_samples(4.3, dt, n)
+            );
+            assert_eq!(
+                sums.polynomial_samples(4.0, dt, n),
+                polynomial_samples(4.0, dt, n)
+            );
+        }
+        // Spot values: T = 4 s of 0.1 s samples holds t_1 … t_40 (40·0.1 ≤ 4 as doubles).
+        assert_eq!(polynomial_samples(4.0, 0.1, 100), 40);
+        assert_eq!(polynomial_samples(4.0, 0.1, 30), 30);
+    }
+
     /// Deterministic pseudo-random numbers in `[lo, hi)`.
     struct Rng(u64);
     impl Rng {
