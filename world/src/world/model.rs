@@ -191,12 +191,65 @@ impl World {
         lead: Option<Lead>,
         signal: Option<Lead>,
     ) -> f64 {
-        let v0 = if self.map.lane_slowdowns.is_empty() {
+        let v0 = self.lane_v0(v, v0, lane);
+        let a = self.follow_accel(v, v0, lead);
+        self.with_obstacles(v, v0, here, signal, a)
+    }
+
+    /// The first half of [`Self::accel_in_lane_with_signal`]: the desired speed in `lane`
+    /// ([`Self::lane_v0`]) and the acceleration behind `lead` alone, an upper bound of the
+    /// whole (see [`Self::with_obstacles`]). Not inlined, as `accel_in_lane_with_signal`: in
+    /// the lane-change loop the inlined IDM cost more instructions than the call (callgrind).
+    #[inline(never)]
+    pub(crate) fn accel_behind_leader(
+        &self,
+        v: &Vehicle,
+        v0: f64,
+        lane: u8,
+        lead: Option<Lead>,
+    ) -> (f64, f64) {
+        let v0 = self.lane_v0(v, v0, lane);
+        (v0, self.follow_accel(v, v0, lead))
+    }
+
+    /// [`Self::with_obstacles`] out of line (see [`Self::accel_behind_leader`]).
+    #[inline(never)]
+    pub(crate) fn with_obstacles_call(
+        &self,
+        v: &Vehicle,
+        v0: f64,
+        here: Option<&LaneInterval>,
+        signal: Option<Lead>,
+        a_lead: f64,
+    ) -> f64 {
+        self.with_obstacles(v, v0, here, signal, a_lead)
+    }
+
+    /// [`Self::lane_desired_speed`], or `v0` itself without a lookup on maps without lane
+    /// slowdowns: the desired speed that [`Self::accel_in_lane_with_signal`] uses in `lane`.
+    #[inline(always)]
+    pub(crate) fn lane_v0(&self, v: &Vehicle, v0: f64, lane: u8) -> f64 {
+        if self.map.lane_slowdowns.is_empty() {
             v0
         } else {
             self.lane_desired_speed(v, v0, lane)
-        };
-        let mut a = self.follow_accel(v, v0, lead);
+        }
+    }
+
+    /// The second half of [`Self::accel_in_lane_with_signal`]: `a_lead` (the acceleration
+    /// behind the leader, `follow_accel(v, v0, lead)` with `v0` from [`Self::lane_v0`]) lowered
+    /// by the lane's end and the signal as obstacles, in that order. The result is never above
+    /// `a_lead` unless `a_lead` is NaN (`f64::min` with a non-NaN operand is at most it).
+    #[inline(always)]
+    pub(crate) fn with_obstacles(
+        &self,
+        v: &Vehicle,
+        v0: f64,
+        here: Option<&LaneInterval>,
+        signal: Option<Lead>,
+        a_lead: f64,
+    ) -> f64 {
+        let mut a = a_lead;
         if let Some(o) = self.lane_end_obstacle(v, here) {
             a = a.min(self.follow_accel(v, v0, Some(o)));
         }

@@ -136,6 +136,36 @@ impl World {
     }
 }
 
+impl World {
+    /// Whether a change in `dir` with the own accelerations of `acc` known (and no follower's)
+    /// is surely not taken: unsafe for the vehicle itself (`mobil::is_own_safe` false, also
+    /// when `mandatory`; tested as `own_after < −b_safe` so that a NaN rejects nothing here —
+    /// the full decision's `mobil::is_safe` rejects it later) or, discretionary,
+    /// [`Self::surely_no_incentive_after`].
+    ///
+    /// Exact also with `acc.own_after` any upper bound `u` of the true own acceleration `a`
+    /// after the change, such as the acceleration behind the target lane's leader alone
+    /// (`a` = that `min` the lane end and the signal, `World::with_obstacles`): `f64::min` with
+    /// a non-NaN first operand never exceeds it, so `a ≤ u`; `u < −b_safe` gives `a < −b_safe`;
+    /// and every operation of `mobil::incentive` (subtraction of `own_now`, additions of the
+    /// fixed terms) rounds monotonically, so the incentive's bound at `a` is at most the one at
+    /// `u`, below −[`PRUNE_MARGIN_MPS2`] when that is. A NaN `u` rejects nothing (both tests
+    /// are false; `follow_accel` never returns one anyway, its last operation being a `max`). Tested against the full decision on the states of many runs
+    /// (`tests::shortcuts_give_the_full_decision`).
+    #[inline(always)]
+    pub(super) fn surely_rejected_after(
+        &self,
+        acc: &LaneChangeAccels,
+        dir: Direction,
+        old: OldFollowerBound,
+        bias: f64,
+        mandatory: bool,
+    ) -> bool {
+        acc.own_after < -self.params.mobil.safe_decel_mps2
+            || (!mandatory && self.surely_no_incentive_after(acc, dir, old, bias))
+    }
+}
+
 /// The old follower's side of a change to the right, for the bounds above.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum OldFollowerBound {

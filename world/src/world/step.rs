@@ -302,6 +302,13 @@ impl World {
 
     /// The best lane change for vehicle `i` now, if any is safe and worthwhile (or mandatory).
     fn choose_lane_change(&self, i: usize) -> Option<u8> {
+        self.choose_lane_change_with::<true>(i)
+    }
+
+    /// [`Self::choose_lane_change`]; `SHORTCUTS` false: the full computation, every direction
+    /// evaluated to the end without the early rejections of `prune.rs` (the reference the
+    /// shortcuts are tested against: they must give the same answer).
+    fn choose_lane_change_with<const SHORTCUTS: bool>(&self, i: usize) -> Option<u8> {
         let v = &self.vehicles[i];
         let p = &self.params;
         let lane = v.lane;
@@ -336,7 +343,10 @@ impl World {
                 _ => continue,
             };
             // Work skipped, decisions unchanged: see `prune.rs`.
-            if !mandatory && self.surely_no_incentive(i, dir, own_bound, old_bound, bias) {
+            if SHORTCUTS
+                && !mandatory
+                && self.surely_no_incentive(i, dir, own_bound, old_bound, bias)
+            {
                 continue;
             }
             if !mandatory && v.kind == crate::map::VehicleKind::Truck && target > p.truck_max_lane {
@@ -361,23 +371,29 @@ impl World {
             if lead_after.is_some_and(|l| l.gap_m <= 0.0) {
                 continue;
             }
+            // `accel_in_lane_with_signal` in its two halves: behind the leader, then the
+            // lane's end and the signal.
+            let (v0_target, own_behind_leader) =
+                self.accel_behind_leader(v, v0, target, lead_after);
             let mut acc = LaneChangeAccels {
                 own_now,
-                own_after: self.accel_in_lane_with_signal(
-                    v,
-                    v0,
-                    target,
-                    Some(tiv),
-                    lead_after,
-                    self.signal_lead[i],
-                ),
+                own_after: own_behind_leader,
                 ..Default::default()
             };
-            // Work skipped, decisions unchanged (`prune.rs`): unsafe for the vehicle itself, or
-            // no incentive whatever the followers do.
-            if !mobil::is_own_safe(&p.mobil, &acc)
-                || (!mandatory && self.surely_no_incentive_after(&acc, dir, old_bound, bias))
-            {
+            // Work skipped, decisions unchanged (`prune.rs`, `surely_rejected_after`): unsafe
+            // for the vehicle itself, or no incentive whatever the followers do — first with
+            // the leader alone (an upper bound of the own acceleration), then with the obstacles.
+            if SHORTCUTS && self.surely_rejected_after(&acc, dir, old_bound, bias, mandatory) {
+                continue;
+            }
+            acc.own_after = self.with_obstacles_call(
+                v,
+                v0_target,
+                Some(tiv),
+                self.signal_lead[i],
+                own_behind_leader,
+            );
+            if SHORTCUTS && self.surely_rejected_after(&acc, dir, old_bound, bias, mandatory) {
                 continue;
             }
             if let Some(f) = new_follower {
