@@ -586,6 +586,100 @@ pub(crate) fn partition_point_from(keys: &[f64], s: f64, hint: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::{first_other, first_other_rev, partition_point_from};
+    use crate::{Ego, Map, TrafficPresets, World};
+    use std::path::{Path, PathBuf};
+
+    /// The shipped maps of `dir` (`*.toml` but `traffic.toml`), sorted.
+    fn maps_in(dir: &Path) -> Vec<PathBuf> {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .filter(|p| p.file_name().is_some_and(|n| n != "traffic.toml"))
+            .collect();
+        v.sort();
+        v
+    }
+
+    /// `World::decide_lane_changes` of the step about to be taken, on a copy of `w`, with each
+    /// decision made both with the early rejections (`prune.rs`) and by the full computation:
+    /// they must agree. Returns (decisions, changes chosen).
+    fn check_decisions(w: &World, ego: Option<&Ego>, dt_s: f64) -> (usize, usize) {
+        let mut w = w.clone();
+        w.ego = ego.copied();
+        w.follow_ego(dt_s);
+        w.update_scripts(dt_s);
+        w.compute_accelerations();
+        if w.lanes.len() < 2 {
+            return (0, 0);
+        }
+        w.mirror_lane_positions();
+        let (mut decisions, mut changes) = (0, 0);
+        for i in 0..w.vehicles.len() {
+            let v = &w.vehicles[i];
+            if v.scripted.is_some() || v.lane_change.is_some() || v.cooldown_s > 0.0 {
+                continue;
+            }
+            let fast = w.choose_lane_change_with::<true>(i);
+            let full = w.choose_lane_change_with::<false>(i);
+            assert_eq!(fast, full, "vehicle {i} at t = {} s", w.t_s);
+            decisions += 1;
+            if let Some(target) = full {
+                changes += 1;
+                w.begin_lane_change(i, target);
+            }
+        }
+        (decisions, changes)
+    }
+
+    /// The early rejections of a lane change (`prune.rs`: the bounds before the target lane is
+    /// searched, the own acceleration behind the target lane's leader alone, then with the
+    /// obstacles) give the full computation's decision for every vehicle, every 5th step of
+    /// 400 on every shipped and disturbed map × dense presets (noise, trucks, ramps, lane
+    /// slowdowns, scripted disturbances), with a synthetic ego among the traffic.
+    #[test]
+    fn shortcuts_give_the_full_decision() {
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../maps");
+        let presets = TrafficPresets::load(root.join("traffic.toml")).unwrap();
+        let mut maps = maps_in(&root);
+        maps.extend(maps_in(&root.join("disturbed")));
+        let (mut decisions, mut changes) = (0, 0);
+        for path in &maps {
+            let map = Map::load(path).unwrap();
+            for preset in ["heavy", "heavy_disturbed", "stop_and_go"] {
+                let preset = presets.get(preset).unwrap();
+                let mut w = World::new(&map, &preset, 3);
+                let mut ego = Ego {
+                    s_m: map.ego_start.s_m,
+                    v_mps: map.ego_start.speed_mps,
+                    a_mps2: 0.0,
+                    lane: map.ego_start.lane,
+                    target_lane: None,
+                    length_m: 4.9,
+                    width_m: 1.84,
+                };
+                for k in 0..400 {
+                    if k % 5 == 0 {
+                        let (d, c) = check_decisions(&w, Some(&ego), 0.1);
+                        decisions += d;
+                        changes += c;
+                    }
+                    w.step(0.1, Some(&ego)).unwrap();
+                    ego.v_mps = 0.8 * map.road_at(ego.s_m).speed_limit_mps;
+                    ego.s_m = (ego.s_m + ego.v_mps * 0.1).min(map.length_m() - 0.01);
+                    if !map.lane_exists(ego.lane, ego.s_m) {
+                        ego.lane = 0;
+                    }
+                }
+            }
+        }
+        // Not vacuous: many decisions, and changes both taken and not.
+        assert!(decisions > 10_000, "{decisions} decisions");
+        assert!(
+            changes > 100 && changes < decisions,
+            "{changes} of {decisions}"
+        );
+    }
 
     /// On lists without repeated entries (a vehicle is listed at most once in a lane), the
     /// two-entry lookups give the answers of the iterator searches, for every `skip`.
