@@ -13,8 +13,8 @@
 //! measure, and p99 is often scheduler preemption.
 
 use criterion::{Criterion, criterion_group};
-use multicruise_planner::observation::{Observation, PreviewPoint, VehicleObservation};
-use multicruise_planner::testing::{empty_road, kmh, synthetic_fuel_table};
+use multicruise_planner::observation::{Observation, VehicleObservation};
+use multicruise_planner::testing::{curved_graded_preview, empty_road, kmh, synthetic_fuel_table};
 use multicruise_planner::{LaneFollowing, MultiCruise, Planner, PlannerParams};
 use std::hint::black_box;
 use std::time::Instant;
@@ -40,17 +40,7 @@ fn heavy_observation() -> Observation {
     let right = o.right_lane.as_mut().unwrap();
     right.lead = veh(45.0, 24.0, 0.0);
     right.rear = veh(40.0, 25.0, -0.2);
-    o.road_preview = (0..=50)
-        .map(|i| {
-            let x = i as f64 * 10.0;
-            PreviewPoint {
-                s_m: o.ego.s_m - 10.0 + x,
-                speed_limit_mps: kmh(112.0),
-                curvature_per_m: 1.0 / 1500.0 * (x / 120.0).sin(),
-                grade_rad: 0.02 * (x / 200.0).cos(),
-            }
-        })
-        .collect();
+    o.road_preview = curved_graded_preview(o.ego.s_m);
     o
 }
 

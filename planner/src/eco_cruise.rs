@@ -1423,8 +1423,8 @@ fn quartic_dynamics_ok(tr: &SpeedTrajectory, p: &PlannerParams) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::observation::{PreviewPoint, SignalObservation, SignalState, VehicleObservation};
-    use crate::testing::{empty_road, kmh, synthetic_fuel_table};
+    use crate::observation::{SignalObservation, SignalState, VehicleObservation};
+    use crate::testing::{curved_graded_preview, empty_road, kmh, synthetic_fuel_table};
 
     fn veh(gap_m: f64, v_mps: f64, a_mps2: f64) -> Option<VehicleObservation> {
         Some(VehicleObservation {
@@ -1433,6 +1433,25 @@ mod tests {
             a_mps2,
             length_m: 4.5,
         })
+    }
+
+    /// Three lanes with a lead each on the bench's curved, graded road, the ego at `v0` [m/s]
+    /// and `a0` [m/s²] in the middle lane; with `red`, a red stop line 160 m ahead.
+    fn three_leads(v0: f64, a0: f64, red: bool) -> Observation {
+        let mut o = empty_road(3, 1, v0, kmh(112.0));
+        o.ego.a_mps2 = a0;
+        o.current_lane.lead = veh(48.0, 26.0, -0.3);
+        o.left_lane.as_mut().unwrap().lead = veh(70.0, 30.0, 0.2);
+        o.right_lane.as_mut().unwrap().lead = veh(45.0, 24.0, 0.0);
+        o.road_preview = curved_graded_preview(o.ego.s_m);
+        if red {
+            o.signals.push(SignalObservation {
+                stop_line_s_m: o.ego.s_m + 160.0,
+                state: SignalState::Red,
+                time_to_change_s: 20.0,
+            });
+        }
+        o
     }
 
     /// Every lane of a tick planned on one set (the memos of the earlier lanes in it) gives
@@ -1446,29 +1465,7 @@ mod tests {
         for v0 in [8.0, 20.0, 26.0, 28.0, 31.0] {
             for a0 in [-1.5, 0.0, 0.8] {
                 for red in [false, true] {
-                    let mut o = empty_road(3, 1, v0, kmh(112.0));
-                    o.ego.a_mps2 = a0;
-                    o.current_lane.lead = veh(48.0, 26.0, -0.3);
-                    o.left_lane.as_mut().unwrap().lead = veh(70.0, 30.0, 0.2);
-                    o.right_lane.as_mut().unwrap().lead = veh(45.0, 24.0, 0.0);
-                    o.road_preview = (0..=50)
-                        .map(|k| {
-                            let x = k as f64 * 10.0;
-                            PreviewPoint {
-                                s_m: o.ego.s_m - 10.0 + x,
-                                speed_limit_mps: kmh(112.0),
-                                curvature_per_m: (x / 120.0).sin() / 1500.0,
-                                grade_rad: 0.02 * (x / 200.0).cos(),
-                            }
-                        })
-                        .collect();
-                    if red {
-                        o.signals.push(SignalObservation {
-                            stop_line_s_m: o.ego.s_m + 160.0,
-                            state: SignalState::Red,
-                            time_to_change_s: 20.0,
-                        });
-                    }
+                    let o = three_leads(v0, a0, red);
                     let ctx = CruiseContext::new(&params, &table, &o);
                     ctx.velocity_keeping_into(&mut shared);
                     let (left, right) = (
@@ -1550,29 +1547,7 @@ mod tests {
         for v0 in [8.0, 20.0, 26.0, 28.0, 31.0] {
             for a0 in [-1.5, 0.0, 0.8] {
                 for red in [false, true] {
-                    let mut o = empty_road(3, 1, v0, kmh(112.0));
-                    o.ego.a_mps2 = a0;
-                    o.current_lane.lead = veh(48.0, 26.0, -0.3);
-                    o.left_lane.as_mut().unwrap().lead = veh(70.0, 30.0, 0.2);
-                    o.right_lane.as_mut().unwrap().lead = veh(45.0, 24.0, 0.0);
-                    o.road_preview = (0..=50)
-                        .map(|k| {
-                            let x = k as f64 * 10.0;
-                            PreviewPoint {
-                                s_m: o.ego.s_m - 10.0 + x,
-                                speed_limit_mps: kmh(112.0),
-                                curvature_per_m: (x / 120.0).sin() / 1500.0,
-                                grade_rad: 0.02 * (x / 200.0).cos(),
-                            }
-                        })
-                        .collect();
-                    if red {
-                        o.signals.push(SignalObservation {
-                            stop_line_s_m: o.ego.s_m + 160.0,
-                            state: SignalState::Red,
-                            time_to_change_s: 20.0,
-                        });
-                    }
+                    let o = three_leads(v0, a0, red);
                     let ctx = CruiseContext::new(&params, &table, &o);
                     let lanes = [
                         ctx.lane_leads(o.right_lane.as_ref().unwrap()),

@@ -101,6 +101,23 @@ pub fn car(gap_m: f64, v_mps: f64) -> Option<VehicleObservation> {
     })
 }
 
+/// The heavy-traffic benchmark's road preview (benches/tick.rs): every 10 m from 10 m behind
+/// `ego_s_m` [m] to 490 m ahead, the limit 112 km/h, curvature `sin(x/120 m)/1500 m` and grade
+/// `0.02·cos(x/200 m)` [rad] at `x` m from the first point.
+pub fn curved_graded_preview(ego_s_m: f64) -> Vec<PreviewPoint> {
+    (0..=50)
+        .map(|i| {
+            let x = i as f64 * 10.0;
+            PreviewPoint {
+                s_m: ego_s_m - 10.0 + x,
+                speed_limit_mps: kmh(112.0),
+                curvature_per_m: 1.0 / 1500.0 * (x / 120.0).sin(),
+                grade_rad: 0.02 * (x / 200.0).cos(),
+            }
+        })
+        .collect()
+}
+
 /// An observation on a straight, empty `lanes`-lane road at `speed_limit_mps`, ego in `lane` at
 /// speed `v_mps`, s = 1000 m, t = 100 s, no navigation deadline. Edit fields to script it.
 pub fn empty_road(lanes: usize, lane: usize, v_mps: f64, speed_limit_mps: f64) -> Observation {

@@ -22,7 +22,9 @@ use multicruise_planner::observation::{
     EgoState, LaneObservation, LaneRole, NavigationGoal, Observation, PreviewPoint, RoadKind,
     SignalObservation, SignalState, VehicleObservation,
 };
-use multicruise_planner::testing::{ClosedLoop, ScriptedVehicle, kmh, synthetic_fuel_table};
+use multicruise_planner::testing::{
+    ClosedLoop, ScriptedVehicle, curved_graded_preview, kmh, synthetic_fuel_table,
+};
 use multicruise_planner::{
     Decision, DecisionReason, LaneChangeEvent, LaneChangeState, LaneFollowing, MultiCruise,
     Planner, PlannerParams,
@@ -739,17 +741,7 @@ fn heavy_bench_observations(mode: Mode) {
             let right = o.right_lane.as_mut().unwrap();
             right.lead = veh(45.0, 24.0, 0.0);
             right.rear = veh(40.0, 25.0, -0.2);
-            o.road_preview = (0..=50)
-                .map(|k| {
-                    let x = k as f64 * 10.0;
-                    PreviewPoint {
-                        s_m: o.ego.s_m - 10.0 + x,
-                        speed_limit_mps: kmh(112.0),
-                        curvature_per_m: 1.0 / 1500.0 * (x / 120.0).sin(),
-                        grade_rad: 0.02 * (x / 200.0).cos(),
-                    }
-                })
-                .collect();
+            o.road_preview = curved_graded_preview(o.ego.s_m);
             let mut mc = multicruise_in(mode);
             let mut lf = lane_following_in(mode);
             for t in 0..3 {
