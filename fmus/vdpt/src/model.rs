@@ -182,11 +182,13 @@ impl VehicleModel {
             let n = ratio.floor();
             (n as u64, dt_s - n * INTERNAL_STEP_S)
         };
+        // The inputs are held over the call: the grade force is the same for every internal step.
+        let f_grade = self.grade_force_n();
         for _ in 0..n {
-            self.step_internal(INTERNAL_STEP_S);
+            self.step_internal(INTERNAL_STEP_S, f_grade);
         }
         if rest > 1e-12 {
-            self.step_internal(rest);
+            self.step_internal(rest, f_grade);
         }
         self.state.time_s += dt_s;
         Ok(())
@@ -198,8 +200,17 @@ impl VehicleModel {
         v_m_per_s / self.params.wheel_radius_m * i / RPM_TO_RAD_PER_S
     }
 
-    /// The powertrain operating point for the current state and inputs.
-    fn evaluate(&self) -> Point {
+    /// Grade resistance m g sin θ [N] at the current grade input.
+    #[inline]
+    fn grade_force_n(&self) -> f64 {
+        self.params.mass_kg
+            * self.data.spec.body.gravity_m_per_s2
+            * self.inputs.road_grade_rad.sin()
+    }
+
+    /// The powertrain operating point for the current state and inputs; `f_grade` is
+    /// [`Self::grade_force_n`] (computed once per [`Self::step`]).
+    fn evaluate(&self, f_grade: f64) -> Point {
         let d = &self.data;
         let eng = &d.engine;
         let dl = &d.driveline;
@@ -218,7 +229,6 @@ impl VehicleModel {
             dl.input_inertia_kg_m2
         };
         let m_eff = p.mass_kg + (d.spec.body.wheel_inertia_kg_m2 + j_up * i * i) / (r * r);
-        let f_grade = p.mass_kg * d.spec.body.gravity_m_per_s2 * self.inputs.road_grade_rad.sin();
         let f_rl = self.road_load.force_n(v);
         let fuel_cut_allowed =
             locked && v >= eng.fuel_cut_resume_speed_m_per_s && nt >= eng.fuel_cut_min_engine_rpm;
@@ -351,13 +361,13 @@ impl VehicleModel {
         }
     }
 
-    fn step_internal(&mut self, dt: f64) {
-        let pt = self.evaluate();
+    /// One internal step of `dt` [s]; `f_grade` is [`Self::grade_force_n`].
+    fn step_internal(&mut self, dt: f64, f_grade: f64) {
+        let pt = self.evaluate(f_grade);
         let d = &self.data;
         let eng = &d.engine;
         let p = &self.params;
         let v = self.state.v_m_per_s;
-        let f_grade = p.mass_kg * d.spec.body.gravity_m_per_s2 * self.inputs.road_grade_rad.sin();
         let f_drive = pt.wheel_force_n - f_grade;
         let (v_new, accel) = if v <= 0.0 && f_drive <= pt.brake_n + p.roadload_a_n {
             // Held at standstill by brakes and rolling resistance (no roll-back).
@@ -447,7 +457,7 @@ impl VehicleModel {
 
     /// Outputs at the current state without advancing time (used at initialisation).
     fn refresh_outputs(&mut self) {
-        let pt = self.evaluate();
+        let pt = self.evaluate(self.grade_force_n());
         let fuel_rate = if pt.fuel_cut {
             0.0
         } else {

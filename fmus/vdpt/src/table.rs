@@ -1,10 +1,31 @@
 //! Interpolation tables: piecewise-linear 1-D curves and bilinear 2-D maps, clamped at the edges.
+//!
+//! Every axis remembers the cell of its last lookup ([`LastCell`]) and tries it first: the model
+//! looks the same tables up every 1 ms at slowly moving operating points, so the cell is nearly
+//! always the one of the previous lookup. A remembered cell only spares the search: the cell
+//! found is the same (the axes are strictly increasing, so exactly one cell holds `x`) and the
+//! interpolation is the same arithmetic on the same operands, so results are bit-identical
+//! whatever was looked up before.
+
+use std::cell::Cell;
+
+/// The cell index of an axis's last interior lookup: a search hint, never part of a table's
+/// value (ignored by `PartialEq`), starting at 0.
+#[derive(Debug, Clone, Default)]
+struct LastCell(Cell<usize>);
 
 /// A piecewise-linear curve y(x) over strictly increasing breakpoints, clamped outside.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Curve {
     x: Vec<f64>,
     y: Vec<f64>,
+    last: LastCell,
+}
+
+impl PartialEq for Curve {
+    fn eq(&self, other: &Self) -> bool {
+        self.x == other.x && self.y == other.y
+    }
 }
 
 /// Why a table was rejected.
@@ -37,9 +58,10 @@ fn check_axis(x: &[f64]) -> Result<(), TableError> {
     Ok(())
 }
 
-/// Index `i` and weight `w` such that `x` lies between `axis[i]` and `axis[i+1]` (clamped).
+/// Index `i` and weight `w` such that `x` lies between `axis[i]` and `axis[i+1]` (clamped);
+/// the cell `last` is tried first and updated.
 #[inline]
-fn locate(axis: &[f64], x: f64) -> (usize, f64) {
+fn locate(axis: &[f64], x: f64, last: &LastCell) -> (usize, f64) {
     let n = axis.len();
     if x <= axis[0] {
         return (0, 0.0);
@@ -47,9 +69,16 @@ fn locate(axis: &[f64], x: f64) -> (usize, f64) {
     if x >= axis[n - 1] {
         return (n - 2, 1.0);
     }
-    // partition_point: first index with axis[k] > x; axes are short, binary search is fine.
-    let k = axis.partition_point(|&a| a <= x);
-    let i = k - 1;
+    let hint = last.0.get();
+    let i = match (axis.get(hint), axis.get(hint + 1)) {
+        (Some(&a), Some(&b)) if a <= x && x < b => hint,
+        _ => {
+            // partition_point: first index with axis[k] > x (k ≥ 1 here, as x > axis[0]).
+            let i = axis.partition_point(|&a| a <= x) - 1;
+            last.0.set(i);
+            i
+        }
+    };
     (i, (x - axis[i]) / (axis[i + 1] - axis[i]))
 }
 
@@ -63,13 +92,17 @@ impl Curve {
         if let Some(i) = y.iter().position(|v| !v.is_finite()) {
             return Err(TableError::NotFinite(i));
         }
-        Ok(Self { x, y })
+        Ok(Self {
+            x,
+            y,
+            last: LastCell::default(),
+        })
     }
 
     /// Linear interpolation, clamped to the end values outside the breakpoints.
     #[inline]
     pub fn eval(&self, x: f64) -> f64 {
-        let (i, w) = locate(&self.x, x);
+        let (i, w) = locate(&self.x, x, &self.last);
         self.y[i] + w * (self.y[i + 1] - self.y[i])
     }
 
@@ -83,12 +116,20 @@ impl Curve {
 }
 
 /// A map z(x, y) on a full rectangular grid, bilinear inside, clamped outside.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Map2 {
     x: Vec<f64>,
     y: Vec<f64>,
     /// Row-major: `z[i * y.len() + j]` = z(x[i], y[j]).
     z: Vec<f64>,
+    last_x: LastCell,
+    last_y: LastCell,
+}
+
+impl PartialEq for Map2 {
+    fn eq(&self, other: &Self) -> bool {
+        self.x == other.x && self.y == other.y && self.z == other.z
+    }
 }
 
 impl Map2 {
@@ -102,14 +143,20 @@ impl Map2 {
         if let Some(i) = z.iter().position(|v| !v.is_finite()) {
             return Err(TableError::NotFinite(i));
         }
-        Ok(Self { x, y, z })
+        Ok(Self {
+            x,
+            y,
+            z,
+            last_x: LastCell::default(),
+            last_y: LastCell::default(),
+        })
     }
 
     /// Bilinear interpolation, clamped to the grid's edges.
     #[inline]
     pub fn eval(&self, x: f64, y: f64) -> f64 {
-        let (i, wx) = locate(&self.x, x);
-        let (j, wy) = locate(&self.y, y);
+        let (i, wx) = locate(&self.x, x, &self.last_x);
+        let (j, wy) = locate(&self.y, y, &self.last_y);
         let ny = self.y.len();
         let z00 = self.z[i * ny + j];
         let z01 = self.z[i * ny + j + 1];
