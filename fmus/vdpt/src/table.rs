@@ -60,7 +60,7 @@ fn check_axis(x: &[f64]) -> Result<(), TableError> {
 
 /// Index `i` and weight `w` such that `x` lies between `axis[i]` and `axis[i+1]` (clamped);
 /// the cell `last` is tried first and updated.
-#[inline]
+#[inline(always)]
 fn locate(axis: &[f64], x: f64, last: &LastCell) -> (usize, f64) {
     let n = axis.len();
     if x <= axis[0] {
@@ -70,15 +70,15 @@ fn locate(axis: &[f64], x: f64, last: &LastCell) -> (usize, f64) {
         return (n - 2, 1.0);
     }
     let hint = last.0.get();
-    let i = match (axis.get(hint), axis.get(hint + 1)) {
-        (Some(&a), Some(&b)) if a <= x && x < b => hint,
-        _ => {
-            // partition_point: first index with axis[k] > x (k ≥ 1 here, as x > axis[0]).
-            let i = axis.partition_point(|&a| a <= x) - 1;
-            last.0.set(i);
-            i
-        }
-    };
+    if let Some(&[a, b]) = axis.get(hint..hint + 2)
+        && a <= x
+        && x < b
+    {
+        return (hint, (x - a) / (b - a));
+    }
+    // partition_point: first index with axis[k] > x (k ≥ 1 here, as x > axis[0]).
+    let i = axis.partition_point(|&a| a <= x) - 1;
+    last.0.set(i);
     (i, (x - axis[i]) / (axis[i + 1] - axis[i]))
 }
 
@@ -100,7 +100,7 @@ impl Curve {
     }
 
     /// Linear interpolation, clamped to the end values outside the breakpoints.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, x: f64) -> f64 {
         let (i, w) = locate(&self.x, x, &self.last);
         self.y[i] + w * (self.y[i + 1] - self.y[i])
