@@ -250,7 +250,7 @@ impl VehicleModel {
                 crank - losses
             } else {
                 let nu = (nt / n_e.max(1.0)).min(1.0);
-                d.torque_converter.torque_ratio.eval(nu) * (crank - losses)
+                d.torque_converter.torque_ratio(nu) * (crank - losses)
             };
             let brake = self.inputs.brake_pedal.clamp(0.0, 1.0) * d.spec.brakes.max_brake_force_n;
             (req, None, brake)
@@ -312,7 +312,7 @@ impl VehicleModel {
                 }
                 let crank = tc.pump_torque_n_m(n_e, nt) + losses(n_e);
                 let nu = (nt / n_e).min(1.0);
-                let crank_req = turbine_req / tc.torque_ratio.eval(nu) + losses(n_e);
+                let crank_req = turbine_req / tc.torque_ratio(nu) + losses(n_e);
                 (n_e, crank, tc.turbine_torque_n_m(n_e, nt), false, crank_req)
             } else {
                 // Idle-speed governor holds the idle speed against the converter's drag; held at

@@ -103,7 +103,7 @@ impl Curve {
     #[inline(always)]
     pub fn eval(&self, x: f64) -> f64 {
         let (i, w) = locate(&self.x, x, &self.last);
-        self.y[i] + w * (self.y[i + 1] - self.y[i])
+        interpolate(&self.y, i, w)
     }
 
     pub fn x(&self) -> &[f64] {
@@ -112,6 +112,82 @@ impl Curve {
 
     pub fn y(&self) -> &[f64] {
         &self.y
+    }
+}
+
+/// Two piecewise-linear curves y0(x), y1(x) over the same breakpoints, looked up together: one
+/// search for both, each value the same as that of a [`Curve`] over the same points.
+#[derive(Debug, Clone)]
+pub struct CurvePair {
+    x: Vec<f64>,
+    y0: Vec<f64>,
+    y1: Vec<f64>,
+    last: LastCell,
+}
+
+impl PartialEq for CurvePair {
+    fn eq(&self, other: &Self) -> bool {
+        self.x == other.x && self.y0 == other.y0 && self.y1 == other.y1
+    }
+}
+
+/// Linear interpolation of `y` in cell `i` at weight `w` (as [`Curve::eval`]).
+#[inline(always)]
+fn interpolate(y: &[f64], i: usize, w: f64) -> f64 {
+    y[i] + w * (y[i + 1] - y[i])
+}
+
+impl CurvePair {
+    /// Builds the pair; breakpoints strictly increasing, all values finite.
+    pub fn new(x: Vec<f64>, y0: Vec<f64>, y1: Vec<f64>) -> Result<Self, TableError> {
+        check_axis(&x)?;
+        for y in [&y0, &y1] {
+            if x.len() != y.len() {
+                return Err(TableError::LengthMismatch(x.len(), y.len()));
+            }
+            if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+                return Err(TableError::NotFinite(i));
+            }
+        }
+        Ok(Self {
+            x,
+            y0,
+            y1,
+            last: LastCell::default(),
+        })
+    }
+
+    /// (y0(x), y1(x)), clamped to the end values outside the breakpoints.
+    #[inline(always)]
+    pub fn eval(&self, x: f64) -> (f64, f64) {
+        let (i, w) = locate(&self.x, x, &self.last);
+        (interpolate(&self.y0, i, w), interpolate(&self.y1, i, w))
+    }
+
+    /// y0(x) alone.
+    #[inline(always)]
+    pub fn eval0(&self, x: f64) -> f64 {
+        let (i, w) = locate(&self.x, x, &self.last);
+        interpolate(&self.y0, i, w)
+    }
+
+    /// y1(x) alone.
+    #[inline(always)]
+    pub fn eval1(&self, x: f64) -> f64 {
+        let (i, w) = locate(&self.x, x, &self.last);
+        interpolate(&self.y1, i, w)
+    }
+
+    pub fn x(&self) -> &[f64] {
+        &self.x
+    }
+
+    pub fn y0(&self) -> &[f64] {
+        &self.y0
+    }
+
+    pub fn y1(&self) -> &[f64] {
+        &self.y1
     }
 }
 
@@ -205,6 +281,33 @@ mod tests {
         );
         assert_eq!(
             Curve::new(vec![0.0, 1.0], vec![1.0]),
+            Err(TableError::LengthMismatch(2, 1))
+        );
+    }
+
+    #[test]
+    fn pair_gives_the_bits_of_two_curves_whatever_was_looked_up_before() {
+        let x = vec![0.0, 0.3, 0.7, 1.0];
+        let (y0, y1) = (vec![2.0, 1.7, 1.1, 1.0], vec![9.1, 8.3, 5.2, 0.0]);
+        let pair = CurvePair::new(x.clone(), y0.clone(), y1.clone()).unwrap();
+        let (c0, c1) = (
+            Curve::new(x.clone(), y0).unwrap(),
+            Curve::new(x, y1).unwrap(),
+        );
+        // Jumps across cells and edges, repeats in one cell: every remembered cell is exercised.
+        for &q in &[
+            0.5, 0.51, 0.1, 0.95, -1.0, 0.7, 0.69, 1.0, 2.0, 0.3, 0.0, 0.55, 0.05,
+        ] {
+            let fresh = Curve::new(c0.x().to_vec(), c0.y().to_vec()).unwrap();
+            assert_eq!(c0.eval(q).to_bits(), fresh.eval(q).to_bits(), "at {q}");
+            let (a, b) = pair.eval(q);
+            assert_eq!(a.to_bits(), c0.eval(q).to_bits(), "y0 at {q}");
+            assert_eq!(b.to_bits(), c1.eval(q).to_bits(), "y1 at {q}");
+            assert_eq!(pair.eval0(q).to_bits(), a.to_bits());
+            assert_eq!(pair.eval1(q).to_bits(), b.to_bits());
+        }
+        assert_eq!(
+            CurvePair::new(vec![0.0, 1.0], vec![1.0, 2.0], vec![1.0]),
             Err(TableError::LengthMismatch(2, 1))
         );
     }

@@ -361,9 +361,9 @@ fn load_torque_converter(path: &Path) -> Result<TorqueConverter, VehicleDataErro
             ">= 0",
         ));
     }
-    Ok(TorqueConverter {
-        torque_ratio: curve(path, nu, tr)?,
-        pump_coeff_n_m_per_krpm2: curve(path, nu, c)?,
+    TorqueConverter::new(nu.to_vec(), tr.to_vec(), c.to_vec()).map_err(|e| VehicleDataError::Csv {
+        path: path.to_path_buf(),
+        message: e.to_string(),
     })
 }
 
