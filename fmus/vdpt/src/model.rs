@@ -184,11 +184,16 @@ impl VehicleModel {
         };
         // The inputs are held over the call: the grade force is the same for every internal step.
         let f_grade = self.grade_force_n();
+        // Only the last internal step's outputs are published.
+        let mut last = None;
         for _ in 0..n {
-            self.step_internal(INTERNAL_STEP_S, f_grade);
+            last = Some(self.step_internal(INTERNAL_STEP_S, f_grade));
         }
         if rest > 1e-12 {
-            self.step_internal(rest, f_grade);
+            last = Some(self.step_internal(rest, f_grade));
+        }
+        if let Some(o) = last {
+            self.out = o;
         }
         self.state.time_s += dt_s;
         Ok(())
@@ -264,6 +269,8 @@ impl VehicleModel {
         };
 
         let mut pending_overrun = false;
+        // The full-load torque at the engine speed found, where a branch already looked it up.
+        let mut full_load_n_m = None;
         let (engine_rpm, crank, turbine, fuel_cut, crank_req) = if locked {
             let n_e = nt;
             let losses = eng.accessory_torque_n_m(n_e) + dl.pump_drag_torque_n_m;
@@ -290,7 +297,9 @@ impl VehicleModel {
             let crank = if cut {
                 motoring
             } else {
-                crank_req.clamp(motoring.min(0.0), eng.full_load_torque_n_m(n_e))
+                let full_load = eng.full_load_torque_n_m(n_e);
+                full_load_n_m = Some(full_load);
+                crank_req.clamp(motoring.min(0.0), full_load)
             };
             (n_e, crank, crank - losses, cut, crank_req)
         } else {
@@ -304,11 +313,14 @@ impl VehicleModel {
                 let mut n_e = TorqueConverter::solve_pump_speed(lo, hi, |n| {
                     tc.turbine_torque_n_m(n, nt) - turbine_req
                 });
-                if tc.pump_torque_n_m(n_e, nt) + losses(n_e) > eng.full_load_torque_n_m(n_e) {
+                let full_load = eng.full_load_torque_n_m(n_e);
+                if tc.pump_torque_n_m(n_e, nt) + losses(n_e) > full_load {
                     // The engine cannot absorb that pump torque: it settles where they balance.
                     n_e = TorqueConverter::solve_pump_speed(lo, hi, |n| {
                         tc.pump_torque_n_m(n, nt) + losses(n) - eng.full_load_torque_n_m(n)
                     });
+                } else {
+                    full_load_n_m = Some(full_load);
                 }
                 let crank = tc.pump_torque_n_m(n_e, nt) + losses(n_e);
                 let nu = (nt / n_e).min(1.0);
@@ -346,7 +358,8 @@ impl VehicleModel {
         } else if brake > 0.0 {
             0.0
         } else {
-            (crank_req / eng.full_load_torque_n_m(engine_rpm).max(1.0)).clamp(0.0, 1.0)
+            let full_load = full_load_n_m.unwrap_or_else(|| eng.full_load_torque_n_m(engine_rpm));
+            (crank_req / full_load.max(1.0)).clamp(0.0, 1.0)
         };
         Point {
             engine_rpm,
@@ -361,8 +374,9 @@ impl VehicleModel {
         }
     }
 
-    /// One internal step of `dt` [s]; `f_grade` is [`Self::grade_force_n`].
-    fn step_internal(&mut self, dt: f64, f_grade: f64) {
+    /// One internal step of `dt` [s]; `f_grade` is [`Self::grade_force_n`]. Returns the outputs
+    /// after it.
+    fn step_internal(&mut self, dt: f64, f_grade: f64) -> Outputs {
         let pt = self.evaluate(f_grade);
         let d = &self.data;
         let eng = &d.engine;
@@ -440,7 +454,7 @@ impl VehicleModel {
             }
         }
 
-        self.out = Outputs {
+        Outputs {
             vehicle_speed_m_per_s: v_new,
             vehicle_accel_m_per_s2: accel,
             distance_m: st.distance_m,
@@ -452,7 +466,7 @@ impl VehicleModel {
             brake_force_n: pt.brake_n,
             lockup: pt.locked,
             fuel_cut: pt.fuel_cut,
-        };
+        }
     }
 
     /// Outputs at the current state without advancing time (used at initialisation).
