@@ -2,13 +2,17 @@
 //! (data/cycles/, 2 737 s) by the speed-following driver of `vdpt::cycle` (a_cmd = dv_ref/dt +
 //! 1.0 s⁻¹·(v_ref − v)), on a rolling road (grade 0.04 rad · sin(2π · distance / 1500 m), set
 //! before every step as the harness does), in communication steps of 10 ms (the harness's FMU
-//! step; 10 internal steps of 1 ms each).
+//! step; 10 internal steps of 1 ms each). With `--suv` the plain run drives the bundled SUV
+//! instead (vehicles/suv, pedal inputs), the driver's demand turned into pedals (accelerator =
+//! a_cmd / 3 m/s², brake = −a_cmd / 8 m/s², clamped to 0..1): a second digest, over the
+//! pedal-mode paths.
 //!
 //! ```text
 //! cargo bench -p vdpt --bench step                      # criterion, then the plain run
 //! cargo bench -p vdpt --bench step -- --plain [STEPS]   # plain run only (default: the whole sequence)
+//! cargo bench -p vdpt --bench step -- --plain --suv     # the same with the SUV on pedals
 //! ```
-//! The plain run steps the model `STEPS` times (at most the whole sequence, 273 700 steps) inside
+//! The plain run steps the model `STEPS` times (at most the whole sequence, 273 600 steps) inside
 //! `measured_steps` and prints the wall time per step and a digest of every output of every step
 //! (64-bit FNV-1a over the bits), which must not change with a refactor. On a shared machine the
 //! steady figure is instructions per FMU step from callgrind, counted in `measured_steps` only:
@@ -16,7 +20,7 @@
 //! ```text
 //! valgrind --tool=callgrind --collect-atstart=no --toggle-collect='*measured_steps*' \
 //!     --callgrind-out-file=/tmp/cg.out target/release/deps/step-HASH --plain
-//! callgrind_annotate /tmp/cg.out | head      # "PROGRAM TOTALS" / 273 700 = instructions per step
+//! callgrind_annotate /tmp/cg.out | head      # "PROGRAM TOTALS" / 273 600 = instructions per step
 //! ```
 //! (`cargo bench -p vdpt --bench step --no-run` names the executable; the driver and the grade
 //! are inside the count, a few dozen instructions per step.) Figures: fmus/vdpt/README.md,
@@ -57,10 +61,24 @@ fn steps_of(trace: &SpeedTrace) -> usize {
     ((trace.end_s() - trace.start_s()) / H_S).round() as usize
 }
 
+/// The bundled sedan (acceleration demand input).
 fn fresh_model() -> VehicleModel {
     let data = VehicleData::load(&vdpt::bundled_vehicle_dir()).expect("bundled vehicle");
     VehicleModel::with_defaults(data).expect("bundled parameters")
 }
+
+/// The bundled SUV (pedal inputs).
+fn fresh_suv() -> VehicleModel {
+    let dir = vdpt::bundled_vehicle_dir().join("../suv");
+    let data = VehicleData::load(&dir).expect("bundled SUV");
+    let m = VehicleModel::with_defaults(data).expect("SUV parameters");
+    assert!(m.parameters().pedal_mode, "the SUV takes pedal inputs");
+    m
+}
+
+/// Driver demand → pedals for the SUV [1].
+const PEDAL_PER_M_PER_S2: f64 = 1.0 / 3.0;
+const BRAKE_PER_M_PER_S2: f64 = 1.0 / 8.0;
 
 /// 64-bit FNV-1a over the bits of every output.
 struct Fnv(u64);
@@ -108,28 +126,34 @@ fn measured_steps(
         let err = trace.speed(t) - o.vehicle_speed_m_per_s;
         let grade =
             GRADE_AMPLITUDE_RAD * (std::f64::consts::TAU * o.distance_m / GRADE_WAVELENGTH_M).sin();
+        let a_cmd = trace.accel(t, H_S) + SPEED_GAIN_PER_S * err;
         model.set_inputs(Inputs {
-            accel_demand_m_per_s2: trace.accel(t, H_S) + SPEED_GAIN_PER_S * err,
+            accel_demand_m_per_s2: a_cmd,
             road_grade_rad: grade,
-            ..*model.inputs()
+            accelerator_pedal: (a_cmd * PEDAL_PER_M_PER_S2).clamp(0.0, 1.0),
+            brake_pedal: (-a_cmd * BRAKE_PER_M_PER_S2).clamp(0.0, 1.0),
         });
         model.step(black_box(H_S)).expect("10 ms step");
         digest.outputs(model.outputs());
     }
 }
 
-/// The plain run: wall time per step and the digest of all outputs.
-fn plain(steps: Option<usize>) {
+/// The plain run (of the SUV with `suv`): wall time per step and the digest of all outputs.
+fn plain(steps: Option<usize>, suv: bool) {
     let trace = epa_sequence();
     let n = steps.map_or(steps_of(&trace), |s| s.min(steps_of(&trace)));
-    let mut model = fresh_model();
+    let (name, mut model) = if suv {
+        ("SUV (pedal inputs)", fresh_suv())
+    } else {
+        ("sedan (acceleration demand)", fresh_model())
+    };
     let mut digest = Fnv::new();
     let t0 = Instant::now();
     measured_steps(&mut model, &trace, 0, n, &mut digest);
     let wall_s = t0.elapsed().as_secs_f64();
     let o = model.outputs();
     println!(
-        "UDDS+HWFET+US06, rolling road, {n} steps of {H_S} s: {:.2} µs per step; \
+        "{name}, UDDS+HWFET+US06, rolling road, {n} steps of {H_S} s: {:.2} µs per step; \
          distance {:.1} m, fuel {:.2} g; output digest {:016x}",
         wall_s * 1e6 / n as f64,
         o.distance_m,
@@ -162,14 +186,16 @@ fn bench_steps(c: &mut Criterion) {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if let Some(i) = args.iter().position(|a| a == "--plain") {
-        let steps = args
-            .get(i + 1)
-            .map(|s| s.parse().expect("--plain [STEPS]: an integer"));
-        plain(steps);
+        let steps = args.get(i + 1).filter(|s| *s != "--suv").map(|s| {
+            s.parse()
+                .expect("--plain [STEPS] [--suv]: STEPS an integer")
+        });
+        plain(steps, args.iter().any(|a| a == "--suv"));
         return;
     }
     let mut c = Criterion::default().configure_from_args();
     bench_steps(&mut c);
     c.final_summary();
-    plain(None);
+    plain(None, false);
+    plain(None, true);
 }
