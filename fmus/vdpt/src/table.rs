@@ -285,6 +285,20 @@ mod tests {
         );
     }
 
+    /// The lookup without a remembered cell (binary search every time), as before the cells.
+    fn reference(axis: &[f64], y: &[f64], x: f64) -> f64 {
+        let n = axis.len();
+        let (i, w) = if x <= axis[0] {
+            (0, 0.0)
+        } else if x >= axis[n - 1] {
+            (n - 2, 1.0)
+        } else {
+            let i = axis.partition_point(|&a| a <= x) - 1;
+            (i, (x - axis[i]) / (axis[i + 1] - axis[i]))
+        };
+        y[i] + w * (y[i + 1] - y[i])
+    }
+
     #[test]
     fn pair_gives_the_bits_of_two_curves_whatever_was_looked_up_before() {
         let x = vec![0.0, 0.3, 0.7, 1.0];
@@ -298,8 +312,8 @@ mod tests {
         for &q in &[
             0.5, 0.51, 0.1, 0.95, -1.0, 0.7, 0.69, 1.0, 2.0, 0.3, 0.0, 0.55, 0.05,
         ] {
-            let fresh = Curve::new(c0.x().to_vec(), c0.y().to_vec()).unwrap();
-            assert_eq!(c0.eval(q).to_bits(), fresh.eval(q).to_bits(), "at {q}");
+            let expected = reference(c0.x(), c0.y(), q);
+            assert_eq!(c0.eval(q).to_bits(), expected.to_bits(), "at {q}");
             let (a, b) = pair.eval(q);
             assert_eq!(a.to_bits(), c0.eval(q).to_bits(), "y0 at {q}");
             assert_eq!(b.to_bits(), c1.eval(q).to_bits(), "y1 at {q}");
@@ -328,5 +342,28 @@ mod tests {
         }
         // Clamped outside.
         assert!((m.eval(10.0, 5.0) - f(4.0, 2.0)).abs() < 1e-12);
+        // The remembered cells change no bit: each lookup against the search without them
+        // (along y in every row, then along x), on a map that is not bilinear across cells.
+        let z: Vec<f64> = (0..6)
+            .map(|k| f64::from(k * k % 5) + 0.1 * f64::from(k))
+            .collect();
+        let m = Map2::new(m.x().to_vec(), m.y().to_vec(), z).unwrap();
+        for &(x, y) in &[
+            (3.0, 1.0),
+            (0.5, -0.5),
+            (3.9, 1.99),
+            (-2.0, 0.0),
+            (1.0, 2.0),
+            (0.99, 0.1),
+        ] {
+            let (xs, ys) = (m.x(), m.y());
+            let along_y: Vec<f64> = m
+                .z()
+                .chunks(ys.len())
+                .map(|row| reference(ys, row, y))
+                .collect();
+            let expected = reference(xs, &along_y, x);
+            assert_eq!(m.eval(x, y).to_bits(), expected.to_bits(), "at ({x}, {y})");
+        }
     }
 }
