@@ -184,16 +184,11 @@ impl VehicleModel {
         };
         // The inputs are held over the call: the grade force is the same for every internal step.
         let f_grade = self.grade_force_n();
-        // Only the last internal step's outputs are published.
-        let mut last = None;
         for _ in 0..n {
-            last = Some(self.step_internal(INTERNAL_STEP_S, f_grade));
+            self.step_internal(INTERNAL_STEP_S, f_grade);
         }
         if rest > 1e-12 {
-            last = Some(self.step_internal(rest, f_grade));
-        }
-        if let Some(o) = last {
-            self.out = o;
+            self.step_internal(rest, f_grade);
         }
         self.state.time_s += dt_s;
         Ok(())
@@ -374,9 +369,8 @@ impl VehicleModel {
         }
     }
 
-    /// One internal step of `dt` [s]; `f_grade` is [`Self::grade_force_n`]. Returns the outputs
-    /// after it.
-    fn step_internal(&mut self, dt: f64, f_grade: f64) -> Outputs {
+    /// One internal step of `dt` [s]; `f_grade` is [`Self::grade_force_n`].
+    fn step_internal(&mut self, dt: f64, f_grade: f64) {
         let pt = self.evaluate(f_grade);
         let d = &self.data;
         let eng = &d.engine;
@@ -454,7 +448,7 @@ impl VehicleModel {
             }
         }
 
-        Outputs {
+        self.out = Outputs {
             vehicle_speed_m_per_s: v_new,
             vehicle_accel_m_per_s2: accel,
             distance_m: st.distance_m,
@@ -466,7 +460,7 @@ impl VehicleModel {
             brake_force_n: pt.brake_n,
             lockup: pt.locked,
             fuel_cut: pt.fuel_cut,
-        }
+        };
     }
 
     /// Outputs at the current state without advancing time (used at initialisation).

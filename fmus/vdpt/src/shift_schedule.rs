@@ -38,6 +38,7 @@ impl ShiftSchedule {
 
     /// The gear to select from `gear` at speed `v` [m/s] and `load` (0..1): one upshift at a time,
     /// downshifts may skip gears (kick-down).
+    #[inline]
     pub fn select(&self, gear: u32, v_m_per_s: f64, load: f64) -> u32 {
         if v_m_per_s > self.upshift_speed_m_per_s(gear, load) {
             return gear + 1;

@@ -229,7 +229,7 @@ impl Map2 {
     }
 
     /// Bilinear interpolation, clamped to the grid's edges.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, x: f64, y: f64) -> f64 {
         let (i, wx) = locate(&self.x, x, &self.last_x);
         let (j, wy) = locate(&self.y, y, &self.last_y);
