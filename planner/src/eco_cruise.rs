@@ -25,6 +25,7 @@ use crate::lower_bound::{
 use crate::observation::{LaneObservation, Observation};
 use crate::params::PlannerParams;
 use crate::trajectory::SpeedTrajectory;
+use crate::visit_order::VisitOrder;
 use serde::{Deserialize, Serialize};
 
 /// Candidate family.
@@ -115,9 +116,8 @@ pub struct LanePlan {
 pub struct VelocityKeepingSet {
     /// Dynamically feasible candidates, in generation order.
     entries: Vec<VkEntry>,
-    /// Indices into `entries` by ascending lower bound (ties in generation order), as
-    /// [`order_key`]s.
-    order: Vec<u128>,
+    /// Indices into `entries` by ascending lower bound (ties in generation order).
+    order: VisitOrder,
     /// Terminal speeds of this tick [m/s] (buffer).
     speeds: Vec<f64>,
     /// Gap constraints of the lane being planned (buffer).
@@ -443,14 +443,7 @@ impl<'a> CruiseContext<'a> {
             }
         }
         // Ascending lower bound, ties in generation order (what a stable sort gives).
-        set.order.clear();
-        set.order.extend(
-            entries
-                .iter()
-                .enumerate()
-                .map(|(i, e)| order_key(e.lower_bound_g, i as u32)),
-        );
-        set.order.sort_unstable();
+        set.order.sort(entries.iter().map(|e| e.lower_bound_g));
         set.speeds = speeds;
         set.terminal_memo = terminal_memo;
         set.sums.prepare(self.samples, p.horizon.sample_dt_s);
@@ -601,8 +594,8 @@ impl<'a> CruiseContext<'a> {
         // Neighbours in that order tend to violate a lane's gaps at the same sample: the
         // sample at which the last violation was found is tried first.
         let mut violated_k = self.samples;
-        for &key in order.iter() {
-            let e = &mut entries[order_index(key)];
+        for &index in order.indices() {
+            let e = &mut entries[index as usize];
             let bounded = best.is_some() || warm_g.is_finite();
             let best_g =
                 pruning_bound_g(best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g), warm_g);
@@ -1382,23 +1375,6 @@ struct WeakBoundCounts {
     held: f64,
 }
 
-/// Sort key of a velocity-keeping candidate: its lower bound [g] in the order of
-/// [`f64::total_cmp`] in the high bits, its index in generation order in the low 32, so that
-/// sorting the keys as integers orders the candidates by ascending bound with ties in
-/// generation order (exactly the comparator sort it replaces, without a comparator).
-fn order_key(lower_bound_g: f64, index: u32) -> u128 {
-    // `total_cmp`'s transform to a signed integer of the same order, then to unsigned.
-    let bits = lower_bound_g.to_bits() as i64;
-    let signed = bits ^ ((((bits >> 63) as u64) >> 1) as i64);
-    let unsigned = (signed as u64) ^ (1 << 63);
-    (u128::from(unsigned) << 32) | u128::from(index)
-}
-
-/// The index into the entries of an [`order_key`].
-fn order_index(key: u128) -> usize {
-    (key & u128::from(u32::MAX)) as usize
-}
-
 /// O(1) necessary check of a velocity-keeping quartic's acceleration and jerk over `[0, T]`:
 /// its jerk is linear in `t` (extremes at the ends) and its acceleration quadratic (extremes at
 /// the ends or the vertex).
@@ -1594,39 +1570,5 @@ mod tests {
         println!("{planned} lanes with a winner, {warm_finite} finite warm bounds");
         assert!(planned >= 45, "{planned} of 90 lanes with a winner");
         assert!(warm_finite >= 500, "{warm_finite} finite warm bounds");
-    }
-
-    #[test]
-    fn order_keys_sort_like_total_cmp_then_index() {
-        let values = [
-            3.5,
-            -0.0,
-            0.0,
-            f64::INFINITY,
-            -2.25,
-            3.5,
-            f64::NEG_INFINITY,
-            1e-300,
-            -1e-300,
-            f64::NAN,
-            -f64::NAN,
-            41.2,
-            -2.25,
-        ];
-        let mut by_cmp: Vec<(f64, u32)> = values
-            .iter()
-            .enumerate()
-            .map(|(i, &v)| (v, i as u32))
-            .collect();
-        by_cmp.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let mut keys: Vec<u128> = values
-            .iter()
-            .enumerate()
-            .map(|(i, &v)| order_key(v, i as u32))
-            .collect();
-        keys.sort_unstable();
-        let by_key: Vec<usize> = keys.into_iter().map(order_index).collect();
-        let expected: Vec<usize> = by_cmp.iter().map(|&(_, i)| i as usize).collect();
-        assert_eq!(by_key, expected);
     }
 }

@@ -36,6 +36,7 @@ pub mod penalty;
 mod pipeline;
 pub mod space_checker;
 pub mod trajectory;
+pub mod visit_order;
 
 #[cfg(any(test, feature = "testing"))]
 pub mod testing;

@@ -207,12 +207,33 @@ pub fn candidate_lower_bound_g(
     s_end_m: f64,
     pieces: usize,
 ) -> Option<f64> {
-    let (n, dt) = (b.samples, b.dt_s);
-    let poly = tr.polynomial();
-    let c = &poly.c;
+    let c = &tr.polynomial().c;
     if c[0] != 0.0 || pieces == 0 {
         return None;
     }
+    // A quartic's closed forms without the terms of `c5 = 0`, which add exact zeros.
+    if c[5] == 0.0 {
+        polynomial_lower_bound_g::<4>(b, minorants, tr, terminal_g, s_end_m, pieces)
+    } else {
+        polynomial_lower_bound_g::<5>(b, minorants, tr, terminal_g, s_end_m, pieces)
+    }
+}
+
+/// [`candidate_lower_bound_g`] for a polynomial whose speed has `NV` coefficients (4: a
+/// quartic, 5: a quintic): the closed forms sum the `NV` terms of `v`, the `NV − 1` of `a`,
+/// the `2·NV − 2` of `v·a` and the `2·NV − 5` of `j²`. The terms a quartic leaves out are the
+/// products with `c5 = 0`: exact zeros, whose addition changes no sum but the sign of a zero.
+fn polynomial_lower_bound_g<const NV: usize>(
+    b: &BoundContext<'_>,
+    minorants: &mut MinorantMemo,
+    tr: &SpeedTrajectory,
+    terminal_g: f64,
+    s_end_m: f64,
+    pieces: usize,
+) -> Option<f64> {
+    let (n, dt) = (b.samples, b.dt_s);
+    let poly = tr.polynomial();
+    let c = &poly.c;
     let t_end = tr.duration_s();
     // Samples on the polynomial (t_k ≤ T, as the summation decides it), the rest held.
     let k_poly = b.sums.polynomial_samples(t_end, dt, n);
@@ -222,12 +243,14 @@ pub fn candidate_lower_bound_g(
     let v = [c[1], 2.0 * c[2], 3.0 * c[3], 4.0 * c[4], 5.0 * c[5]];
     let a = [2.0 * c[2], 6.0 * c[3], 12.0 * c[4], 20.0 * c[5]];
     let j = [6.0 * c[3], 24.0 * c[4], 60.0 * c[5]];
+    let (v, a) = (&v[..NV], &a[..NV - 1]);
     let mut va = [0.0; POWERS];
     for (p, vp) in v.iter().enumerate() {
         for (q, aq) in a.iter().enumerate() {
             va[p + q] += vp * aq;
         }
     }
+    let va = &va[..2 * NV - 2];
     let s_poly = b.sums.get(k_poly);
     let j2 = [
         j[0] * j[0],
@@ -236,8 +259,9 @@ pub fn candidate_lower_bound_g(
         2.0 * j[1] * j[2],
         j[2] * j[2],
     ];
-    let sum_j2 = dt * poly_sum(&j2, s_poly);
-    let sum_v_all = dt * poly_sum(&v, s_poly) + k_hold * dt * v_t;
+    let sum_j2 = dt * poly_sum(&j2[..2 * NV - 5], s_poly);
+    let sum_v_poly = dt * poly_sum(v, s_poly);
+    let sum_v_all = sum_v_poly + k_hold * dt * v_t;
     let j_max = jerk_abs_max(c, t_end);
     let mut fuel_gs = 0.0;
     let mut fuel_magnitude = 0.0;
@@ -268,18 +292,26 @@ pub fn candidate_lower_bound_g(
         v_hi_all = v_hi_all.max(v_hi);
         let a_abs = a_lo.abs().max(a_hi.abs());
         a_abs_all = a_abs_all.max(a_abs);
-        let (s_a, s_b) = (b.sums.get(k_a), b.sums.get(k_b));
-        let mut sd = [0.0; POWERS];
-        for (d, (x, y)) in sd.iter_mut().zip(s_b.iter().zip(s_a)) {
-            *d = x - y;
+        // From the first sample the sums at `k_a = 0` are zeros: `x − 0 = x`, bit for bit.
+        let s_b = b.sums.get(k_b);
+        let mut sd = *s_b;
+        if k_a > 0 {
+            for (d, y) in sd.iter_mut().zip(b.sums.get(k_a)) {
+                *d -= y;
+            }
         }
         let to_s_m = b.ego_s_m + tr.position_speed(t_b).0;
         let to_integral_m = b.road.sin_integral_to_m(to_s_m);
         let piece = Piece {
             span_s: (k_b - k_a) as f64 * dt,
-            sum_v: dt * poly_sum(&v, &sd),
-            sum_a: dt * poly_sum(&a, &sd),
-            sum_va: dt * poly_sum(&va, &sd),
+            // One piece over the whole polynomial: the sum already taken for `sum_v_all`.
+            sum_v: if k_a == 0 && k_b == k_poly {
+                sum_v_poly
+            } else {
+                dt * poly_sum(v, &sd)
+            },
+            sum_a: dt * poly_sum(a, &sd),
+            sum_va: dt * poly_sum(va, &sd),
             v_lo,
             v_hi,
             a_lo,
