@@ -23,7 +23,7 @@ use crate::lower_bound::{
     held_tail_lower_bound_g,
 };
 use crate::observation::{LaneObservation, Observation};
-use crate::params::PlannerParams;
+use crate::params::{PlannerParams, sample_time_s};
 use crate::trajectory::SpeedTrajectory;
 use crate::visit_order::VisitOrder;
 use serde::{Deserialize, Serialize};
@@ -285,7 +285,9 @@ impl<'a> CruiseContext<'a> {
             weights: CostWeights::at_speed_limit(&params.cost, table, here.speed_limit_mps),
             stop_line,
             road,
-            samples: params.sample_count(),
+            // At most 10 000 for validated parameters; never above `u32::MAX`, so that every
+            // sample index converts to f64 through a `u32` ([`sample_time_s`]).
+            samples: params.sample_count().min(u32::MAX as usize),
         }
     }
 
@@ -1039,7 +1041,7 @@ impl<'a> CruiseContext<'a> {
         // The tight bound of the held rest, tried once, at the first stop test while held.
         let mut tail_tried = false;
         for k in next_k..n + 1 {
-            let t = k as f64 * dt;
+            let t = sample_time_s(k, dt);
             let (v_mps, cap) = if t > t_end {
                 if !hold_ok {
                     *memo = FollowingCost::RoadInfeasible;
@@ -1135,7 +1137,7 @@ impl<'a> CruiseContext<'a> {
     /// Whether sample `k` (1…N) of a candidate keeps every gap.
     #[inline(always)]
     fn gap_sample_ok(&self, tr: &SpeedTrajectory, gaps: &GapTable, k: usize) -> bool {
-        let (s, v) = tr.position_speed(k as f64 * self.params.horizon.sample_dt_s);
+        let (s, v) = tr.position_speed(sample_time_s(k, self.params.horizon.sample_dt_s));
         gaps.satisfied(k, s, v)
     }
 
@@ -1146,7 +1148,7 @@ impl<'a> CruiseContext<'a> {
             return SampleCheck::Feasible;
         }
         let p = self.params;
-        let t = k as f64 * p.horizon.sample_dt_s;
+        let t = sample_time_s(k, p.horizon.sample_dt_s);
         let kin = tr.at(t);
         if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
             || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
@@ -1196,7 +1198,7 @@ impl<'a> CruiseContext<'a> {
         // The tight bound of the held rest, tried once, at the first stop test while held.
         let mut tail_tried = false;
         while k <= n {
-            let t = k as f64 * dt;
+            let t = sample_time_s(k, dt);
             if t > t_end {
                 // Held at v_T from here: on a uniform stretch of road every remaining sample
                 // is the same, so add them at once (exactly what the loop would add).

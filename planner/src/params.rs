@@ -729,6 +729,16 @@ impl PlannerParams {
     }
 }
 
+/// The time of sample `k` of spacing `dt_s` [s]: `k·Δt`, for `k < 2^32` (Eco-Cruise caps its
+/// sample count there; validated parameters have at most 10 000), with `k` converted to f64
+/// from a `u32` — the same value as from the `usize`, by a cheaper conversion.
+#[inline(always)]
+pub fn sample_time_s(k: usize, dt_s: f64) -> f64 {
+    debug_assert!(u32::try_from(k).is_ok(), "sample index {k} ≥ 2^32");
+    f64::from(k as u32) * dt_s
+}
+
+
 #[cfg(test)]
 mod tests {
     use super::*;
