@@ -1038,70 +1038,79 @@ impl<'a> CruiseContext<'a> {
             lower_bound_g,
             bounded,
         };
+        // The polynomial part (a loop of its own: the same samples, in the same order, as one
+        // loop over both parts with a branch per sample).
+        let mut k = next_k;
+        while k <= n {
+            let t = sample_time_s(k, dt);
+            if t > t_end {
+                break;
+            }
+            let kin = tr.at(t);
+            if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
+                || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+            {
+                *memo = FollowingCost::RoadInfeasible;
+                return None;
+            }
+            let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
+            if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                *memo = FollowingCost::RoadInfeasible;
+                return None;
+            }
+            if !gaps.satisfied(k, kin.s_m, kin.v_mps) {
+                *memo = stop(k, acc, v_end, cap_end, known_lb_g);
+                return None;
+            }
+            acc.add(
+                self.table,
+                dt,
+                kin.v_mps,
+                kin.a_mps2,
+                kin.jerk_mps3,
+                sin_grade,
+                cap,
+            );
+            (v_end, cap_end) = (kin.v_mps, cap);
+            if k % 8 == 0 {
+                // Nothing is counted for the rest while on the polynomial (`+ 0.0`: the bits
+                // of the single loop's sum with its rest term).
+                let lb = acc.partial_total_g(&self.weights) + terminal_lb_g + 0.0;
+                if lb >= bound_g {
+                    *memo = stop(k + 1, acc, v_end, cap_end, known_lb_g.max(lb));
+                    return None;
+                }
+            }
+            k += 1;
+        }
+        // Held at v_T from here.
         // The tight bound of the held rest, tried once, at the first stop test while held.
         let mut tail_tried = false;
-        for k in next_k..n + 1 {
+        while k <= n {
             let t = sample_time_s(k, dt);
-            let (v_mps, cap) = if t > t_end {
-                if !hold_ok {
-                    *memo = FollowingCost::RoadInfeasible;
-                    return None;
-                }
-                let (s_m, _) = tr.position_speed(t);
-                let (cap, sin_grade) = self.road.at(ego_s + s_m);
-                if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
-                    *memo = FollowingCost::RoadInfeasible;
-                    return None;
-                }
-                if !gaps.satisfied(k, s_m, v_t) {
-                    *memo = stop(k, acc, v_end, cap_end, known_lb_g);
-                    return None;
-                }
-                let rate = self
-                    .table
-                    .rate_in_cell_gps(hold_cell, equivalent_accel_mps2(0.0, sin_grade));
-                acc.add_held(rate, dt, v_t, cap);
-                (v_t, cap)
-            } else {
-                let kin = tr.at(t);
-                if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
-                    || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
-                {
-                    *memo = FollowingCost::RoadInfeasible;
-                    return None;
-                }
-                let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
-                if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
-                    *memo = FollowingCost::RoadInfeasible;
-                    return None;
-                }
-                if !gaps.satisfied(k, kin.s_m, kin.v_mps) {
-                    *memo = stop(k, acc, v_end, cap_end, known_lb_g);
-                    return None;
-                }
-                acc.add(
-                    self.table,
-                    dt,
-                    kin.v_mps,
-                    kin.a_mps2,
-                    kin.jerk_mps3,
-                    sin_grade,
-                    cap,
-                );
-                (kin.v_mps, cap)
-            };
-            (v_end, cap_end) = (v_mps, cap);
-            let rest_g = |k: usize| {
-                if t > t_end {
-                    held_rest_lower_bound_g(held_lb_g, n - k)
-                } else {
-                    0.0
-                }
-            };
+            if !hold_ok {
+                *memo = FollowingCost::RoadInfeasible;
+                return None;
+            }
+            let (s_m, _) = tr.position_speed(t);
+            let (cap, sin_grade) = self.road.at(ego_s + s_m);
+            if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                *memo = FollowingCost::RoadInfeasible;
+                return None;
+            }
+            if !gaps.satisfied(k, s_m, v_t) {
+                *memo = stop(k, acc, v_end, cap_end, known_lb_g);
+                return None;
+            }
+            let rate = self
+                .table
+                .rate_in_cell_gps(hold_cell, equivalent_accel_mps2(0.0, sin_grade));
+            acc.add_held(rate, dt, v_t, cap);
+            (v_end, cap_end) = (v_t, cap);
             if k % 8 == 0 {
                 let partial_g = acc.partial_total_g(&self.weights) + terminal_lb_g;
-                let mut lb = partial_g + rest_g(k);
-                if lb < bound_g && bound_g.is_finite() && t > t_end && !tail_tried {
+                let mut lb = partial_g + held_rest_lower_bound_g(held_lb_g, n - k);
+                if lb < bound_g && bound_g.is_finite() && !tail_tried {
                     tail_tried = true;
                     if let Some(tail_g) = self.held_tail_lower_bound_g(bounds, minorants, tr, k) {
                         lb = lb.max(partial_g + tail_g);
@@ -1112,6 +1121,7 @@ impl<'a> CruiseContext<'a> {
                     return None;
                 }
             }
+            k += 1;
         }
         let cost = acc.finish(&self.weights, self.table, v_end, cap_end);
         *memo = FollowingCost::Done(cost);
@@ -1195,66 +1205,87 @@ impl<'a> CruiseContext<'a> {
         let mut acc = pc.acc;
         let (mut v_end, mut cap_end) = (pc.v_end_mps, pc.cap_end_mps);
         let mut k = pc.next_k;
+        // The stop test's lower bound of Γ [g]: the sums so far and the terminal cost, and
+        // with `rest_g` [g] (a lower bound of the samples after the last summed) added.
+        let lower_bound = |acc: &CostAccumulator, rest_g: f64| {
+            let partial_g = acc.partial_total_g(&self.weights) + terminal_lb_g;
+            (partial_g, partial_g + rest_g)
+        };
+        // The polynomial part (a loop of its own: the same samples, in the same order, as one
+        // loop over both parts with a branch per sample).
+        while k <= n {
+            let t = sample_time_s(k, dt);
+            if t > t_end {
+                break;
+            }
+            let kin = tr.at(t);
+            if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
+                || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+            {
+                return Summation::Infeasible;
+            }
+            let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
+            if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                return Summation::Infeasible;
+            }
+            acc.add(
+                self.table,
+                dt,
+                kin.v_mps,
+                kin.a_mps2,
+                kin.jerk_mps3,
+                sin_grade,
+                cap,
+            );
+            (v_end, cap_end) = (kin.v_mps, cap);
+            if k % 8 == 0 && bound_g.is_finite() {
+                let (_, lb) = lower_bound(&acc, 0.0);
+                if lb >= bound_g {
+                    *pc = PartialCost {
+                        next_k: k + 1,
+                        acc,
+                        v_end_mps: v_end,
+                        cap_end_mps: cap_end,
+                        lower_bound_g: lb.max(pc.lower_bound_g),
+                    };
+                    return Summation::Stopped;
+                }
+            }
+            k += 1;
+        }
+        // Held at v_T from here.
         // The tight bound of the held rest, tried once, at the first stop test while held.
         let mut tail_tried = false;
         while k <= n {
             let t = sample_time_s(k, dt);
-            if t > t_end {
-                // Held at v_T from here: on a uniform stretch of road every remaining sample
-                // is the same, so add them at once (exactly what the loop would add).
-                let (s_m, _) = tr.position_speed(t);
-                if let Some((cap, sin_grade)) = self.road.uniform_from(ego_s + s_m, uniform_end) {
-                    if v_t > cap + TOLERANCE {
-                        return Summation::Infeasible;
-                    }
-                    acc.add_repeated(n - k + 1, self.table, dt, v_t, 0.0, 0.0, sin_grade, cap);
-                    (v_end, cap_end) = (v_t, cap);
-                    k = n + 1;
-                    break;
-                }
-                if !hold_ok {
+            // On a uniform stretch of road every remaining sample is the same, so add them at
+            // once (exactly what the loop would add).
+            let (s_m, _) = tr.position_speed(t);
+            if let Some((cap, sin_grade)) = self.road.uniform_from(ego_s + s_m, uniform_end) {
+                if v_t > cap + TOLERANCE {
                     return Summation::Infeasible;
                 }
-                let (cap, sin_grade) = self.road.at(ego_s + s_m);
-                if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
-                    return Summation::Infeasible;
-                }
-                let rate = self
-                    .table
-                    .rate_in_cell_gps(hold_cell, equivalent_accel_mps2(0.0, sin_grade));
-                acc.add_held(rate, dt, v_t, cap);
+                acc.add_repeated(n - k + 1, self.table, dt, v_t, 0.0, 0.0, sin_grade, cap);
                 (v_end, cap_end) = (v_t, cap);
-            } else {
-                let kin = tr.at(t);
-                if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
-                    || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
-                {
-                    return Summation::Infeasible;
-                }
-                let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
-                if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
-                    return Summation::Infeasible;
-                }
-                acc.add(
-                    self.table,
-                    dt,
-                    kin.v_mps,
-                    kin.a_mps2,
-                    kin.jerk_mps3,
-                    sin_grade,
-                    cap,
-                );
-                (v_end, cap_end) = (kin.v_mps, cap);
+                k = n + 1;
+                break;
             }
+            if !hold_ok {
+                return Summation::Infeasible;
+            }
+            let (cap, sin_grade) = self.road.at(ego_s + s_m);
+            if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                return Summation::Infeasible;
+            }
+            let rate = self
+                .table
+                .rate_in_cell_gps(hold_cell, equivalent_accel_mps2(0.0, sin_grade));
+            acc.add_held(rate, dt, v_t, cap);
+            (v_end, cap_end) = (v_t, cap);
             if k % 8 == 0 && bound_g.is_finite() {
-                let rest_g = if t > t_end {
-                    held_rest_lower_bound_g(held_lb_g, n - k)
-                } else {
-                    0.0
-                };
-                let partial_g = acc.partial_total_g(&self.weights) + terminal_lb_g;
-                let mut lb = partial_g + rest_g;
-                if lb < bound_g && t > t_end && !tail_tried {
+                let (partial_g, mut lb) =
+                    lower_bound(&acc, held_rest_lower_bound_g(held_lb_g, n - k));
+                if lb < bound_g && !tail_tried {
                     tail_tried = true;
                     if let Some(tail_g) = self.held_tail_lower_bound_g(bounds, minorants, tr, k) {
                         lb = lb.max(partial_g + tail_g);
