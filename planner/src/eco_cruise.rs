@@ -19,7 +19,7 @@ use crate::feasibility::{
 use crate::following_memo::{FollowingCost, FollowingMemo};
 use crate::fuel_table::{FuelTable, SpeedCell, equivalent_accel_mps2};
 use crate::lower_bound::{
-    BoundContext, FOLLOWING_PIECES, MinorantMemo, PowerSums, candidate_lower_bound_g,
+    BoundContext, FOLLOWING_PIECES, MinorantMemo, PowerSums, candidate_lower_bound_until_g,
     held_tail_lower_bound_g,
 };
 use crate::observation::{LaneObservation, Observation};
@@ -624,19 +624,23 @@ impl<'a> CruiseContext<'a> {
             }
             // The tight bound, once per candidate, only for candidates a lane gets to and only
             // once there is a best Γ to compare it with.
+            // A looser bound that already reaches the best Γ leaves the tight one to a lane
+            // with a higher best Γ.
             if !e.bounded && bounded {
                 e.bounded = true;
                 if let VkCost::Partial(pc) = &mut e.cost
-                    && let Some(lb) = candidate_lower_bound_g(
+                    && let Some(lb) = candidate_lower_bound_until_g(
                         &bounds,
                         minorants,
                         &e.trajectory,
                         e.terminal_g,
                         e.s_end_m,
                         1,
+                        best_g,
                     )
                 {
-                    pc.lower_bound_g = pc.lower_bound_g.max(lb);
+                    e.bounded = lb.complete;
+                    pc.lower_bound_g = pc.lower_bound_g.max(lb.lower_bound_g);
                 }
             }
             if let VkCost::Partial(pc) = &e.cost
@@ -1011,10 +1015,20 @@ impl<'a> CruiseContext<'a> {
         let mut known_lb_g = known_lb_g;
         let bounded = bounded || bound_g.is_finite();
         if bound_g.is_finite() && !matches!(*memo, FollowingCost::Partial { bounded: true, .. }) {
-            if let Some(lb) =
-                candidate_lower_bound_g(bounds, minorants, tr, terminal_g, s_h, FOLLOWING_PIECES)
-            {
-                known_lb_g = known_lb_g.max(lb);
+            // A looser bound that already reaches `bound_g` leaves the tight one to a lane
+            // with a higher bound.
+            let mut complete = true;
+            if let Some(lb) = candidate_lower_bound_until_g(
+                bounds,
+                minorants,
+                tr,
+                terminal_g,
+                s_h,
+                FOLLOWING_PIECES,
+                bound_g,
+            ) {
+                known_lb_g = known_lb_g.max(lb.lower_bound_g);
+                complete = lb.complete;
             }
             if let FollowingCost::Partial {
                 lower_bound_g,
@@ -1022,7 +1036,7 @@ impl<'a> CruiseContext<'a> {
                 ..
             } = memo
             {
-                (*lower_bound_g, *bounded) = (known_lb_g, true);
+                (*lower_bound_g, *bounded) = (known_lb_g, complete);
             }
             if known_lb_g >= bound_g {
                 return None;

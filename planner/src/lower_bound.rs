@@ -166,9 +166,11 @@ fn poly_sum(c: &[f64], s: &[f64; POWERS]) -> f64 {
     c.iter().zip(s).map(|(c, s)| c * s).sum()
 }
 
-/// `min(x·lo, x·hi)`: the lower bound of `x·y` for `y ∈ [lo, hi]`.
+/// `min(x·lo, x·hi)`: the lower bound of `x·y` for `y ∈ [lo, hi]` (`x` finite, `lo ≤ hi`),
+/// by one product: rounding is monotone, so `x·lo ≤ x·hi` for `x ≥ 0` and `≥` below — the
+/// same value as the minimum of both.
 fn scaled_lower(x: f64, lo: f64, hi: f64) -> f64 {
-    (x * lo).min(x * hi)
+    if x >= 0.0 { x * lo } else { x * hi }
 }
 
 /// Inputs shared by every candidate of a tick.
@@ -207,15 +209,45 @@ pub fn candidate_lower_bound_g(
     s_end_m: f64,
     pieces: usize,
 ) -> Option<f64> {
+    let prune_at_g = f64::INFINITY;
+    candidate_lower_bound_until_g(b, minorants, tr, terminal_g, s_end_m, pieces, prune_at_g)
+        .map(|bound| bound.lower_bound_g)
+}
+
+/// A lower bound of a candidate's Γ from [`candidate_lower_bound_until_g`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CandidateBound {
+    /// The lower bound [g].
+    pub lower_bound_g: f64,
+    /// Whether it is the tight bound of [`candidate_lower_bound_g`] (else a looser one that
+    /// already reached the bound it was asked to reach).
+    pub complete: bool,
+}
+
+/// [`candidate_lower_bound_g`], stopping early with a looser bound once that reaches
+/// `prune_at_g` [g] (a candidate that cannot come out below a lane's best Γ is skipped
+/// whichever bound shows it): after the polynomial part, the held part's fuel is first counted
+/// at the table's lowest rate, and its minorant looked up only if that does not reach
+/// `prune_at_g`. A `prune_at_g` of `∞` always gives the tight bound.
+#[allow(clippy::too_many_arguments)]
+pub fn candidate_lower_bound_until_g(
+    b: &BoundContext<'_>,
+    minorants: &mut MinorantMemo,
+    tr: &SpeedTrajectory,
+    terminal_g: f64,
+    s_end_m: f64,
+    pieces: usize,
+    prune_at_g: f64,
+) -> Option<CandidateBound> {
     let c = &tr.polynomial().c;
     if c[0] != 0.0 || pieces == 0 {
         return None;
     }
     // A quartic's closed forms without the terms of `c5 = 0`, which add exact zeros.
     if c[5] == 0.0 {
-        polynomial_lower_bound_g::<4>(b, minorants, tr, terminal_g, s_end_m, pieces)
+        polynomial_lower_bound_g::<4>(b, minorants, tr, terminal_g, s_end_m, pieces, prune_at_g)
     } else {
-        polynomial_lower_bound_g::<5>(b, minorants, tr, terminal_g, s_end_m, pieces)
+        polynomial_lower_bound_g::<5>(b, minorants, tr, terminal_g, s_end_m, pieces, prune_at_g)
     }
 }
 
@@ -230,7 +262,8 @@ fn polynomial_lower_bound_g<const NV: usize>(
     terminal_g: f64,
     s_end_m: f64,
     pieces: usize,
-) -> Option<f64> {
+    prune_at_g: f64,
+) -> Option<CandidateBound> {
     let (n, dt) = (b.samples, b.dt_s);
     let poly = tr.polynomial();
     let c = &poly.c;
@@ -275,6 +308,23 @@ fn polynomial_lower_bound_g<const NV: usize>(
         0.0
     } else {
         b.road.sin_integral_to_m(from_s_m)
+    };
+    // The bound of Γ [g] from the fuel bound `fuel_gs` [g] of the pieces and the magnitude of
+    // their terms `fuel_magnitude` [g], with every other term, minus the rounding margin.
+    let horizon_s = n as f64 * dt;
+    let shortfall_m = (b.road.min_cap_mps() * horizon_s - sum_v_all).max(0.0);
+    let w = b.weights;
+    let total_g = |fuel_gs: f64, fuel_magnitude: f64| {
+        let terms = [
+            terminal_g,
+            w.fuel_per_g * fuel_gs,
+            w.progress_g_per_m * shortfall_m,
+            w.comfort * sum_j2.max(0.0),
+        ];
+        let magnitude: f64 = terms.iter().map(|x| x.abs()).sum::<f64>()
+            + w.fuel_per_g * fuel_magnitude
+            + w.progress_g_per_m * (b.road.min_cap_mps() * horizon_s).abs();
+        terms.iter().sum::<f64>() - 1e-6 - 1e-9 * magnitude
     };
     for i in 1..=pieces {
         let k_b = k_poly * i / pieces;
@@ -325,10 +375,25 @@ fn polynomial_lower_bound_g<const NV: usize>(
         fuel_gs += f;
         fuel_magnitude += m;
         (k_a, from_s_m, from_integral_m) = (k_b, to_s_m, to_integral_m);
+        // The pieces still to come at the lowest rate of the table (every rate is at least
+        // that): enough when that already reaches `prune_at_g`.
+        if i < pieces && prune_at_g.is_finite() {
+            let lowest_gs = (n - k_b) as f64 * dt * b.table.min_rate_gps();
+            let total = total_g(fuel_gs + lowest_gs, fuel_magnitude + lowest_gs.abs());
+            if let Some(bound) = looser_bound(total, prune_at_g) {
+                return Some(bound);
+            }
+        }
     }
     // The held part: v = v_T, a = 0 at every sample. Its sum of `v·sin θ·Δt` is that of the
     // grid cells `(t_{k−1}, t_k]`, the first of which may begin on the polynomial.
     if k_poly < n {
+        // First at the lowest rate of the table, as above.
+        let lowest_gs = k_hold * dt * b.table.min_rate_gps();
+        let total = total_g(fuel_gs + lowest_gs, fuel_magnitude + lowest_gs.abs());
+        if let Some(bound) = looser_bound(total, prune_at_g) {
+            return Some(bound);
+        }
         let t_a = k_poly as f64 * dt;
         let piece = Piece {
             span_s: k_hold * dt,
@@ -355,20 +420,19 @@ fn polynomial_lower_bound_g<const NV: usize>(
         fuel_gs += f;
         fuel_magnitude += m;
     }
-    let horizon_s = n as f64 * dt;
-    let shortfall_m = (b.road.min_cap_mps() * horizon_s - sum_v_all).max(0.0);
-    let w = b.weights;
-    let terms = [
-        terminal_g,
-        w.fuel_per_g * fuel_gs,
-        w.progress_g_per_m * shortfall_m,
-        w.comfort * sum_j2.max(0.0),
-    ];
-    let magnitude: f64 = terms.iter().map(|x| x.abs()).sum::<f64>()
-        + w.fuel_per_g * fuel_magnitude
-        + w.progress_g_per_m * (b.road.min_cap_mps() * horizon_s).abs();
-    let total = terms.iter().sum::<f64>() - 1e-6 - 1e-9 * magnitude;
-    total.is_finite().then_some(total)
+    let total = total_g(fuel_gs, fuel_magnitude);
+    total.is_finite().then_some(CandidateBound {
+        lower_bound_g: total,
+        complete: true,
+    })
+}
+
+/// `total_g` [g] as a looser bound, if it reaches `prune_at_g` [g].
+fn looser_bound(total_g: f64, prune_at_g: f64) -> Option<CandidateBound> {
+    (total_g.is_finite() && total_g >= prune_at_g).then_some(CandidateBound {
+        lower_bound_g: total_g,
+        complete: false,
+    })
 }
 
 /// A lower bound [g] of what `count` samples held at `v_T` [m/s] add to Γ, from route position
@@ -464,7 +528,9 @@ fn piece_fuel_lower_bound_gs(
         + scaled_lower(p3 * g, x_lo, x_hi);
     let grade = if piece.v_lo > 0.5 {
         let (w1, w2) = (p2 / piece.v_hi + p3, p2 / piece.v_lo + p3);
-        let (w_min, w_max) = (w1.min(w2), w1.max(w2));
+        // `0.5 < v_lo ≤ v_hi` and rounding is monotone: `w1 ≤ w2` iff `p2 ≥ 0` (the same
+        // values as `min`/`max` of the two).
+        let (w_min, w_max) = if p2 >= 0.0 { (w1, w2) } else { (w2, w1) };
         let w_mid = 0.5 * (w_min + w_max);
         let together =
             g * (scaled_lower(w_mid, x_lo, x_hi) - 0.5 * (w_max - w_min) * sin_abs * piece.sum_v);
@@ -749,6 +815,87 @@ mod tests {
         assert!(
             mean < 0.2 * weak,
             "mean Γ − bound {mean} g vs {weak} g for the weak bound"
+        );
+    }
+
+    /// The bound asked to reach a value: with `∞` the tight bound, bit for bit; otherwise the
+    /// tight one, or a looser one at least that value, and never above the summed Γ; on
+    /// quartics (one piece) and quintics ([`FOLLOWING_PIECES`]), for values around Γ.
+    #[test]
+    fn bound_until_a_value_is_tight_or_reaches_it_and_stays_below_gamma() {
+        let table = synthetic_fuel_table();
+        let (n, dt) = (100, 0.1);
+        let mut sums = PowerSums::default();
+        sums.prepare(n, dt);
+        let mut rng = Rng(0x5eed_0001_7e57_0001);
+        let (mut looser, mut tight) = (0usize, 0usize);
+        for case in 0..600 {
+            let (ego_s, road, w) = random_road(&mut rng, &table, case);
+            let b = BoundContext {
+                table: &table,
+                road: &road,
+                weights: &w,
+                sums: &sums,
+                samples: n,
+                dt_s: dt,
+                ego_s_m: ego_s,
+            };
+            let v0 = rng.range(2.0, 35.0);
+            let t = [4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0][case % 7];
+            let v1 = (v0 + rng.range(-8.0, 6.0)).max(0.0);
+            let (tr, pieces) = if case % 2 == 0 {
+                let a0 = rng.range(-2.0, 1.5);
+                (SpeedTrajectory::velocity_keeping(v0, a0, v1, t), 1)
+            } else {
+                let s1 = 0.5 * (v0 + v1) * t + rng.range(-15.0, 15.0);
+                let a0 = rng.range(-1.5, 1.0);
+                let tr = SpeedTrajectory::following(v0, a0, s1, v1, t);
+                (tr, FOLLOWING_PIECES)
+            };
+            let (s_end, v_end) = tr.position_speed(n as f64 * dt);
+            let (cap_end, _) = road.at(ego_s + s_end);
+            let terminal = crate::cost::terminal_cost_g(&w, &table, v_end, cap_end);
+            let mut memo = MinorantMemo::default();
+            let full = candidate_lower_bound_g(&b, &mut memo, &tr, terminal, s_end, pieces);
+            let gamma = summed_gamma_g(&tr, &table, &road, &w, ego_s, n, dt);
+            let at = |x: f64| {
+                candidate_lower_bound_until_g(
+                    &b,
+                    &mut memo.clone(),
+                    &tr,
+                    terminal,
+                    s_end,
+                    pieces,
+                    x,
+                )
+            };
+            let unbounded = at(f64::INFINITY);
+            assert_eq!(
+                unbounded.map(|u| (u.lower_bound_g.to_bits(), u.complete)),
+                full.map(|f| (f.to_bits(), true)),
+                "case {case}"
+            );
+            for x in [0.5 * gamma, 0.9 * gamma, gamma, 1.1 * gamma, 2.0 * gamma] {
+                let Some(bound) = at(x) else {
+                    continue;
+                };
+                assert!(
+                    bound.lower_bound_g <= gamma,
+                    "case {case}: {bound:?} > Γ {gamma}"
+                );
+                if bound.complete {
+                    assert_eq!(Some(bound.lower_bound_g.to_bits()), full.map(f64::to_bits));
+                    tight += 1;
+                } else {
+                    assert!(bound.lower_bound_g >= x, "case {case}: {bound:?} below {x}");
+                    looser += 1;
+                }
+            }
+        }
+        // Both outcomes occur.
+        assert!(
+            looser > 100 && tight > 100,
+            "{looser} looser, {tight} tight bounds"
         );
     }
 

@@ -738,7 +738,6 @@ pub fn sample_time_s(k: usize, dt_s: f64) -> f64 {
     f64::from(k as u32) * dt_s
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

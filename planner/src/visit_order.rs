@@ -59,8 +59,7 @@ impl VisitOrder {
                     .map(|(&b, i)| (u128::from(b) << 32) | u128::from(i)),
             );
             self.keys128.sort_unstable();
-            self.indices
-                .extend(self.keys128.iter().map(|&k| k as u32));
+            self.indices.extend(self.keys128.iter().map(|&k| k as u32));
         }
     }
 
@@ -143,7 +142,11 @@ mod tests {
             let mut mixed = values.clone();
             mixed.push(-1e300);
             order.sort(mixed.iter().copied());
-            assert_eq!(order.indices(), by_total_cmp(&mixed), "{n} values and -1e300");
+            assert_eq!(
+                order.indices(),
+                by_total_cmp(&mixed),
+                "{n} values and -1e300"
+            );
         }
     }
 }
