@@ -238,14 +238,25 @@ impl RoadTable {
         let mut sin_prev = 0.0;
         for i in 0..n {
             let r = cursor.at(start_s_m + i as f64 * spacing_m);
-            lowest_cap_mps = lowest_cap_mps.min(r.cap_mps);
+            // A comparison rather than `min`: the same bits (a NaN is skipped by both; caps are
+            // never −0, a validated preview's limits being > 0).
+            if r.cap_mps < lowest_cap_mps {
+                lowest_cap_mps = r.cap_mps;
+            }
             let sin_i = r.sin_grade;
             self.samples.push((lowest_cap_mps, sin_i));
             if i > 0 {
                 integral += 0.5 * (sin_prev + sin_i) * spacing_m;
                 variation += (sin_i - sin_prev).abs();
             }
-            range = (range.0.min(sin_i), range.1.max(sin_i));
+            // Comparisons rather than `min`/`max`: the same values (a NaN is skipped by both;
+            // of −0 and 0 the first is kept — the range feeds the lower bounds only).
+            if sin_i < range.0 {
+                range.0 = sin_i;
+            }
+            if sin_i > range.1 {
+                range.1 = sin_i;
+            }
             self.sin_integral_m.push(integral);
             self.sin_variation.push(variation);
             sin_prev = sin_i;
