@@ -789,7 +789,14 @@ pub fn within_dynamic_limits(a_mps2: f64, jerk_mps3: f64, limits: &LimitParams) 
 /// initial speed already above it.
 #[inline]
 pub fn relaxed_cap_mps(cap_mps: f64, ego_v0_mps: f64, t_s: f64, limits: &LimitParams) -> f64 {
-    cap_mps.max(ego_v0_mps + 0.5 * limits.accel_min_mps2 * t_s)
+    let descent_mps = ego_v0_mps + 0.5 * limits.accel_min_mps2 * t_s;
+    // `cap.max(descent)` by one comparison (a NaN cap gives the descent, as `max` does; the
+    // descent of a finite state is never NaN).
+    if cap_mps >= descent_mps {
+        cap_mps
+    } else {
+        descent_mps
+    }
 }
 
 /// A signal's stop line as a stopped lead, when the ego must stop for it.
