@@ -689,8 +689,8 @@ impl GapTable {
             if self.surely_at(hi, 2.0) {
                 lo = hi;
             } else {
-                // 100 m/s / 2²⁴: to 6 µm/s.
-                for _ in 0..24 {
+                // 100 m/s / 2¹⁶: to 1.5 mm/s.
+                for _ in 0..16 {
                     let mid = 0.5 * (lo + hi);
                     if self.surely_at(mid, 2.0) {
                         lo = mid;
