@@ -689,8 +689,9 @@ impl GapTable {
             if self.surely_at(hi, 2.0) {
                 lo = hi;
             } else {
-                // 100 m/s / 2¹⁶: to 1.5 mm/s.
-                for _ in 0..16 {
+                // 100 m/s / 2¹²: to 2.4 cm/s (a lower sure speed only sends a few more
+                // candidates to the sample checks).
+                for _ in 0..12 {
                     let mid = 0.5 * (lo + hi);
                     if self.surely_at(mid, 2.0) {
                         lo = mid;
