@@ -19,12 +19,13 @@ use crate::feasibility::{
 use crate::following_memo::{FollowingCost, FollowingMemo};
 use crate::fuel_table::{FuelTable, SpeedCell, equivalent_accel_mps2};
 use crate::lower_bound::{
-    BoundContext, FOLLOWING_PIECES, MinorantMemo, PowerSums, candidate_lower_bound_g,
+    BoundContext, FOLLOWING_PIECES, MinorantMemo, PowerSums, candidate_lower_bound_until_g,
     held_tail_lower_bound_g,
 };
 use crate::observation::{LaneObservation, Observation};
-use crate::params::PlannerParams;
+use crate::params::{PlannerParams, sample_time_s};
 use crate::trajectory::SpeedTrajectory;
+use crate::visit_order::VisitOrder;
 use serde::{Deserialize, Serialize};
 
 /// Candidate family.
@@ -115,9 +116,8 @@ pub struct LanePlan {
 pub struct VelocityKeepingSet {
     /// Dynamically feasible candidates, in generation order.
     entries: Vec<VkEntry>,
-    /// Indices into `entries` by ascending lower bound (ties in generation order), as
-    /// [`order_key`]s.
-    order: Vec<u128>,
+    /// Indices into `entries` by ascending lower bound (ties in generation order).
+    order: VisitOrder,
     /// Terminal speeds of this tick [m/s] (buffer).
     speeds: Vec<f64>,
     /// Gap constraints of the lane being planned (buffer).
@@ -285,7 +285,9 @@ impl<'a> CruiseContext<'a> {
             weights: CostWeights::at_speed_limit(&params.cost, table, here.speed_limit_mps),
             stop_line,
             road,
-            samples: params.sample_count(),
+            // At most 10 000 for validated parameters; never above `u32::MAX`, so that every
+            // sample index converts to f64 through a `u32` ([`sample_time_s`]).
+            samples: params.sample_count().min(u32::MAX as usize),
         }
     }
 
@@ -443,14 +445,7 @@ impl<'a> CruiseContext<'a> {
             }
         }
         // Ascending lower bound, ties in generation order (what a stable sort gives).
-        set.order.clear();
-        set.order.extend(
-            entries
-                .iter()
-                .enumerate()
-                .map(|(i, e)| order_key(e.lower_bound_g, i as u32)),
-        );
-        set.order.sort_unstable();
+        set.order.sort(entries.iter().map(|e| e.lower_bound_g));
         set.speeds = speeds;
         set.terminal_memo = terminal_memo;
         set.sums.prepare(self.samples, p.horizon.sample_dt_s);
@@ -601,8 +596,8 @@ impl<'a> CruiseContext<'a> {
         // Neighbours in that order tend to violate a lane's gaps at the same sample: the
         // sample at which the last violation was found is tried first.
         let mut violated_k = self.samples;
-        for &key in order.iter() {
-            let e = &mut entries[order_index(key)];
+        for &index in order.indices() {
+            let e = &mut entries[index as usize];
             let bounded = best.is_some() || warm_g.is_finite();
             let best_g =
                 pruning_bound_g(best.as_ref().map_or(f64::INFINITY, |b| b.1.total_g), warm_g);
@@ -629,19 +624,23 @@ impl<'a> CruiseContext<'a> {
             }
             // The tight bound, once per candidate, only for candidates a lane gets to and only
             // once there is a best Γ to compare it with.
+            // A looser bound that already reaches the best Γ leaves the tight one to a lane
+            // with a higher best Γ.
             if !e.bounded && bounded {
                 e.bounded = true;
                 if let VkCost::Partial(pc) = &mut e.cost
-                    && let Some(lb) = candidate_lower_bound_g(
+                    && let Some(lb) = candidate_lower_bound_until_g(
                         &bounds,
                         minorants,
                         &e.trajectory,
                         e.terminal_g,
                         e.s_end_m,
                         1,
+                        best_g,
                     )
                 {
-                    pc.lower_bound_g = pc.lower_bound_g.max(lb);
+                    e.bounded = lb.complete;
+                    pc.lower_bound_g = pc.lower_bound_g.max(lb.lower_bound_g);
                 }
             }
             if let VkCost::Partial(pc) = &e.cost
@@ -1016,10 +1015,20 @@ impl<'a> CruiseContext<'a> {
         let mut known_lb_g = known_lb_g;
         let bounded = bounded || bound_g.is_finite();
         if bound_g.is_finite() && !matches!(*memo, FollowingCost::Partial { bounded: true, .. }) {
-            if let Some(lb) =
-                candidate_lower_bound_g(bounds, minorants, tr, terminal_g, s_h, FOLLOWING_PIECES)
-            {
-                known_lb_g = known_lb_g.max(lb);
+            // A looser bound that already reaches `bound_g` leaves the tight one to a lane
+            // with a higher bound.
+            let mut complete = true;
+            if let Some(lb) = candidate_lower_bound_until_g(
+                bounds,
+                minorants,
+                tr,
+                terminal_g,
+                s_h,
+                FOLLOWING_PIECES,
+                bound_g,
+            ) {
+                known_lb_g = known_lb_g.max(lb.lower_bound_g);
+                complete = lb.complete;
             }
             if let FollowingCost::Partial {
                 lower_bound_g,
@@ -1027,7 +1036,7 @@ impl<'a> CruiseContext<'a> {
                 ..
             } = memo
             {
-                (*lower_bound_g, *bounded) = (known_lb_g, true);
+                (*lower_bound_g, *bounded) = (known_lb_g, complete);
             }
             if known_lb_g >= bound_g {
                 return None;
@@ -1043,70 +1052,79 @@ impl<'a> CruiseContext<'a> {
             lower_bound_g,
             bounded,
         };
+        // The polynomial part (a loop of its own: the same samples, in the same order, as one
+        // loop over both parts with a branch per sample).
+        let mut k = next_k;
+        while k <= n {
+            let t = sample_time_s(k, dt);
+            if t > t_end {
+                break;
+            }
+            let kin = tr.at(t);
+            if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
+                || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+            {
+                *memo = FollowingCost::RoadInfeasible;
+                return None;
+            }
+            let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
+            if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                *memo = FollowingCost::RoadInfeasible;
+                return None;
+            }
+            if !gaps.satisfied(k, kin.s_m, kin.v_mps) {
+                *memo = stop(k, acc, v_end, cap_end, known_lb_g);
+                return None;
+            }
+            acc.add(
+                self.table,
+                dt,
+                kin.v_mps,
+                kin.a_mps2,
+                kin.jerk_mps3,
+                sin_grade,
+                cap,
+            );
+            (v_end, cap_end) = (kin.v_mps, cap);
+            if k % 8 == 0 {
+                // Nothing is counted for the rest while on the polynomial (`+ 0.0`: the bits
+                // of the single loop's sum with its rest term).
+                let lb = acc.partial_total_g(&self.weights) + terminal_lb_g + 0.0;
+                if lb >= bound_g {
+                    *memo = stop(k + 1, acc, v_end, cap_end, known_lb_g.max(lb));
+                    return None;
+                }
+            }
+            k += 1;
+        }
+        // Held at v_T from here.
         // The tight bound of the held rest, tried once, at the first stop test while held.
         let mut tail_tried = false;
-        for k in next_k..n + 1 {
-            let t = k as f64 * dt;
-            let (v_mps, cap) = if t > t_end {
-                if !hold_ok {
-                    *memo = FollowingCost::RoadInfeasible;
-                    return None;
-                }
-                let (s_m, _) = tr.position_speed(t);
-                let (cap, sin_grade) = self.road.at(ego_s + s_m);
-                if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
-                    *memo = FollowingCost::RoadInfeasible;
-                    return None;
-                }
-                if !gaps.satisfied(k, s_m, v_t) {
-                    *memo = stop(k, acc, v_end, cap_end, known_lb_g);
-                    return None;
-                }
-                let rate = self
-                    .table
-                    .rate_in_cell_gps(hold_cell, equivalent_accel_mps2(0.0, sin_grade));
-                acc.add_held(rate, dt, v_t, cap);
-                (v_t, cap)
-            } else {
-                let kin = tr.at(t);
-                if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
-                    || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
-                {
-                    *memo = FollowingCost::RoadInfeasible;
-                    return None;
-                }
-                let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
-                if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
-                    *memo = FollowingCost::RoadInfeasible;
-                    return None;
-                }
-                if !gaps.satisfied(k, kin.s_m, kin.v_mps) {
-                    *memo = stop(k, acc, v_end, cap_end, known_lb_g);
-                    return None;
-                }
-                acc.add(
-                    self.table,
-                    dt,
-                    kin.v_mps,
-                    kin.a_mps2,
-                    kin.jerk_mps3,
-                    sin_grade,
-                    cap,
-                );
-                (kin.v_mps, cap)
-            };
-            (v_end, cap_end) = (v_mps, cap);
-            let rest_g = |k: usize| {
-                if t > t_end {
-                    held_rest_lower_bound_g(held_lb_g, n - k)
-                } else {
-                    0.0
-                }
-            };
+        while k <= n {
+            let t = sample_time_s(k, dt);
+            if !hold_ok {
+                *memo = FollowingCost::RoadInfeasible;
+                return None;
+            }
+            let (s_m, _) = tr.position_speed(t);
+            let (cap, sin_grade) = self.road.at(ego_s + s_m);
+            if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                *memo = FollowingCost::RoadInfeasible;
+                return None;
+            }
+            if !gaps.satisfied(k, s_m, v_t) {
+                *memo = stop(k, acc, v_end, cap_end, known_lb_g);
+                return None;
+            }
+            let rate = self
+                .table
+                .rate_in_cell_gps(hold_cell, equivalent_accel_mps2(0.0, sin_grade));
+            acc.add_held(rate, dt, v_t, cap);
+            (v_end, cap_end) = (v_t, cap);
             if k % 8 == 0 {
                 let partial_g = acc.partial_total_g(&self.weights) + terminal_lb_g;
-                let mut lb = partial_g + rest_g(k);
-                if lb < bound_g && bound_g.is_finite() && t > t_end && !tail_tried {
+                let mut lb = partial_g + held_rest_lower_bound_g(held_lb_g, n - k);
+                if lb < bound_g && bound_g.is_finite() && !tail_tried {
                     tail_tried = true;
                     if let Some(tail_g) = self.held_tail_lower_bound_g(bounds, minorants, tr, k) {
                         lb = lb.max(partial_g + tail_g);
@@ -1117,6 +1135,7 @@ impl<'a> CruiseContext<'a> {
                     return None;
                 }
             }
+            k += 1;
         }
         let cost = acc.finish(&self.weights, self.table, v_end, cap_end);
         *memo = FollowingCost::Done(cost);
@@ -1142,7 +1161,7 @@ impl<'a> CruiseContext<'a> {
     /// Whether sample `k` (1…N) of a candidate keeps every gap.
     #[inline(always)]
     fn gap_sample_ok(&self, tr: &SpeedTrajectory, gaps: &GapTable, k: usize) -> bool {
-        let (s, v) = tr.position_speed(k as f64 * self.params.horizon.sample_dt_s);
+        let (s, v) = tr.position_speed(sample_time_s(k, self.params.horizon.sample_dt_s));
         gaps.satisfied(k, s, v)
     }
 
@@ -1153,7 +1172,7 @@ impl<'a> CruiseContext<'a> {
             return SampleCheck::Feasible;
         }
         let p = self.params;
-        let t = k as f64 * p.horizon.sample_dt_s;
+        let t = sample_time_s(k, p.horizon.sample_dt_s);
         let kin = tr.at(t);
         if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
             || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
@@ -1200,66 +1219,87 @@ impl<'a> CruiseContext<'a> {
         let mut acc = pc.acc;
         let (mut v_end, mut cap_end) = (pc.v_end_mps, pc.cap_end_mps);
         let mut k = pc.next_k;
+        // The stop test's lower bound of Γ [g]: the sums so far and the terminal cost, and
+        // with `rest_g` [g] (a lower bound of the samples after the last summed) added.
+        let lower_bound = |acc: &CostAccumulator, rest_g: f64| {
+            let partial_g = acc.partial_total_g(&self.weights) + terminal_lb_g;
+            (partial_g, partial_g + rest_g)
+        };
+        // The polynomial part (a loop of its own: the same samples, in the same order, as one
+        // loop over both parts with a branch per sample).
+        while k <= n {
+            let t = sample_time_s(k, dt);
+            if t > t_end {
+                break;
+            }
+            let kin = tr.at(t);
+            if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
+                || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+            {
+                return Summation::Infeasible;
+            }
+            let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
+            if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                return Summation::Infeasible;
+            }
+            acc.add(
+                self.table,
+                dt,
+                kin.v_mps,
+                kin.a_mps2,
+                kin.jerk_mps3,
+                sin_grade,
+                cap,
+            );
+            (v_end, cap_end) = (kin.v_mps, cap);
+            if k % 8 == 0 && bound_g.is_finite() {
+                let (_, lb) = lower_bound(&acc, 0.0);
+                if lb >= bound_g {
+                    *pc = PartialCost {
+                        next_k: k + 1,
+                        acc,
+                        v_end_mps: v_end,
+                        cap_end_mps: cap_end,
+                        lower_bound_g: lb.max(pc.lower_bound_g),
+                    };
+                    return Summation::Stopped;
+                }
+            }
+            k += 1;
+        }
+        // Held at v_T from here.
         // The tight bound of the held rest, tried once, at the first stop test while held.
         let mut tail_tried = false;
         while k <= n {
-            let t = k as f64 * dt;
-            if t > t_end {
-                // Held at v_T from here: on a uniform stretch of road every remaining sample
-                // is the same, so add them at once (exactly what the loop would add).
-                let (s_m, _) = tr.position_speed(t);
-                if let Some((cap, sin_grade)) = self.road.uniform_from(ego_s + s_m, uniform_end) {
-                    if v_t > cap + TOLERANCE {
-                        return Summation::Infeasible;
-                    }
-                    acc.add_repeated(n - k + 1, self.table, dt, v_t, 0.0, 0.0, sin_grade, cap);
-                    (v_end, cap_end) = (v_t, cap);
-                    k = n + 1;
-                    break;
-                }
-                if !hold_ok {
+            let t = sample_time_s(k, dt);
+            // On a uniform stretch of road every remaining sample is the same, so add them at
+            // once (exactly what the loop would add).
+            let (s_m, _) = tr.position_speed(t);
+            if let Some((cap, sin_grade)) = self.road.uniform_from(ego_s + s_m, uniform_end) {
+                if v_t > cap + TOLERANCE {
                     return Summation::Infeasible;
                 }
-                let (cap, sin_grade) = self.road.at(ego_s + s_m);
-                if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
-                    return Summation::Infeasible;
-                }
-                let rate = self
-                    .table
-                    .rate_in_cell_gps(hold_cell, equivalent_accel_mps2(0.0, sin_grade));
-                acc.add_held(rate, dt, v_t, cap);
+                acc.add_repeated(n - k + 1, self.table, dt, v_t, 0.0, 0.0, sin_grade, cap);
                 (v_end, cap_end) = (v_t, cap);
-            } else {
-                let kin = tr.at(t);
-                if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
-                    || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
-                {
-                    return Summation::Infeasible;
-                }
-                let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
-                if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
-                    return Summation::Infeasible;
-                }
-                acc.add(
-                    self.table,
-                    dt,
-                    kin.v_mps,
-                    kin.a_mps2,
-                    kin.jerk_mps3,
-                    sin_grade,
-                    cap,
-                );
-                (v_end, cap_end) = (kin.v_mps, cap);
+                k = n + 1;
+                break;
             }
+            if !hold_ok {
+                return Summation::Infeasible;
+            }
+            let (cap, sin_grade) = self.road.at(ego_s + s_m);
+            if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+                return Summation::Infeasible;
+            }
+            let rate = self
+                .table
+                .rate_in_cell_gps(hold_cell, equivalent_accel_mps2(0.0, sin_grade));
+            acc.add_held(rate, dt, v_t, cap);
+            (v_end, cap_end) = (v_t, cap);
             if k % 8 == 0 && bound_g.is_finite() {
-                let rest_g = if t > t_end {
-                    held_rest_lower_bound_g(held_lb_g, n - k)
-                } else {
-                    0.0
-                };
-                let partial_g = acc.partial_total_g(&self.weights) + terminal_lb_g;
-                let mut lb = partial_g + rest_g;
-                if lb < bound_g && t > t_end && !tail_tried {
+                let (partial_g, mut lb) =
+                    lower_bound(&acc, held_rest_lower_bound_g(held_lb_g, n - k));
+                if lb < bound_g && !tail_tried {
                     tail_tried = true;
                     if let Some(tail_g) = self.held_tail_lower_bound_g(bounds, minorants, tr, k) {
                         lb = lb.max(partial_g + tail_g);
@@ -1380,23 +1420,6 @@ fn next_up(x: f64) -> f64 {
 struct WeakBoundCounts {
     polynomial: f64,
     held: f64,
-}
-
-/// Sort key of a velocity-keeping candidate: its lower bound [g] in the order of
-/// [`f64::total_cmp`] in the high bits, its index in generation order in the low 32, so that
-/// sorting the keys as integers orders the candidates by ascending bound with ties in
-/// generation order (exactly the comparator sort it replaces, without a comparator).
-fn order_key(lower_bound_g: f64, index: u32) -> u128 {
-    // `total_cmp`'s transform to a signed integer of the same order, then to unsigned.
-    let bits = lower_bound_g.to_bits() as i64;
-    let signed = bits ^ ((((bits >> 63) as u64) >> 1) as i64);
-    let unsigned = (signed as u64) ^ (1 << 63);
-    (u128::from(unsigned) << 32) | u128::from(index)
-}
-
-/// The index into the entries of an [`order_key`].
-fn order_index(key: u128) -> usize {
-    (key & u128::from(u32::MAX)) as usize
 }
 
 /// O(1) necessary check of a velocity-keeping quartic's acceleration and jerk over `[0, T]`:
@@ -1594,39 +1617,5 @@ mod tests {
         println!("{planned} lanes with a winner, {warm_finite} finite warm bounds");
         assert!(planned >= 45, "{planned} of 90 lanes with a winner");
         assert!(warm_finite >= 500, "{warm_finite} finite warm bounds");
-    }
-
-    #[test]
-    fn order_keys_sort_like_total_cmp_then_index() {
-        let values = [
-            3.5,
-            -0.0,
-            0.0,
-            f64::INFINITY,
-            -2.25,
-            3.5,
-            f64::NEG_INFINITY,
-            1e-300,
-            -1e-300,
-            f64::NAN,
-            -f64::NAN,
-            41.2,
-            -2.25,
-        ];
-        let mut by_cmp: Vec<(f64, u32)> = values
-            .iter()
-            .enumerate()
-            .map(|(i, &v)| (v, i as u32))
-            .collect();
-        by_cmp.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let mut keys: Vec<u128> = values
-            .iter()
-            .enumerate()
-            .map(|(i, &v)| order_key(v, i as u32))
-            .collect();
-        keys.sort_unstable();
-        let by_key: Vec<usize> = keys.into_iter().map(order_index).collect();
-        let expected: Vec<usize> = by_cmp.iter().map(|&(_, i)| i as usize).collect();
-        assert_eq!(by_key, expected);
     }
 }

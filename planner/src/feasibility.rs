@@ -238,14 +238,25 @@ impl RoadTable {
         let mut sin_prev = 0.0;
         for i in 0..n {
             let r = cursor.at(start_s_m + i as f64 * spacing_m);
-            lowest_cap_mps = lowest_cap_mps.min(r.cap_mps);
+            // A comparison rather than `min`: the same bits (a NaN is skipped by both; caps are
+            // never −0, a validated preview's limits being > 0).
+            if r.cap_mps < lowest_cap_mps {
+                lowest_cap_mps = r.cap_mps;
+            }
             let sin_i = r.sin_grade;
             self.samples.push((lowest_cap_mps, sin_i));
             if i > 0 {
                 integral += 0.5 * (sin_prev + sin_i) * spacing_m;
                 variation += (sin_i - sin_prev).abs();
             }
-            range = (range.0.min(sin_i), range.1.max(sin_i));
+            // Comparisons rather than `min`/`max`: the same values (a NaN is skipped by both;
+            // of −0 and 0 the first is kept — the range feeds the lower bounds only).
+            if sin_i < range.0 {
+                range.0 = sin_i;
+            }
+            if sin_i > range.1 {
+                range.1 = sin_i;
+            }
             self.sin_integral_m.push(integral);
             self.sin_variation.push(variation);
             sin_prev = sin_i;
@@ -678,8 +689,9 @@ impl GapTable {
             if self.surely_at(hi, 2.0) {
                 lo = hi;
             } else {
-                // 100 m/s / 2²⁴: to 6 µm/s.
-                for _ in 0..24 {
+                // 100 m/s / 2¹²: to 2.4 cm/s (a lower sure speed only sends a few more
+                // candidates to the sample checks).
+                for _ in 0..12 {
                     let mid = 0.5 * (lo + hi);
                     if self.surely_at(mid, 2.0) {
                         lo = mid;
@@ -778,7 +790,14 @@ pub fn within_dynamic_limits(a_mps2: f64, jerk_mps3: f64, limits: &LimitParams) 
 /// initial speed already above it.
 #[inline]
 pub fn relaxed_cap_mps(cap_mps: f64, ego_v0_mps: f64, t_s: f64, limits: &LimitParams) -> f64 {
-    cap_mps.max(ego_v0_mps + 0.5 * limits.accel_min_mps2 * t_s)
+    let descent_mps = ego_v0_mps + 0.5 * limits.accel_min_mps2 * t_s;
+    // `cap.max(descent)` by one comparison (a NaN cap gives the descent, as `max` does; the
+    // descent of a finite state is never NaN).
+    if cap_mps >= descent_mps {
+        cap_mps
+    } else {
+        descent_mps
+    }
 }
 
 /// A signal's stop line as a stopped lead, when the ego must stop for it.
