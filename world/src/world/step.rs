@@ -6,7 +6,7 @@ use super::model::Lead;
 use super::prune::OldFollowerBound;
 use super::{World, WorldError};
 use crate::Ego;
-use crate::map::LaneEnd;
+use crate::map::{LaneEnd, LaneInterval};
 use crate::traffic::mobil::{self, Direction, LaneChangeAccels};
 use crate::traffic::{LaneChange, Vehicle, idm};
 
@@ -228,7 +228,7 @@ impl World {
     }
 
     /// `lead` as seen from an agent whose front is at `s_front`.
-    fn lead_for(&self, lead: Option<Agent>, s_front: f64) -> Option<Lead> {
+    pub(super) fn lead_for(&self, lead: Option<Agent>, s_front: f64) -> Option<Lead> {
         lead.map(|l| {
             let (rear, v) = self.agent_rear_v(l);
             Lead {
@@ -310,13 +310,10 @@ impl World {
     /// shortcuts are tested against: they must give the same answer).
     fn choose_lane_change_with<const SHORTCUTS: bool>(&self, i: usize) -> Option<u8> {
         let v = &self.vehicles[i];
-        let p = &self.params;
         let lane = v.lane;
         let here = self.map.lane_interval_at(lane, v.s_m)?;
-        let mandatory =
-            here.end == LaneEnd::Drop && here.end_m - v.s_m < p.mandatory_lane_change_distance_m;
+        let mandatory = self.must_leave(v, here);
         let v0 = self.v0[i];
-        let own_now = self.acc[i];
         let hint = self.lane_hint[i];
         // The own lane's neighbours weigh only in a change to the right (the old follower).
         let (old_leader, old_follower) = if lane > 0 {
@@ -324,113 +321,193 @@ impl World {
         } else {
             (None, None)
         };
-        let bias = if v.kind == crate::map::VehicleKind::Truck {
-            p.truck_keep_right_bias_mps2
-        } else {
-            p.mobil.keep_right_bias_mps2
-        };
-        let own_bound = self.free_accel_bound(v, v0);
-        let old_bound = if lane > 0 && !mandatory {
-            self.old_follower_bound(old_follower)
-        } else {
-            OldFollowerBound::Unbounded // not read: no discretionary change to the right
+        let d = Decision {
+            here,
+            mandatory,
+            v0,
+            own_now: self.acc[i],
+            hint,
+            bias: self.keep_right_bias_mps2(v),
+            own_bound: self.free_accel_bound(v, v0),
+            old_leader,
+            old_follower,
+            old_bound: if lane > 0 && !mandatory {
+                self.old_follower_bound(old_follower)
+            } else {
+                OldFollowerBound::Unbounded // not read: no discretionary change to the right
+            },
         };
         let mut best: Option<(u8, f64)> = None;
         for dir in [Direction::Right, Direction::Left] {
-            let target = match dir {
-                Direction::Right if lane > 0 => lane - 1,
-                Direction::Left if (lane as usize) + 1 < self.lanes.len() => lane + 1,
-                _ => continue,
-            };
-            // Work skipped, decisions unchanged: see `prune.rs`.
-            if SHORTCUTS
-                && !mandatory
-                && self.surely_no_incentive(i, dir, own_bound, old_bound, bias)
-            {
-                continue;
-            }
-            if !mandatory && v.kind == crate::map::VehicleKind::Truck && target > p.truck_max_lane {
-                continue;
-            }
-            // The target lane must exist alongside the whole vehicle and not drop soon.
-            let Some(tiv) = self.map.lane_interval_at(target, v.s_m) else {
+            let Some(c) = self.lane_change_candidate::<SHORTCUTS>(i, &d, dir) else {
                 continue;
             };
-            if tiv.start_m > v.rear_m()
-                || (tiv.end == LaneEnd::Drop
-                    && tiv.end_m - v.s_m < p.mandatory_lane_change_distance_m)
-            {
-                continue;
-            }
-            if mandatory && tiv.end_m <= here.end_m {
-                continue;
-            }
-            let slot = if target < lane { 0 } else { 2 };
-            let (new_leader, new_follower) = self.neighbours(target, v.s_m, i, hint[slot]);
-            let lead_after = self.lead_for(new_leader, v.s_m);
-            if lead_after.is_some_and(|l| l.gap_m <= 0.0) {
-                continue;
-            }
-            // `accel_in_lane_with_signal` in its two halves: behind the leader, then the
-            // lane's end and the signal.
-            let (v0_target, own_behind_leader) =
-                self.accel_behind_leader(v, v0, target, lead_after);
-            let mut acc = LaneChangeAccels {
-                own_now,
-                own_after: own_behind_leader,
-                ..Default::default()
-            };
-            // Work skipped, decisions unchanged (`prune.rs`, `surely_rejected_after`): unsafe
-            // for the vehicle itself, or no incentive whatever the followers do — first with
-            // the leader alone (an upper bound of the own acceleration), then with the obstacles.
-            if SHORTCUTS && self.surely_rejected_after(&acc, dir, old_bound, bias, mandatory) {
-                continue;
-            }
-            acc.own_after = self.with_obstacles_call(
-                v,
-                v0_target,
-                Some(tiv),
-                self.signal_lead[i],
-                own_behind_leader,
-            );
-            if SHORTCUTS && self.surely_rejected_after(&acc, dir, old_bound, bias, mandatory) {
-                continue;
-            }
-            if let Some(f) = new_follower {
-                let gap = v.rear_m() - self.agent_s(f);
-                if gap <= 0.0 {
-                    continue;
-                }
-                acc.new_follower_now = self.agent_acc_now(f);
-                acc.new_follower_after = acc.new_follower_now.min(self.agent_acc_behind(
-                    f,
-                    target,
-                    Some(Lead {
-                        gap_m: gap,
-                        v_mps: v.v_mps,
-                    }),
-                ));
-            }
-            // Only a change to the right weighs the old follower (`mobil::incentive`).
-            if let Some(o) = old_follower.filter(|_| dir == Direction::Right) {
-                acc.old_follower_now = self.agent_acc_now(o);
-                acc.old_follower_after =
-                    self.agent_acc_behind(o, lane, self.lead_for(old_leader, self.agent_s(o)));
-            }
-            let score = if mandatory {
-                mobil::is_safe(&p.mobil, &acc)
-                    .then_some(1.0e3 + mobil::incentive(&p.mobil, &acc, dir, 0.0))
-            } else {
-                let inc = mobil::incentive(&p.mobil, &acc, dir, bias);
-                (mobil::is_safe(&p.mobil, &acc) && inc > 0.0).then_some(inc)
-            };
-            if let Some(sc) = score
+            if let Some(sc) = self.lane_change_score::<SHORTCUTS>(i, &d, dir, &c)
                 && best.is_none_or(|(_, b)| sc > b)
             {
-                best = Some((target, sc));
+                best = Some((c.target, sc));
             }
         }
         best.map(|(t, _)| t)
+    }
+
+    /// The change of vehicle `i` in `dir` up to the own acceleration behind the target lane's
+    /// leader, or `None` when it is surely not taken: no lane there, no room, or (`SHORTCUTS`)
+    /// an early rejection of `prune.rs` — nearly every direction ends here (Map A heavy: about
+    /// 1 in 10 goes on to [`Self::lane_change_score`]).
+    #[inline(always)]
+    fn lane_change_candidate<const SHORTCUTS: bool>(
+        &self,
+        i: usize,
+        d: &Decision<'_>,
+        dir: Direction,
+    ) -> Option<Candidate<'_>> {
+        let v = &self.vehicles[i];
+        let lane = v.lane;
+        let target = match dir {
+            Direction::Right if lane > 0 => lane - 1,
+            Direction::Left if (lane as usize) + 1 < self.lanes.len() => lane + 1,
+            _ => return None,
+        };
+        // Work skipped, decisions unchanged: see `prune.rs`.
+        if SHORTCUTS
+            && !d.mandatory
+            && self.surely_no_incentive(i, dir, d.own_bound, d.old_bound, d.bias)
+        {
+            return None;
+        }
+        let tiv = self.open_target_stretch(v, target, d.here, d.mandatory)?;
+        let slot = if target < lane { 0 } else { 2 };
+        let (new_leader, new_follower) = self.neighbours(target, v.s_m, i, d.hint[slot]);
+        let lead_after = self.lead_for(new_leader, v.s_m);
+        if lead_after.is_some_and(|l| l.gap_m <= 0.0) {
+            return None;
+        }
+        // `accel_in_lane_with_signal` in its two halves: behind the leader, then the lane's
+        // end and the signal.
+        let (v0_target, own_behind_leader) = self.accel_behind_leader(v, d.v0, target, lead_after);
+        // Work skipped, decisions unchanged (`prune.rs`, `surely_rejected_after`): unsafe for
+        // the vehicle itself, or no incentive whatever the followers do, with the leader alone
+        // (an upper bound of the own acceleration).
+        if SHORTCUTS
+            && self.surely_rejected_after(
+                &d.accels(own_behind_leader),
+                dir,
+                d.old_bound,
+                d.bias,
+                d.mandatory,
+            )
+        {
+            return None;
+        }
+        Some(Candidate {
+            target,
+            tiv,
+            new_follower,
+            v0_target,
+            own_behind_leader,
+        })
+    }
+
+    /// MOBIL's score of candidate `c` (the change of vehicle `i` in `dir`): the own
+    /// acceleration with the target lane's end and the signal, the followers' accelerations,
+    /// safety and incentive; `None` if the change is not taken. Out of line: few directions
+    /// get here, and inlined, its set-up would be paid by every decision.
+    #[inline(never)]
+    fn lane_change_score<const SHORTCUTS: bool>(
+        &self,
+        i: usize,
+        d: &Decision<'_>,
+        dir: Direction,
+        c: &Candidate<'_>,
+    ) -> Option<f64> {
+        let v = &self.vehicles[i];
+        let p = &self.params;
+        let mut acc = d.accels(self.with_obstacles(
+            v,
+            c.v0_target,
+            Some(c.tiv),
+            self.signal_lead[i],
+            c.own_behind_leader,
+        ));
+        // Work skipped, decisions unchanged (`prune.rs`, `surely_rejected_after`), now with
+        // the obstacles.
+        if SHORTCUTS && self.surely_rejected_after(&acc, dir, d.old_bound, d.bias, d.mandatory) {
+            return None;
+        }
+        if let Some(f) = c.new_follower {
+            let gap = v.rear_m() - self.agent_s(f);
+            if gap <= 0.0 {
+                return None;
+            }
+            acc.new_follower_now = self.agent_acc_now(f);
+            acc.new_follower_after = acc.new_follower_now.min(self.agent_acc_behind(
+                f,
+                c.target,
+                Some(Lead {
+                    gap_m: gap,
+                    v_mps: v.v_mps,
+                }),
+            ));
+        }
+        // Only a change to the right weighs the old follower (`mobil::incentive`).
+        if let Some(o) = d.old_follower.filter(|_| dir == Direction::Right) {
+            acc.old_follower_now = self.agent_acc_now(o);
+            acc.old_follower_after =
+                self.agent_acc_behind(o, v.lane, self.lead_for(d.old_leader, self.agent_s(o)));
+        }
+        if d.mandatory {
+            mobil::is_safe(&p.mobil, &acc)
+                .then_some(1.0e3 + mobil::incentive(&p.mobil, &acc, dir, 0.0))
+        } else {
+            let inc = mobil::incentive(&p.mobil, &acc, dir, d.bias);
+            (mobil::is_safe(&p.mobil, &acc) && inc > 0.0).then_some(inc)
+        }
+    }
+
+    /// Whether `v` must leave its lane (stretch `here`) now: the lane drops within the
+    /// mandatory lane-change distance.
+    pub(super) fn must_leave(&self, v: &Vehicle, here: &LaneInterval) -> bool {
+        here.end == LaneEnd::Drop
+            && here.end_m - v.s_m < self.params.mandatory_lane_change_distance_m
+    }
+
+    /// The keep-right bias \[m/s²\] of `v`'s driver (trucks have their own).
+    pub(super) fn keep_right_bias_mps2(&self, v: &Vehicle) -> f64 {
+        let p = &self.params;
+        if v.kind == crate::map::VehicleKind::Truck {
+            p.truck_keep_right_bias_mps2
+        } else {
+            p.mobil.keep_right_bias_mps2
+        }
+    }
+
+    /// The stretch of `target` into which `v` may change now, if any: trucks keep to their
+    /// lanes (unless `mandatory`); the target lane must exist alongside the whole vehicle and
+    /// not drop soon; a mandatory change must lead to a lane that goes on beyond `here` (the
+    /// own lane's stretch).
+    #[inline(always)]
+    pub(super) fn open_target_stretch(
+        &self,
+        v: &Vehicle,
+        target: u8,
+        here: &LaneInterval,
+        mandatory: bool,
+    ) -> Option<&LaneInterval> {
+        let p = &self.params;
+        if !mandatory && v.kind == crate::map::VehicleKind::Truck && target > p.truck_max_lane {
+            return None;
+        }
+        let tiv = self.map.lane_interval_at(target, v.s_m)?;
+        if tiv.start_m > v.rear_m()
+            || (tiv.end == LaneEnd::Drop && tiv.end_m - v.s_m < p.mandatory_lane_change_distance_m)
+        {
+            return None;
+        }
+        if mandatory && tiv.end_m <= here.end_m {
+            return None;
+        }
+        Some(tiv)
     }
 
     fn begin_lane_change(&mut self, i: usize, target: u8) {
@@ -524,6 +601,56 @@ impl World {
             }
         }
     }
+}
+
+/// What the directions of one lane-change decision share (vehicle `i` of
+/// `World::choose_lane_change_with`).
+struct Decision<'m> {
+    /// The own lane's stretch at the vehicle.
+    here: &'m LaneInterval,
+    /// The own lane drops soon: the change is mandatory.
+    mandatory: bool,
+    /// Desired speed [m/s].
+    v0: f64,
+    /// Acceleration now [m/s²].
+    own_now: f64,
+    /// Search hints (`World::lane_hint`).
+    hint: [u32; 3],
+    /// Keep-right bias [m/s²].
+    bias: f64,
+    /// [`World::free_accel_bound`] [m/s²].
+    own_bound: f64,
+    /// The own lane's leader and follower (searched only with a lane to the right).
+    old_leader: Option<Agent>,
+    old_follower: Option<Agent>,
+    /// The old follower's bound for the early rejections.
+    old_bound: OldFollowerBound,
+}
+
+impl Decision<'_> {
+    /// The accelerations of a change with the own one after it `own_after_mps2`, the followers'
+    /// not yet known.
+    fn accels(&self, own_after_mps2: f64) -> LaneChangeAccels {
+        LaneChangeAccels {
+            own_now: self.own_now,
+            own_after: own_after_mps2,
+            ..Default::default()
+        }
+    }
+}
+
+/// A direction of a decision that survives the tests before the obstacles and followers.
+struct Candidate<'m> {
+    /// The target lane.
+    target: u8,
+    /// Its stretch at the vehicle.
+    tiv: &'m LaneInterval,
+    /// The follower the vehicle would have there.
+    new_follower: Option<Agent>,
+    /// Desired speed in the target lane [m/s].
+    v0_target: f64,
+    /// Own acceleration behind the target lane's leader alone [m/s²].
+    own_behind_leader: f64,
 }
 
 /// One ballistic step for a vehicle with acceleration `a` over `dt`; stops at v = 0.
