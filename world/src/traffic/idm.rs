@@ -46,8 +46,16 @@ fn pow_delta(x: f64, delta: f64) -> f64 {
         let x2 = x * x;
         x2 * x2
     } else {
-        x.powf(delta)
+        powf_cold(x, delta)
     }
+}
+
+/// `x.powf(delta)` out of line and marked cold, so that the optimiser never computes it
+/// ahead of the test for δ = 4 (it did in a loop over all vehicles, a `pow` call each).
+#[cold]
+#[inline(never)]
+fn powf_cold(x: f64, delta: f64) -> f64 {
+    x.powf(delta)
 }
 
 /// The braking scale `2·√(a_max·b)` [m/s²] of the desired gap: a constant of the driver, so

@@ -132,6 +132,9 @@ pub struct World {
     /// right, its own lane and the lane to its left (`partition_point(x < s)` when mirrored),
     /// the starting guess of its neighbour searches (`step::partition_point_from`).
     lane_hint: Vec<[u32; 3]>,
+    /// Scratch: per vehicle, the largest acceleration it can get behind any leader this step
+    /// (`World::free_accel_bound` at its `v0`), for the bounds of the lane-change decisions.
+    free_bound: Vec<f64>,
     /// Scratch: vehicles to remove this step.
     remove: Vec<bool>,
     /// The traffic window (`window.rs`); `None`: the whole route is simulated.
@@ -218,6 +221,7 @@ impl World {
             curve_free_speed_mps,
             lane_s: Vec::new(),
             lane_hint: Vec::new(),
+            free_bound: Vec::new(),
             remove: Vec::new(),
             window: window.map(|p| {
                 window::WindowState::new(p, map.ego_start.s_m, map.max_lanes() as usize, seed)

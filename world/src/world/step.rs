@@ -245,6 +245,7 @@ impl World {
             return;
         }
         self.mirror_lane_positions();
+        self.compute_free_bounds();
         for i in 0..self.vehicles.len() {
             let v = &self.vehicles[i];
             if v.scripted.is_some() || v.lane_change.is_some() || v.cooldown_s > 0.0 {
@@ -328,7 +329,7 @@ impl World {
             own_now: self.acc[i],
             hint,
             bias: self.keep_right_bias_mps2(v),
-            own_bound: self.free_accel_bound(v, v0),
+            own_bound: self.free_bound[i],
             old_leader,
             old_follower,
             old_bound: if lane > 0 && !mandatory {
@@ -741,6 +742,7 @@ mod tests {
             return (0, 0);
         }
         w.mirror_lane_positions();
+        w.compute_free_bounds();
         let (mut decisions, mut changes) = (0, 0);
         for i in 0..w.vehicles.len() {
             let v = &w.vehicles[i];
