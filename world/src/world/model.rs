@@ -212,19 +212,6 @@ impl World {
         (v0, self.follow_accel(v, v0, lead))
     }
 
-    /// [`Self::with_obstacles`] out of line (see [`Self::accel_behind_leader`]).
-    #[inline(never)]
-    pub(crate) fn with_obstacles_call(
-        &self,
-        v: &Vehicle,
-        v0: f64,
-        here: Option<&LaneInterval>,
-        signal: Option<Lead>,
-        a_lead: f64,
-    ) -> f64 {
-        self.with_obstacles(v, v0, here, signal, a_lead)
-    }
-
     /// [`Self::lane_desired_speed`], or `v0` itself without a lookup on maps without lane
     /// slowdowns: the desired speed that [`Self::accel_in_lane_with_signal`] uses in `lane`.
     #[inline(always)]

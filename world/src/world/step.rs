@@ -179,6 +179,22 @@ impl World {
         (leader, follower)
     }
 
+    /// The follower half of [`Self::neighbours`] alone (the same answer: the last entry
+    /// behind `s` other than `skip`, or the ego if it occupies the lane behind `s` and
+    /// ahead of that entry).
+    pub(super) fn follower(&self, lane: u8, s: f64, skip: usize, hint: u32) -> Option<Agent> {
+        let list = &self.lanes[lane as usize];
+        let p = partition_point_from(&self.lane_s[lane as usize], s, hint as usize);
+        let follower = first_other_rev(&list[..p], skip).map(Agent::Traffic);
+        match self.ego.filter(|e| e.occupies(lane)) {
+            // As in `neighbours`: the ego behind `s` is `!(e.s_m >= s)`.
+            Some(e) if !(e.s_m >= s) && follower.is_none_or(|f| e.s_m > self.agent_s(f)) => {
+                Some(Agent::Ego)
+            }
+            _ => follower,
+        }
+    }
+
     pub(crate) fn agent_s(&self, a: Agent) -> f64 {
         match a {
             Agent::Traffic(i) => self.vehicles[i].s_m,
@@ -316,11 +332,12 @@ impl World {
         let mandatory = self.must_leave(v, here);
         let v0 = self.v0[i];
         let hint = self.lane_hint[i];
-        // The own lane's neighbours weigh only in a change to the right (the old follower).
-        let (old_leader, old_follower) = if lane > 0 {
-            self.neighbours(lane, v.s_m, i, hint[1])
+        // The own lane's follower weighs only in a change to the right (the old follower; its
+        // leader there, only once such a change gets to `lane_change_score`).
+        let old_follower = if lane > 0 {
+            self.follower(lane, v.s_m, i, hint[1])
         } else {
-            (None, None)
+            None
         };
         let d = Decision {
             here,
@@ -330,7 +347,6 @@ impl World {
             hint,
             bias: self.keep_right_bias_mps2(v),
             own_bound: self.free_bound[i],
-            old_leader,
             old_follower,
             old_bound: if lane > 0 && !mandatory {
                 self.old_follower_bound(old_follower)
@@ -454,8 +470,9 @@ impl World {
         // Only a change to the right weighs the old follower (`mobil::incentive`).
         if let Some(o) = d.old_follower.filter(|_| dir == Direction::Right) {
             acc.old_follower_now = self.agent_acc_now(o);
+            let old_leader = self.neighbours(v.lane, v.s_m, i, d.hint[1]).0;
             acc.old_follower_after =
-                self.agent_acc_behind(o, v.lane, self.lead_for(d.old_leader, self.agent_s(o)));
+                self.agent_acc_behind(o, v.lane, self.lead_for(old_leader, self.agent_s(o)));
         }
         if d.mandatory {
             mobil::is_safe(&p.mobil, &acc)
@@ -621,8 +638,7 @@ struct Decision<'m> {
     bias: f64,
     /// [`World::free_accel_bound`] [m/s²].
     own_bound: f64,
-    /// The own lane's leader and follower (searched only with a lane to the right).
-    old_leader: Option<Agent>,
+    /// The own lane's follower (searched only with a lane to the right).
     old_follower: Option<Agent>,
     /// The old follower's bound for the early rejections.
     old_bound: OldFollowerBound,
@@ -749,6 +765,9 @@ mod tests {
             if v.scripted.is_some() || v.lane_change.is_some() || v.cooldown_s > 0.0 {
                 continue;
             }
+            let (lane, s) = (v.lane, v.s_m);
+            let hint = w.lane_hint[i][1];
+            assert_eq!(w.follower(lane, s, i, hint), w.neighbours(lane, s, i, hint).1);
             let fast = w.choose_lane_change_with::<true>(i);
             let full = w.choose_lane_change_with::<false>(i);
             assert_eq!(fast, full, "vehicle {i} at t = {} s", w.t_s);
