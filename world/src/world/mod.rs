@@ -129,8 +129,10 @@ pub struct World {
     /// contiguous array instead of the vehicles.
     lane_s: Vec<Vec<f64>>,
     /// Scratch: per vehicle, where its front position falls in `lane_s` of the lane to its
-    /// right, its own lane and the lane to its left (`partition_point(x < s)` when mirrored),
-    /// the starting guess of its neighbour searches (`step::partition_point_from`).
+    /// right, its own lane and the lane to its left (`partition_point(x < s)` when mirrored;
+    /// in its own lane its index there, the same but for equal positions before it), the
+    /// starting guess of its neighbour searches (`step::partition_point_from`: any guess gives
+    /// the same answer).
     lane_hint: Vec<[u32; 3]>,
     /// Scratch: per vehicle, the largest acceleration it can get behind any leader this step
     /// (`World::free_accel_bound` at its `v0`), for the bounds of the lane-change decisions.

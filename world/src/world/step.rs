@@ -279,25 +279,20 @@ impl World {
     fn mirror_lane_positions(&mut self) {
         let vs = &self.vehicles;
         self.lane_s.resize_with(self.lanes.len(), Vec::new);
-        for (keys, list) in self.lane_s.iter_mut().zip(&self.lanes) {
-            keys.clear();
-            keys.extend(list.iter().map(|&j| vs[j as usize].s_m));
-        }
         self.lane_hint.clear();
         self.lane_hint.resize(vs.len(), [0; 3]);
+        for (keys, list) in self.lane_s.iter_mut().zip(&self.lanes) {
+            keys.clear();
+            // Own lane: the entry's index (its split but for equal keys before it).
+            for (k, &j) in list.iter().enumerate() {
+                keys.push(vs[j as usize].s_m);
+                self.lane_hint[j as usize][1] = k as u32;
+            }
+        }
         let n = self.lanes.len();
         for lane in 0..n {
             let list = &self.lanes[lane];
             let keys = &self.lane_s[lane];
-            // Own lane: the first index whose key is not below the entry's own key, i.e. the
-            // entry's index less the equal keys before it.
-            let mut q = 0;
-            for (k, &j) in list.iter().enumerate() {
-                if k > 0 && keys[k - 1] < keys[k] {
-                    q = k;
-                }
-                self.lane_hint[j as usize][1] = q as u32;
-            }
             // Neighbouring lanes: one merge sweep each. (A vehicle listed here while changing
             // to another lane gets hints it never reads: it decides no change this step.)
             for (slot, other) in [lane.checked_sub(1), Some(lane + 1)]
