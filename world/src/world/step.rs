@@ -349,18 +349,29 @@ impl World {
                 OldFollowerBound::Unbounded // not read: no discretionary change to the right
             },
         };
-        let mut best: Option<(u8, f64)> = None;
-        for dir in [Direction::Right, Direction::Left] {
-            let Some(c) = self.lane_change_candidate::<SHORTCUTS>(i, &d, dir) else {
-                continue;
-            };
-            if let Some(sc) = self.lane_change_score::<SHORTCUTS>(i, &d, dir, &c)
-                && best.is_none_or(|(_, b)| sc > b)
-            {
-                best = Some((c.target, sc));
-            }
+        // Right, then left; written out (not a loop) so that each direction is compiled with
+        // its own constant, which cost fewer instructions than the loop (callgrind).
+        let right = self.scored_direction::<SHORTCUTS>(i, &d, Direction::Right);
+        let left = self.scored_direction::<SHORTCUTS>(i, &d, Direction::Left);
+        match (right, left) {
+            (Some((t, sr)), Some((_, sl))) if !(sl > sr) => Some(t),
+            (_, Some((t, _))) => Some(t),
+            (r, None) => r.map(|(t, _)| t),
         }
-        best.map(|(t, _)| t)
+    }
+
+    /// The target lane and score of vehicle `i`'s change in `dir`, if it is taken
+    /// ([`Self::lane_change_candidate`], then [`Self::lane_change_score`]).
+    #[inline(always)]
+    fn scored_direction<const SHORTCUTS: bool>(
+        &self,
+        i: usize,
+        d: &Decision<'_>,
+        dir: Direction,
+    ) -> Option<(u8, f64)> {
+        let c = self.lane_change_candidate::<SHORTCUTS>(i, d, dir)?;
+        let sc = self.lane_change_score::<SHORTCUTS>(i, d, dir, &c)?;
+        Some((c.target, sc))
     }
 
     /// The change of vehicle `i` in `dir` up to the own acceleration behind the target lane's
