@@ -198,9 +198,10 @@ impl World {
 
     /// The first half of [`Self::accel_in_lane_with_signal`]: the desired speed in `lane`
     /// ([`Self::lane_v0`]) and the acceleration behind `lead` alone, an upper bound of the
-    /// whole (see [`Self::with_obstacles`]). Not inlined, as `accel_in_lane_with_signal`: in
-    /// the lane-change loop the inlined IDM cost more instructions than the call (callgrind).
-    #[inline(never)]
+    /// whole (see [`Self::with_obstacles`]). Always inlined: with the two directions of a
+    /// decision written out (`World::choose_lane_change_with`), the inlined IDM costs fewer
+    /// instructions than the call (callgrind; out of line it did in the loop over directions).
+    #[inline(always)]
     pub(crate) fn accel_behind_leader(
         &self,
         v: &Vehicle,
