@@ -295,19 +295,11 @@ impl World {
             let keys = &self.lane_s[lane];
             // Neighbouring lanes: one merge sweep each. (A vehicle listed here while changing
             // to another lane gets hints it never reads: it decides no change this step.)
-            for (slot, other) in [lane.checked_sub(1), Some(lane + 1)]
-                .into_iter()
-                .zip([0, 2])
-                .filter_map(|(o, slot)| o.filter(|&o| o < n).map(|o| (slot, o)))
-            {
-                let other_keys = &self.lane_s[other];
-                let mut q = 0;
-                for (&j, &s) in list.iter().zip(keys) {
-                    while q < other_keys.len() && other_keys[q] < s {
-                        q += 1;
-                    }
-                    self.lane_hint[j as usize][slot] = q as u32;
-                }
+            if lane > 0 {
+                merge_hints(&mut self.lane_hint, 0, list, keys, &self.lane_s[lane - 1]);
+            }
+            if lane + 1 < n {
+                merge_hints(&mut self.lane_hint, 2, list, keys, &self.lane_s[lane + 1]);
             }
         }
     }
@@ -674,6 +666,24 @@ struct Candidate<'m> {
     v0_target: f64,
     /// Own acceleration behind the target lane's leader alone [m/s²].
     own_behind_leader: f64,
+}
+
+/// For each entry `j` of `list` (positions `keys`, ascending), `hints[j][slot]` = where its
+/// position falls in `other_keys` (`partition_point(x < s)`), by one merge sweep.
+fn merge_hints(
+    hints: &mut [[u32; 3]],
+    slot: usize,
+    list: &[u32],
+    keys: &[f64],
+    other_keys: &[f64],
+) {
+    let mut q = 0;
+    for (&j, &s) in list.iter().zip(keys) {
+        while q < other_keys.len() && other_keys[q] < s {
+            q += 1;
+        }
+        hints[j as usize][slot] = q as u32;
+    }
 }
 
 /// One ballistic step for a vehicle with acceleration `a` over `dt`; stops at v = 0.
