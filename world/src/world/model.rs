@@ -181,7 +181,10 @@ impl World {
 
     /// [`Self::accel_in_lane`] with the signal obstacle `signal` already found
     /// ([`Self::signal_obstacle`] of `v` now: it does not depend on the lane) and the lane's
-    /// stretch at `v` (`here`: `Map::lane_interval_at(lane, v.s_m)`).
+    /// stretch at `v` (`here`: `Map::lane_interval_at(lane, v.s_m)`). Always inlined (into
+    /// the acceleration sweep of the step, once per vehicle and lane): with the decisions'
+    /// functions as they are now, that costs fewer instructions than the call (callgrind).
+    #[inline(always)]
     pub(crate) fn accel_in_lane_with_signal(
         &self,
         v: &Vehicle,
