@@ -426,9 +426,10 @@ impl World {
 
     /// MOBIL's score of candidate `c` (the change of vehicle `i` in `dir`): the own
     /// acceleration with the target lane's end and the signal, the followers' accelerations,
-    /// safety and incentive; `None` if the change is not taken. Out of line: few directions
-    /// get here, and inlined, its set-up would be paid by every decision.
-    #[inline(never)]
+    /// safety and incentive; `None` if the change is not taken. Always inlined: with the two
+    /// directions written out it costs fewer instructions than the call (callgrind; out of
+    /// line it was cheaper while the directions were a loop).
+    #[inline(always)]
     fn lane_change_score<const SHORTCUTS: bool>(
         &self,
         i: usize,
