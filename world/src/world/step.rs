@@ -154,7 +154,9 @@ impl World {
     /// `lane_s`, so only while lane changes are decided.
     /// `hint` is a guess of the split index (any value gives the same answer). A vehicle is
     /// listed at most once in a lane, so `skip` is looked for among the two entries next to the
-    /// split only ([`first_other`]).
+    /// split only ([`first_other`]). Always inlined (into each direction of a decision;
+    /// fewer instructions than the call, callgrind).
+    #[inline(always)]
     pub(crate) fn neighbours(
         &self,
         lane: u8,
