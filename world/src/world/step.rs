@@ -732,6 +732,8 @@ fn first_other_rev(list: &[u32], skip: usize) -> Option<usize> {
 /// `keys.partition_point(|&x| x < s)` for sorted `keys`, tried first at `hint` and the few
 /// indices after it (lane changes begun earlier in the step only move the split up), then by
 /// binary search: the split of a sorted slice is unique, so the answer never depends on `hint`.
+/// Always inlined (the hint's test in line, fewer instructions than the call, callgrind).
+#[inline(always)]
 pub(crate) fn partition_point_from(keys: &[f64], s: f64, hint: usize) -> usize {
     let n = keys.len();
     let mut h = hint.min(n);
