@@ -104,7 +104,10 @@ pub fn acceleration(p: &IdmParams, v_mps: f64, v0_mps: f64, leader: Option<(f64,
     acceleration_with_scale(p, braking_scale_mps2(p), v_mps, v0_mps, leader)
 }
 
-/// [`acceleration`] with the driver's [`braking_scale_mps2`] given.
+/// [`acceleration`] with the driver's [`braking_scale_mps2`] given. Always inlined: the world
+/// step evaluates it several times per vehicle (callgrind, `benches/step.rs`: fewer
+/// instructions than the call).
+#[inline(always)]
 pub fn acceleration_with_scale(
     p: &IdmParams,
     scale_mps2: f64,
