@@ -29,6 +29,8 @@ impl World {
     /// Fills `free_bound` with every vehicle's [`Self::free_accel_bound`] at its desired speed
     /// of the step (`v0`), in id order: each is read by the vehicle's own decision and by the
     /// decision of the vehicle ahead of it, so found once per step, in one pass.
+    // Out of line (see `World::compute_accelerations`).
+    #[inline(never)]
     pub(super) fn compute_free_bounds(&mut self) {
         let mut out = std::mem::take(&mut self.free_bound);
         out.clear();

@@ -82,6 +82,9 @@ impl World {
 
     /// Per-vehicle acceleration: for each lane it occupies, IDM (or scripted) behind its leader
     /// there, the lane end and signals; the minimum over its lanes.
+    // Out of line, as the step's other once-per-step passes: apart, their loops compile to
+    // fewer instructions (callgrind, `benches/step.rs`).
+    #[inline(never)]
     fn compute_accelerations(&mut self) {
         self.compute_desired_speeds();
         let mut acc = std::mem::take(&mut self.acc);
@@ -131,6 +134,8 @@ impl World {
     /// step (a vehicle changing lanes is listed twice, and MOBIL asks again for followers).
     /// Also every vehicle's signal obstacle (lane-independent, read by every lane's
     /// acceleration of the step).
+    // Out of line (see `Self::compute_accelerations`).
+    #[inline(never)]
     fn compute_desired_speeds(&mut self) {
         let mut v0 = std::mem::take(&mut self.v0);
         v0.clear();
@@ -278,6 +283,8 @@ impl World {
     /// Fills `lane_s` from `lanes` (positions do not change while lane changes are decided;
     /// [`Self::begin_lane_change`] keeps both in step).
     /// Also fills `lane_hint` by one merge sweep per pair of neighbouring lanes.
+    // Out of line (see `Self::compute_accelerations`).
+    #[inline(never)]
     fn mirror_lane_positions(&mut self) {
         let vs = &self.vehicles;
         self.lane_s.resize_with(self.lanes.len(), Vec::new);
@@ -546,6 +553,8 @@ impl World {
     }
 
     /// Ballistic update with the step's acceleration; speed never negative.
+    // Out of line (see `Self::compute_accelerations`).
+    #[inline(never)]
     fn integrate(&mut self, dt: f64) {
         if let Some(noise) = self.preset.driver_noise {
             self.integrate_noisy(dt, &noise);
@@ -577,6 +586,8 @@ impl World {
     }
 
     /// Restores the per-lane order after integration (insertion sort: O(n) when nearly sorted).
+    // Out of line (see `Self::compute_accelerations`).
+    #[inline(never)]
     fn sort_lanes(&mut self) {
         let vs = &self.vehicles;
         for list in &mut self.lanes {
@@ -788,7 +799,10 @@ mod tests {
             }
             let (lane, s) = (v.lane, v.s_m);
             let hint = w.lane_hint[i][1];
-            assert_eq!(w.follower(lane, s, i, hint), w.neighbours(lane, s, i, hint).1);
+            assert_eq!(
+                w.follower(lane, s, i, hint),
+                w.neighbours(lane, s, i, hint).1
+            );
             let fast = w.choose_lane_change_with::<true>(i);
             let full = w.choose_lane_change_with::<false>(i);
             assert_eq!(fast, full, "vehicle {i} at t = {} s", w.t_s);
