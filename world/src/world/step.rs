@@ -194,10 +194,9 @@ impl World {
         let p = partition_point_from(&self.lane_s[lane as usize], s, hint as usize);
         let follower = first_other_rev(&list[..p], skip).map(Agent::Traffic);
         match self.ego.filter(|e| e.occupies(lane)) {
-            // As in `neighbours`: the ego behind `s` is `!(e.s_m >= s)`.
-            Some(e) if !(e.s_m >= s) && follower.is_none_or(|f| e.s_m > self.agent_s(f)) => {
-                Some(Agent::Ego)
-            }
+            // As in `neighbours`: the ego at or ahead of `s` is no follower.
+            Some(e) if e.s_m >= s => follower,
+            Some(e) if follower.is_none_or(|f| e.s_m > self.agent_s(f)) => Some(Agent::Ego),
             _ => follower,
         }
     }
@@ -355,9 +354,9 @@ impl World {
         let right = self.scored_direction::<SHORTCUTS>(i, &d, Direction::Right);
         let left = self.scored_direction::<SHORTCUTS>(i, &d, Direction::Left);
         match (right, left) {
-            (Some((t, sr)), Some((_, sl))) if !(sl > sr) => Some(t),
-            (_, Some((t, _))) => Some(t),
-            (r, None) => r.map(|(t, _)| t),
+            (Some((_, sr)), Some((t, sl))) if sl > sr => Some(t),
+            (Some((t, _)), _) => Some(t),
+            (None, left) => left.map(|(t, _)| t),
         }
     }
 
