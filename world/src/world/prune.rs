@@ -45,6 +45,8 @@ impl World {
 
     /// The largest acceleration \[m/s²\] `follower` can get behind any leader (as
     /// `World::agent_acc_behind`), or `None` when no cheap bound holds (a scripted vehicle).
+    /// Always inlined, as [`Self::old_follower_bound`] (fewer instructions, callgrind).
+    #[inline(always)]
     pub(super) fn follower_accel_bound(&self, follower: Agent) -> Option<f64> {
         match follower {
             Agent::Traffic(i) => {
@@ -63,6 +65,7 @@ impl World {
     /// The old follower's side of a change to the right, bounded (`old_follower`: the
     /// vehicle's follower in its own lane now). The same for every bound of one decision, so
     /// found once per decision.
+    #[inline(always)]
     pub(super) fn old_follower_bound(&self, old_follower: Option<Agent>) -> OldFollowerBound {
         match old_follower {
             None => OldFollowerBound::Absent,

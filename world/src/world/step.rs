@@ -201,6 +201,9 @@ impl World {
         }
     }
 
+    /// The agent's front position \[m\]. The agent helpers are always inlined: fewer
+    /// instructions in the decisions than the calls (callgrind, `benches/step.rs`).
+    #[inline(always)]
     pub(crate) fn agent_s(&self, a: Agent) -> f64 {
         match a {
             Agent::Traffic(i) => self.vehicles[i].s_m,
@@ -208,6 +211,8 @@ impl World {
         }
     }
 
+    /// The agent's rear position \[m\] and speed [m/s].
+    #[inline(always)]
     fn agent_rear_v(&self, a: Agent) -> (f64, f64) {
         match a {
             Agent::Traffic(i) => (self.vehicles[i].rear_m(), self.vehicles[i].v_mps),
@@ -216,6 +221,7 @@ impl World {
     }
 
     /// The agent's acceleration this step (traffic: as computed; ego: as given).
+    #[inline(always)]
     pub(super) fn agent_acc_now(&self, a: Agent) -> f64 {
         match a {
             Agent::Traffic(i) => self.acc[i],
@@ -250,6 +256,7 @@ impl World {
     }
 
     /// `lead` as seen from an agent whose front is at `s_front`.
+    #[inline(always)]
     pub(super) fn lead_for(&self, lead: Option<Agent>, s_front: f64) -> Option<Lead> {
         lead.map(|l| {
             let (rear, v) = self.agent_rear_v(l);
