@@ -129,9 +129,14 @@ pub struct World {
     /// contiguous array instead of the vehicles.
     lane_s: Vec<Vec<f64>>,
     /// Scratch: per vehicle, where its front position falls in `lane_s` of the lane to its
-    /// right, its own lane and the lane to its left (`partition_point(x < s)` when mirrored),
-    /// the starting guess of its neighbour searches (`step::partition_point_from`).
+    /// right, its own lane and the lane to its left (`partition_point(x < s)` when mirrored;
+    /// in its own lane its index there, the same but for equal positions before it), the
+    /// starting guess of its neighbour searches (`step::partition_point_from`: any guess gives
+    /// the same answer).
     lane_hint: Vec<[u32; 3]>,
+    /// Scratch: per vehicle, the largest acceleration it can get behind any leader this step
+    /// (`World::free_accel_bound` at its `v0`), for the bounds of the lane-change decisions.
+    free_bound: Vec<f64>,
     /// Scratch: vehicles to remove this step.
     remove: Vec<bool>,
     /// The traffic window (`window.rs`); `None`: the whole route is simulated.
@@ -218,6 +223,7 @@ impl World {
             curve_free_speed_mps,
             lane_s: Vec::new(),
             lane_hint: Vec::new(),
+            free_bound: Vec::new(),
             remove: Vec::new(),
             window: window.map(|p| {
                 window::WindowState::new(p, map.ego_start.s_m, map.max_lanes() as usize, seed)

@@ -181,7 +181,10 @@ impl World {
 
     /// [`Self::accel_in_lane`] with the signal obstacle `signal` already found
     /// ([`Self::signal_obstacle`] of `v` now: it does not depend on the lane) and the lane's
-    /// stretch at `v` (`here`: `Map::lane_interval_at(lane, v.s_m)`).
+    /// stretch at `v` (`here`: `Map::lane_interval_at(lane, v.s_m)`). Always inlined (into
+    /// the acceleration sweep of the step, once per vehicle and lane): with the decisions'
+    /// functions as they are now, that costs fewer instructions than the call (callgrind).
+    #[inline(always)]
     pub(crate) fn accel_in_lane_with_signal(
         &self,
         v: &Vehicle,
@@ -198,9 +201,10 @@ impl World {
 
     /// The first half of [`Self::accel_in_lane_with_signal`]: the desired speed in `lane`
     /// ([`Self::lane_v0`]) and the acceleration behind `lead` alone, an upper bound of the
-    /// whole (see [`Self::with_obstacles`]). Not inlined, as `accel_in_lane_with_signal`: in
-    /// the lane-change loop the inlined IDM cost more instructions than the call (callgrind).
-    #[inline(never)]
+    /// whole (see [`Self::with_obstacles`]). Always inlined: with the two directions of a
+    /// decision written out (`World::choose_lane_change_with`), the inlined IDM costs fewer
+    /// instructions than the call (callgrind; out of line it did in the loop over directions).
+    #[inline(always)]
     pub(crate) fn accel_behind_leader(
         &self,
         v: &Vehicle,
@@ -210,19 +214,6 @@ impl World {
     ) -> (f64, f64) {
         let v0 = self.lane_v0(v, v0, lane);
         (v0, self.follow_accel(v, v0, lead))
-    }
-
-    /// [`Self::with_obstacles`] out of line (see [`Self::accel_behind_leader`]).
-    #[inline(never)]
-    pub(crate) fn with_obstacles_call(
-        &self,
-        v: &Vehicle,
-        v0: f64,
-        here: Option<&LaneInterval>,
-        signal: Option<Lead>,
-        a_lead: f64,
-    ) -> f64 {
-        self.with_obstacles(v, v0, here, signal, a_lead)
     }
 
     /// [`Self::lane_desired_speed`], or `v0` itself without a lookup on maps without lane

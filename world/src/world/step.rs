@@ -6,7 +6,7 @@ use super::model::Lead;
 use super::prune::OldFollowerBound;
 use super::{World, WorldError};
 use crate::Ego;
-use crate::map::LaneEnd;
+use crate::map::{LaneEnd, LaneInterval};
 use crate::traffic::mobil::{self, Direction, LaneChangeAccels};
 use crate::traffic::{LaneChange, Vehicle, idm};
 
@@ -82,6 +82,9 @@ impl World {
 
     /// Per-vehicle acceleration: for each lane it occupies, IDM (or scripted) behind its leader
     /// there, the lane end and signals; the minimum over its lanes.
+    // Out of line, as the step's other once-per-step passes: apart, their loops compile to
+    // fewer instructions (callgrind, `benches/step.rs`).
+    #[inline(never)]
     fn compute_accelerations(&mut self) {
         self.compute_desired_speeds();
         let mut acc = std::mem::take(&mut self.acc);
@@ -131,6 +134,8 @@ impl World {
     /// step (a vehicle changing lanes is listed twice, and MOBIL asks again for followers).
     /// Also every vehicle's signal obstacle (lane-independent, read by every lane's
     /// acceleration of the step).
+    // Out of line (see `Self::compute_accelerations`).
+    #[inline(never)]
     fn compute_desired_speeds(&mut self) {
         let mut v0 = std::mem::take(&mut self.v0);
         v0.clear();
@@ -154,7 +159,9 @@ impl World {
     /// `lane_s`, so only while lane changes are decided.
     /// `hint` is a guess of the split index (any value gives the same answer). A vehicle is
     /// listed at most once in a lane, so `skip` is looked for among the two entries next to the
-    /// split only ([`first_other`]).
+    /// split only ([`first_other`]). Always inlined (into each direction of a decision;
+    /// fewer instructions than the call, callgrind).
+    #[inline(always)]
     pub(crate) fn neighbours(
         &self,
         lane: u8,
@@ -179,6 +186,24 @@ impl World {
         (leader, follower)
     }
 
+    /// The follower half of [`Self::neighbours`] alone (the same answer: the last entry
+    /// behind `s` other than `skip`, or the ego if it occupies the lane behind `s` and
+    /// ahead of that entry).
+    pub(super) fn follower(&self, lane: u8, s: f64, skip: usize, hint: u32) -> Option<Agent> {
+        let list = &self.lanes[lane as usize];
+        let p = partition_point_from(&self.lane_s[lane as usize], s, hint as usize);
+        let follower = first_other_rev(&list[..p], skip).map(Agent::Traffic);
+        match self.ego.filter(|e| e.occupies(lane)) {
+            // As in `neighbours`: the ego at or ahead of `s` is no follower.
+            Some(e) if e.s_m >= s => follower,
+            Some(e) if follower.is_none_or(|f| e.s_m > self.agent_s(f)) => Some(Agent::Ego),
+            _ => follower,
+        }
+    }
+
+    /// The agent's front position \[m\]. The agent helpers are always inlined: fewer
+    /// instructions in the decisions than the calls (callgrind, `benches/step.rs`).
+    #[inline(always)]
     pub(crate) fn agent_s(&self, a: Agent) -> f64 {
         match a {
             Agent::Traffic(i) => self.vehicles[i].s_m,
@@ -186,6 +211,8 @@ impl World {
         }
     }
 
+    /// The agent's rear position \[m\] and speed [m/s].
+    #[inline(always)]
     fn agent_rear_v(&self, a: Agent) -> (f64, f64) {
         match a {
             Agent::Traffic(i) => (self.vehicles[i].rear_m(), self.vehicles[i].v_mps),
@@ -194,6 +221,7 @@ impl World {
     }
 
     /// The agent's acceleration this step (traffic: as computed; ego: as given).
+    #[inline(always)]
     pub(super) fn agent_acc_now(&self, a: Agent) -> f64 {
         match a {
             Agent::Traffic(i) => self.acc[i],
@@ -228,7 +256,8 @@ impl World {
     }
 
     /// `lead` as seen from an agent whose front is at `s_front`.
-    fn lead_for(&self, lead: Option<Agent>, s_front: f64) -> Option<Lead> {
+    #[inline(always)]
+    pub(super) fn lead_for(&self, lead: Option<Agent>, s_front: f64) -> Option<Lead> {
         lead.map(|l| {
             let (rear, v) = self.agent_rear_v(l);
             Lead {
@@ -245,6 +274,7 @@ impl World {
             return;
         }
         self.mirror_lane_positions();
+        self.compute_free_bounds();
         for i in 0..self.vehicles.len() {
             let v = &self.vehicles[i];
             if v.scripted.is_some() || v.lane_change.is_some() || v.cooldown_s > 0.0 {
@@ -259,43 +289,32 @@ impl World {
     /// Fills `lane_s` from `lanes` (positions do not change while lane changes are decided;
     /// [`Self::begin_lane_change`] keeps both in step).
     /// Also fills `lane_hint` by one merge sweep per pair of neighbouring lanes.
+    // Out of line (see `Self::compute_accelerations`).
+    #[inline(never)]
     fn mirror_lane_positions(&mut self) {
         let vs = &self.vehicles;
         self.lane_s.resize_with(self.lanes.len(), Vec::new);
-        for (keys, list) in self.lane_s.iter_mut().zip(&self.lanes) {
-            keys.clear();
-            keys.extend(list.iter().map(|&j| vs[j as usize].s_m));
-        }
         self.lane_hint.clear();
         self.lane_hint.resize(vs.len(), [0; 3]);
+        for (keys, list) in self.lane_s.iter_mut().zip(&self.lanes) {
+            keys.clear();
+            // Own lane: the entry's index (its split but for equal keys before it).
+            for (k, &j) in list.iter().enumerate() {
+                keys.push(vs[j as usize].s_m);
+                self.lane_hint[j as usize][1] = k as u32;
+            }
+        }
         let n = self.lanes.len();
         for lane in 0..n {
             let list = &self.lanes[lane];
             let keys = &self.lane_s[lane];
-            // Own lane: the first index whose key is not below the entry's own key, i.e. the
-            // entry's index less the equal keys before it.
-            let mut q = 0;
-            for (k, &j) in list.iter().enumerate() {
-                if k > 0 && keys[k - 1] < keys[k] {
-                    q = k;
-                }
-                self.lane_hint[j as usize][1] = q as u32;
-            }
             // Neighbouring lanes: one merge sweep each. (A vehicle listed here while changing
             // to another lane gets hints it never reads: it decides no change this step.)
-            for (slot, other) in [lane.checked_sub(1), Some(lane + 1)]
-                .into_iter()
-                .zip([0, 2])
-                .filter_map(|(o, slot)| o.filter(|&o| o < n).map(|o| (slot, o)))
-            {
-                let other_keys = &self.lane_s[other];
-                let mut q = 0;
-                for (&j, &s) in list.iter().zip(keys) {
-                    while q < other_keys.len() && other_keys[q] < s {
-                        q += 1;
-                    }
-                    self.lane_hint[j as usize][slot] = q as u32;
-                }
+            if lane > 0 {
+                merge_hints(&mut self.lane_hint, 0, list, keys, &self.lane_s[lane - 1]);
+            }
+            if lane + 1 < n {
+                merge_hints(&mut self.lane_hint, 2, list, keys, &self.lane_s[lane + 1]);
             }
         }
     }
@@ -310,127 +329,217 @@ impl World {
     /// shortcuts are tested against: they must give the same answer).
     fn choose_lane_change_with<const SHORTCUTS: bool>(&self, i: usize) -> Option<u8> {
         let v = &self.vehicles[i];
-        let p = &self.params;
         let lane = v.lane;
         let here = self.map.lane_interval_at(lane, v.s_m)?;
-        let mandatory =
-            here.end == LaneEnd::Drop && here.end_m - v.s_m < p.mandatory_lane_change_distance_m;
+        let mandatory = self.must_leave(v, here);
         let v0 = self.v0[i];
-        let own_now = self.acc[i];
         let hint = self.lane_hint[i];
-        // The own lane's neighbours weigh only in a change to the right (the old follower).
-        let (old_leader, old_follower) = if lane > 0 {
-            self.neighbours(lane, v.s_m, i, hint[1])
+        // The own lane's follower weighs only in a change to the right (the old follower; its
+        // leader there, only once such a change gets to `lane_change_score`).
+        let old_follower = if lane > 0 {
+            self.follower(lane, v.s_m, i, hint[1])
         } else {
-            (None, None)
+            None
         };
-        let bias = if v.kind == crate::map::VehicleKind::Truck {
+        let d = Decision {
+            here,
+            mandatory,
+            v0,
+            own_now: self.acc[i],
+            hint,
+            bias: self.keep_right_bias_mps2(v),
+            own_bound: self.free_bound[i],
+            old_follower,
+            old_bound: if lane > 0 && !mandatory {
+                self.old_follower_bound(old_follower)
+            } else {
+                OldFollowerBound::Unbounded // not read: no discretionary change to the right
+            },
+        };
+        // Right, then left; written out (not a loop) so that each direction is compiled with
+        // its own constant, which cost fewer instructions than the loop (callgrind).
+        let right = self.scored_direction::<SHORTCUTS>(i, &d, Direction::Right);
+        let left = self.scored_direction::<SHORTCUTS>(i, &d, Direction::Left);
+        match (right, left) {
+            (Some((_, sr)), Some((t, sl))) if sl > sr => Some(t),
+            (Some((t, _)), _) => Some(t),
+            (None, left) => left.map(|(t, _)| t),
+        }
+    }
+
+    /// The target lane and score of vehicle `i`'s change in `dir`, if it is taken
+    /// ([`Self::lane_change_candidate`], then [`Self::lane_change_score`]).
+    #[inline(always)]
+    fn scored_direction<const SHORTCUTS: bool>(
+        &self,
+        i: usize,
+        d: &Decision<'_>,
+        dir: Direction,
+    ) -> Option<(u8, f64)> {
+        let c = self.lane_change_candidate::<SHORTCUTS>(i, d, dir)?;
+        let sc = self.lane_change_score::<SHORTCUTS>(i, d, dir, &c)?;
+        Some((c.target, sc))
+    }
+
+    /// The change of vehicle `i` in `dir` up to the own acceleration behind the target lane's
+    /// leader, or `None` when it is surely not taken: no lane there, no room, or (`SHORTCUTS`)
+    /// an early rejection of `prune.rs` — nearly every direction ends here (Map A heavy: about
+    /// 1 in 10 goes on to [`Self::lane_change_score`]).
+    #[inline(always)]
+    fn lane_change_candidate<const SHORTCUTS: bool>(
+        &self,
+        i: usize,
+        d: &Decision<'_>,
+        dir: Direction,
+    ) -> Option<Candidate<'_>> {
+        let v = &self.vehicles[i];
+        let lane = v.lane;
+        let target = match dir {
+            Direction::Right if lane > 0 => lane - 1,
+            Direction::Left if (lane as usize) + 1 < self.lanes.len() => lane + 1,
+            _ => return None,
+        };
+        // Work skipped, decisions unchanged: see `prune.rs`.
+        if SHORTCUTS
+            && !d.mandatory
+            && self.surely_no_incentive(i, dir, d.own_bound, d.old_bound, d.bias)
+        {
+            return None;
+        }
+        let tiv = self.open_target_stretch(v, target, d.here, d.mandatory)?;
+        let slot = if target < lane { 0 } else { 2 };
+        let (new_leader, new_follower) = self.neighbours(target, v.s_m, i, d.hint[slot]);
+        let lead_after = self.lead_for(new_leader, v.s_m);
+        if lead_after.is_some_and(|l| l.gap_m <= 0.0) {
+            return None;
+        }
+        // `accel_in_lane_with_signal` in its two halves: behind the leader, then the lane's
+        // end and the signal.
+        let (v0_target, own_behind_leader) = self.accel_behind_leader(v, d.v0, target, lead_after);
+        // Work skipped, decisions unchanged (`prune.rs`, `surely_rejected_after`): unsafe for
+        // the vehicle itself, or no incentive whatever the followers do, with the leader alone
+        // (an upper bound of the own acceleration).
+        if SHORTCUTS
+            && self.surely_rejected_after(
+                &d.accels(own_behind_leader),
+                dir,
+                d.old_bound,
+                d.bias,
+                d.mandatory,
+            )
+        {
+            return None;
+        }
+        Some(Candidate {
+            target,
+            tiv,
+            new_follower,
+            v0_target,
+            own_behind_leader,
+        })
+    }
+
+    /// MOBIL's score of candidate `c` (the change of vehicle `i` in `dir`): the own
+    /// acceleration with the target lane's end and the signal, the followers' accelerations,
+    /// safety and incentive; `None` if the change is not taken. Always inlined: with the two
+    /// directions written out it costs fewer instructions than the call (callgrind; out of
+    /// line it was cheaper while the directions were a loop).
+    #[inline(always)]
+    fn lane_change_score<const SHORTCUTS: bool>(
+        &self,
+        i: usize,
+        d: &Decision<'_>,
+        dir: Direction,
+        c: &Candidate<'_>,
+    ) -> Option<f64> {
+        let v = &self.vehicles[i];
+        let p = &self.params;
+        let mut acc = d.accels(self.with_obstacles(
+            v,
+            c.v0_target,
+            Some(c.tiv),
+            self.signal_lead[i],
+            c.own_behind_leader,
+        ));
+        // Work skipped, decisions unchanged (`prune.rs`, `surely_rejected_after`), now with
+        // the obstacles.
+        if SHORTCUTS && self.surely_rejected_after(&acc, dir, d.old_bound, d.bias, d.mandatory) {
+            return None;
+        }
+        if let Some(f) = c.new_follower {
+            let gap = v.rear_m() - self.agent_s(f);
+            if gap <= 0.0 {
+                return None;
+            }
+            acc.new_follower_now = self.agent_acc_now(f);
+            acc.new_follower_after = acc.new_follower_now.min(self.agent_acc_behind(
+                f,
+                c.target,
+                Some(Lead {
+                    gap_m: gap,
+                    v_mps: v.v_mps,
+                }),
+            ));
+        }
+        // Only a change to the right weighs the old follower (`mobil::incentive`).
+        if let Some(o) = d.old_follower.filter(|_| dir == Direction::Right) {
+            acc.old_follower_now = self.agent_acc_now(o);
+            let old_leader = self.neighbours(v.lane, v.s_m, i, d.hint[1]).0;
+            acc.old_follower_after =
+                self.agent_acc_behind(o, v.lane, self.lead_for(old_leader, self.agent_s(o)));
+        }
+        if d.mandatory {
+            mobil::is_safe(&p.mobil, &acc)
+                .then_some(1.0e3 + mobil::incentive(&p.mobil, &acc, dir, 0.0))
+        } else {
+            let inc = mobil::incentive(&p.mobil, &acc, dir, d.bias);
+            (mobil::is_safe(&p.mobil, &acc) && inc > 0.0).then_some(inc)
+        }
+    }
+
+    /// Whether `v` must leave its lane (stretch `here`) now: the lane drops within the
+    /// mandatory lane-change distance.
+    pub(super) fn must_leave(&self, v: &Vehicle, here: &LaneInterval) -> bool {
+        here.end == LaneEnd::Drop
+            && here.end_m - v.s_m < self.params.mandatory_lane_change_distance_m
+    }
+
+    /// The keep-right bias \[m/s²\] of `v`'s driver (trucks have their own).
+    pub(super) fn keep_right_bias_mps2(&self, v: &Vehicle) -> f64 {
+        let p = &self.params;
+        if v.kind == crate::map::VehicleKind::Truck {
             p.truck_keep_right_bias_mps2
         } else {
             p.mobil.keep_right_bias_mps2
-        };
-        let own_bound = self.free_accel_bound(v, v0);
-        let old_bound = if lane > 0 && !mandatory {
-            self.old_follower_bound(old_follower)
-        } else {
-            OldFollowerBound::Unbounded // not read: no discretionary change to the right
-        };
-        let mut best: Option<(u8, f64)> = None;
-        for dir in [Direction::Right, Direction::Left] {
-            let target = match dir {
-                Direction::Right if lane > 0 => lane - 1,
-                Direction::Left if (lane as usize) + 1 < self.lanes.len() => lane + 1,
-                _ => continue,
-            };
-            // Work skipped, decisions unchanged: see `prune.rs`.
-            if SHORTCUTS
-                && !mandatory
-                && self.surely_no_incentive(i, dir, own_bound, old_bound, bias)
-            {
-                continue;
-            }
-            if !mandatory && v.kind == crate::map::VehicleKind::Truck && target > p.truck_max_lane {
-                continue;
-            }
-            // The target lane must exist alongside the whole vehicle and not drop soon.
-            let Some(tiv) = self.map.lane_interval_at(target, v.s_m) else {
-                continue;
-            };
-            if tiv.start_m > v.rear_m()
-                || (tiv.end == LaneEnd::Drop
-                    && tiv.end_m - v.s_m < p.mandatory_lane_change_distance_m)
-            {
-                continue;
-            }
-            if mandatory && tiv.end_m <= here.end_m {
-                continue;
-            }
-            let slot = if target < lane { 0 } else { 2 };
-            let (new_leader, new_follower) = self.neighbours(target, v.s_m, i, hint[slot]);
-            let lead_after = self.lead_for(new_leader, v.s_m);
-            if lead_after.is_some_and(|l| l.gap_m <= 0.0) {
-                continue;
-            }
-            // `accel_in_lane_with_signal` in its two halves: behind the leader, then the
-            // lane's end and the signal.
-            let (v0_target, own_behind_leader) =
-                self.accel_behind_leader(v, v0, target, lead_after);
-            let mut acc = LaneChangeAccels {
-                own_now,
-                own_after: own_behind_leader,
-                ..Default::default()
-            };
-            // Work skipped, decisions unchanged (`prune.rs`, `surely_rejected_after`): unsafe
-            // for the vehicle itself, or no incentive whatever the followers do — first with
-            // the leader alone (an upper bound of the own acceleration), then with the obstacles.
-            if SHORTCUTS && self.surely_rejected_after(&acc, dir, old_bound, bias, mandatory) {
-                continue;
-            }
-            acc.own_after = self.with_obstacles_call(
-                v,
-                v0_target,
-                Some(tiv),
-                self.signal_lead[i],
-                own_behind_leader,
-            );
-            if SHORTCUTS && self.surely_rejected_after(&acc, dir, old_bound, bias, mandatory) {
-                continue;
-            }
-            if let Some(f) = new_follower {
-                let gap = v.rear_m() - self.agent_s(f);
-                if gap <= 0.0 {
-                    continue;
-                }
-                acc.new_follower_now = self.agent_acc_now(f);
-                acc.new_follower_after = acc.new_follower_now.min(self.agent_acc_behind(
-                    f,
-                    target,
-                    Some(Lead {
-                        gap_m: gap,
-                        v_mps: v.v_mps,
-                    }),
-                ));
-            }
-            // Only a change to the right weighs the old follower (`mobil::incentive`).
-            if let Some(o) = old_follower.filter(|_| dir == Direction::Right) {
-                acc.old_follower_now = self.agent_acc_now(o);
-                acc.old_follower_after =
-                    self.agent_acc_behind(o, lane, self.lead_for(old_leader, self.agent_s(o)));
-            }
-            let score = if mandatory {
-                mobil::is_safe(&p.mobil, &acc)
-                    .then_some(1.0e3 + mobil::incentive(&p.mobil, &acc, dir, 0.0))
-            } else {
-                let inc = mobil::incentive(&p.mobil, &acc, dir, bias);
-                (mobil::is_safe(&p.mobil, &acc) && inc > 0.0).then_some(inc)
-            };
-            if let Some(sc) = score
-                && best.is_none_or(|(_, b)| sc > b)
-            {
-                best = Some((target, sc));
-            }
         }
-        best.map(|(t, _)| t)
+    }
+
+    /// The stretch of `target` into which `v` may change now, if any: trucks keep to their
+    /// lanes (unless `mandatory`); the target lane must exist alongside the whole vehicle and
+    /// not drop soon; a mandatory change must lead to a lane that goes on beyond `here` (the
+    /// own lane's stretch).
+    #[inline(always)]
+    pub(super) fn open_target_stretch(
+        &self,
+        v: &Vehicle,
+        target: u8,
+        here: &LaneInterval,
+        mandatory: bool,
+    ) -> Option<&LaneInterval> {
+        let p = &self.params;
+        if !mandatory && v.kind == crate::map::VehicleKind::Truck && target > p.truck_max_lane {
+            return None;
+        }
+        let tiv = self.map.lane_interval_at(target, v.s_m)?;
+        if tiv.start_m > v.rear_m()
+            || (tiv.end == LaneEnd::Drop && tiv.end_m - v.s_m < p.mandatory_lane_change_distance_m)
+        {
+            return None;
+        }
+        if mandatory && tiv.end_m <= here.end_m {
+            return None;
+        }
+        Some(tiv)
     }
 
     fn begin_lane_change(&mut self, i: usize, target: u8) {
@@ -450,6 +559,8 @@ impl World {
     }
 
     /// Ballistic update with the step's acceleration; speed never negative.
+    // Out of line (see `Self::compute_accelerations`).
+    #[inline(never)]
     fn integrate(&mut self, dt: f64) {
         if let Some(noise) = self.preset.driver_noise {
             self.integrate_noisy(dt, &noise);
@@ -481,6 +592,8 @@ impl World {
     }
 
     /// Restores the per-lane order after integration (insertion sort: O(n) when nearly sorted).
+    // Out of line (see `Self::compute_accelerations`).
+    #[inline(never)]
     fn sort_lanes(&mut self) {
         let vs = &self.vehicles;
         for list in &mut self.lanes {
@@ -523,6 +636,73 @@ impl World {
                 }
             }
         }
+    }
+}
+
+/// What the directions of one lane-change decision share (vehicle `i` of
+/// `World::choose_lane_change_with`).
+struct Decision<'m> {
+    /// The own lane's stretch at the vehicle.
+    here: &'m LaneInterval,
+    /// The own lane drops soon: the change is mandatory.
+    mandatory: bool,
+    /// Desired speed [m/s].
+    v0: f64,
+    /// Acceleration now [m/s²].
+    own_now: f64,
+    /// Search hints (`World::lane_hint`).
+    hint: [u32; 3],
+    /// Keep-right bias [m/s²].
+    bias: f64,
+    /// [`World::free_accel_bound`] [m/s²].
+    own_bound: f64,
+    /// The own lane's follower (searched only with a lane to the right).
+    old_follower: Option<Agent>,
+    /// The old follower's bound for the early rejections.
+    old_bound: OldFollowerBound,
+}
+
+impl Decision<'_> {
+    /// The accelerations of a change with the own one after it `own_after_mps2`, the followers'
+    /// not yet known.
+    fn accels(&self, own_after_mps2: f64) -> LaneChangeAccels {
+        LaneChangeAccels {
+            own_now: self.own_now,
+            own_after: own_after_mps2,
+            ..Default::default()
+        }
+    }
+}
+
+/// A direction of a decision that survives the tests before the obstacles and followers.
+struct Candidate<'m> {
+    /// The target lane.
+    target: u8,
+    /// Its stretch at the vehicle.
+    tiv: &'m LaneInterval,
+    /// The follower the vehicle would have there.
+    new_follower: Option<Agent>,
+    /// Desired speed in the target lane [m/s].
+    v0_target: f64,
+    /// Own acceleration behind the target lane's leader alone [m/s²].
+    own_behind_leader: f64,
+}
+
+/// For each entry `j` of `list` (positions `keys`, ascending), `hints[j][slot]` = where its
+/// position falls in `other_keys` (`partition_point(x < s)`), by one merge sweep.
+fn merge_hints(
+    hints: &mut [[u32; 3]],
+    slot: usize,
+    list: &[u32],
+    keys: &[f64],
+    other_keys: &[f64],
+) {
+    let mut q = 0;
+    for (&j, &s) in list.iter().zip(keys) {
+        while q < other_keys.len() && other_keys[q] < s {
+            q += 1;
+        }
+        hints[j as usize][slot] = q as u32;
     }
 }
 
@@ -569,6 +749,8 @@ fn first_other_rev(list: &[u32], skip: usize) -> Option<usize> {
 /// `keys.partition_point(|&x| x < s)` for sorted `keys`, tried first at `hint` and the few
 /// indices after it (lane changes begun earlier in the step only move the split up), then by
 /// binary search: the split of a sorted slice is unique, so the answer never depends on `hint`.
+/// Always inlined (the hint's test in line, fewer instructions than the call, callgrind).
+#[inline(always)]
 pub(crate) fn partition_point_from(keys: &[f64], s: f64, hint: usize) -> usize {
     let n = keys.len();
     let mut h = hint.min(n);
@@ -614,12 +796,19 @@ mod tests {
             return (0, 0);
         }
         w.mirror_lane_positions();
+        w.compute_free_bounds();
         let (mut decisions, mut changes) = (0, 0);
         for i in 0..w.vehicles.len() {
             let v = &w.vehicles[i];
             if v.scripted.is_some() || v.lane_change.is_some() || v.cooldown_s > 0.0 {
                 continue;
             }
+            let (lane, s) = (v.lane, v.s_m);
+            let hint = w.lane_hint[i][1];
+            assert_eq!(
+                w.follower(lane, s, i, hint),
+                w.neighbours(lane, s, i, hint).1
+            );
             let fast = w.choose_lane_change_with::<true>(i);
             let full = w.choose_lane_change_with::<false>(i);
             assert_eq!(fast, full, "vehicle {i} at t = {} s", w.t_s);
