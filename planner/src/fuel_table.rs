@@ -176,6 +176,10 @@ impl Axis {
         }
     }
 
+    // Cold and out of line: in the summations' loops the uniform grid is the path taken, and
+    // a call there on the hot path made the register allocator spill around it every sample.
+    #[cold]
+    #[inline(never)]
     fn locate_search(&self, x: f64) -> (usize, f64) {
         let v = &self.values;
         let n = v.len();
