@@ -165,8 +165,16 @@ pub fn terminal_cost_g(
         return 0.0;
     }
     let v_mid = terminal_speed_mps + 0.5 * dv;
-    let extra_fuel_gps = (table.rate_gps(v_mid, a_r) - table.rate_gps(v_mid, 0.0)).max(0.0);
+    let extra_fuel_gps = reaccel_extra_rate_gps(table, v_mid, a_r);
     w.fuel_per_g * extra_fuel_gps * dv / a_r + w.progress_g_per_m * dv * dv / (2.0 * a_r)
+}
+
+/// `max(0, F(v̄, a_r) − F(v̄, 0))` [g/s]: the extra fuel rate of re-accelerating at `a_r`
+/// [m/s²] at speed `v̄` [m/s]. Both rates at the same speed, so its cell is located once
+/// (`rate_in_cell_gps` of `speed_cell(v̄)` is `rate_gps(v̄, ·)`, bit for bit).
+fn reaccel_extra_rate_gps(table: &FuelTable, v_mid_mps: f64, a_r_mps2: f64) -> f64 {
+    let cell = table.speed_cell(v_mid_mps);
+    (table.rate_in_cell_gps(cell, a_r_mps2) - table.rate_in_cell_gps(cell, 0.0)).max(0.0)
 }
 
 /// `Γ_free` [g]: the fuel term of cruising the horizon `H` [s] at the speed limit `v_lim` [m/s]
@@ -209,7 +217,7 @@ pub fn lead_excess_cost_g(
         return 0.0;
     }
     let v_mid = lead_reference_mps + 0.5 * dv;
-    let extra_fuel_gps = (table.rate_gps(v_mid, a_r) - table.rate_gps(v_mid, 0.0)).max(0.0);
+    let extra_fuel_gps = reaccel_extra_rate_gps(table, v_mid, a_r);
     w.fuel_per_g * extra_fuel_gps * dv / a_r
 }
 
