@@ -13,7 +13,7 @@ use crate::cost::{
 };
 use crate::feasibility::{
     GapConstraint, GapTable, LeadPrediction, LeadSource, PreviewCursor, RoadTable,
-    STANDSTILL_SPEED_TOLERANCE_MPS, TOLERANCE, relaxed_cap_mps, required_gap_m, stop_line_lead,
+    STANDSTILL_SPEED_TOLERANCE_MPS, SampleLimits, TOLERANCE, required_gap_m, stop_line_lead,
     within_dynamic_limits,
 };
 use crate::following_memo::{FollowingCost, FollowingMemo};
@@ -934,6 +934,7 @@ impl<'a> CruiseContext<'a> {
         minorants: &mut MinorantMemo,
     ) -> Option<CostBreakdown> {
         let p = self.params;
+        let lim = SampleLimits::new(&p.limits, self.v0_mps);
         let (dt, n) = (p.horizon.sample_dt_s, self.samples);
         let ego_s = self.obs.ego.s_m;
         let (next_k, mut acc, mut v_end, mut cap_end, known_lb_g, bounded) = match *memo {
@@ -1062,13 +1063,13 @@ impl<'a> CruiseContext<'a> {
             }
             let kin = tr.at(t);
             if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
-                || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+                || !lim.dynamic_ok(kin.a_mps2, kin.jerk_mps3)
             {
                 *memo = FollowingCost::RoadInfeasible;
                 return None;
             }
             let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
-            if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+            if kin.v_mps > lim.relaxed_cap_mps(cap, t) + TOLERANCE {
                 *memo = FollowingCost::RoadInfeasible;
                 return None;
             }
@@ -1108,7 +1109,7 @@ impl<'a> CruiseContext<'a> {
             }
             let (s_m, _) = tr.position_speed(t);
             let (cap, sin_grade) = self.road.at(ego_s + s_m);
-            if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+            if v_t > lim.relaxed_cap_mps(cap, t) + TOLERANCE {
                 *memo = FollowingCost::RoadInfeasible;
                 return None;
             }
@@ -1172,15 +1173,15 @@ impl<'a> CruiseContext<'a> {
             return SampleCheck::Feasible;
         }
         let p = self.params;
+        let lim = SampleLimits::new(&p.limits, self.v0_mps);
         let t = sample_time_s(k, p.horizon.sample_dt_s);
         let kin = tr.at(t);
-        if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
-            || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+        if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS || !lim.dynamic_ok(kin.a_mps2, kin.jerk_mps3)
         {
             return SampleCheck::Road;
         }
         let (cap, _) = self.road.at(self.obs.ego.s_m + kin.s_m);
-        if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+        if kin.v_mps > lim.relaxed_cap_mps(cap, t) + TOLERANCE {
             SampleCheck::Road
         } else if gaps.satisfied(k, kin.s_m, kin.v_mps) {
             SampleCheck::Feasible
@@ -1203,6 +1204,7 @@ impl<'a> CruiseContext<'a> {
         minorants: &mut MinorantMemo,
     ) -> Summation {
         let p = self.params;
+        let lim = SampleLimits::new(&p.limits, self.v0_mps);
         let (dt, n) = (p.horizon.sample_dt_s, self.samples);
         let ego_s = self.obs.ego.s_m;
         let t_end = tr.duration_s();
@@ -1234,12 +1236,12 @@ impl<'a> CruiseContext<'a> {
             }
             let kin = tr.at(t);
             if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
-                || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+                || !lim.dynamic_ok(kin.a_mps2, kin.jerk_mps3)
             {
                 return Summation::Infeasible;
             }
             let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
-            if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+            if kin.v_mps > lim.relaxed_cap_mps(cap, t) + TOLERANCE {
                 return Summation::Infeasible;
             }
             acc.add(
@@ -1288,7 +1290,7 @@ impl<'a> CruiseContext<'a> {
                 return Summation::Infeasible;
             }
             let (cap, sin_grade) = self.road.at(ego_s + s_m);
-            if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+            if v_t > lim.relaxed_cap_mps(cap, t) + TOLERANCE {
                 return Summation::Infeasible;
             }
             let rate = self

@@ -781,22 +781,65 @@ impl GapTable {
 /// Acceleration and jerk limits, `a ∈ [a_min, a_max]`, `|j| ≤ j_max`.
 #[inline]
 pub fn within_dynamic_limits(a_mps2: f64, jerk_mps3: f64, limits: &LimitParams) -> bool {
-    a_mps2 >= limits.accel_min_mps2 - TOLERANCE
-        && a_mps2 <= limits.accel_max_mps2 + TOLERANCE
-        && jerk_mps3.abs() <= limits.jerk_max_mps3 + TOLERANCE
+    SampleLimits::new(limits, 0.0).dynamic_ok(a_mps2, jerk_mps3)
 }
 
 /// Effective speed cap at time `t` [s]: `v_cap`, relaxed to a descent at `|a_min|/2` from an
 /// initial speed already above it.
 #[inline]
 pub fn relaxed_cap_mps(cap_mps: f64, ego_v0_mps: f64, t_s: f64, limits: &LimitParams) -> f64 {
-    let descent_mps = ego_v0_mps + 0.5 * limits.accel_min_mps2 * t_s;
-    // `cap.max(descent)` by one comparison (a NaN cap gives the descent, as `max` does; the
-    // descent of a finite state is never NaN).
-    if cap_mps >= descent_mps {
-        cap_mps
-    } else {
-        descent_mps
+    SampleLimits::new(limits, ego_v0_mps).relaxed_cap_mps(cap_mps, t_s)
+}
+
+/// The per-sample road checks' thresholds ([`within_dynamic_limits`], [`relaxed_cap_mps`]),
+/// worked out once for a loop over samples: the same expressions of the same operands, so
+/// the same bits (`v0 + 0.5·a_min·t` is `v0 + (0.5·a_min)·t`, evaluated left to right).
+#[derive(Debug, Clone, Copy)]
+pub struct SampleLimits {
+    /// `a_min − TOLERANCE` [m/s²].
+    accel_lo_mps2: f64,
+    /// `a_max + TOLERANCE` [m/s²].
+    accel_hi_mps2: f64,
+    /// `j_max + TOLERANCE` [m/s³].
+    jerk_abs_hi_mps3: f64,
+    /// `0.5·a_min` [m/s²].
+    half_accel_min_mps2: f64,
+    /// The ego's initial speed [m/s] (the start of the relaxed cap's descent).
+    ego_v0_mps: f64,
+}
+
+impl SampleLimits {
+    /// The thresholds of `limits` for an ego starting at `ego_v0_mps` [m/s].
+    #[inline(always)]
+    pub fn new(limits: &LimitParams, ego_v0_mps: f64) -> Self {
+        Self {
+            accel_lo_mps2: limits.accel_min_mps2 - TOLERANCE,
+            accel_hi_mps2: limits.accel_max_mps2 + TOLERANCE,
+            jerk_abs_hi_mps3: limits.jerk_max_mps3 + TOLERANCE,
+            half_accel_min_mps2: 0.5 * limits.accel_min_mps2,
+            ego_v0_mps,
+        }
+    }
+
+    /// [`within_dynamic_limits`].
+    #[inline(always)]
+    pub fn dynamic_ok(&self, a_mps2: f64, jerk_mps3: f64) -> bool {
+        a_mps2 >= self.accel_lo_mps2
+            && a_mps2 <= self.accel_hi_mps2
+            && jerk_mps3.abs() <= self.jerk_abs_hi_mps3
+    }
+
+    /// [`relaxed_cap_mps`] at time `t_s` [s].
+    #[inline(always)]
+    pub fn relaxed_cap_mps(&self, cap_mps: f64, t_s: f64) -> f64 {
+        let descent_mps = self.ego_v0_mps + self.half_accel_min_mps2 * t_s;
+        // `cap.max(descent)` by one comparison (a NaN cap gives the descent, as `max` does; the
+        // descent of a finite state is never NaN).
+        if cap_mps >= descent_mps {
+            cap_mps
+        } else {
+            descent_mps
+        }
     }
 }
 
