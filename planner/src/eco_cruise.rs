@@ -24,7 +24,7 @@ use crate::lower_bound::{
 };
 use crate::observation::{LaneObservation, Observation};
 use crate::params::{PlannerParams, sample_time_s};
-use crate::trajectory::SpeedTrajectory;
+use crate::trajectory::{Kinematics, SpeedTrajectory};
 use crate::visit_order::VisitOrder;
 use serde::{Deserialize, Serialize};
 
@@ -1221,6 +1221,7 @@ impl<'a> CruiseContext<'a> {
         let mut acc = pc.acc;
         let (mut v_end, mut cap_end) = (pc.v_end_mps, pc.cap_end_mps);
         let mut k = pc.next_k;
+        let quartic = tr.quartic_sampler();
         // The stop test's lower bound of Γ [g]: the sums so far and the terminal cost, and
         // with `rest_g` [g] (a lower bound of the samples after the last summed) added.
         let lower_bound = |acc: &CostAccumulator, rest_g: f64| {
@@ -1234,7 +1235,20 @@ impl<'a> CruiseContext<'a> {
             if t > t_end {
                 break;
             }
-            let kin = tr.at(t);
+            // `t ≤ T` here: the polynomial's state (by the quartic's folded coefficients, the
+            // same bits, when it is one, as every velocity-keeping candidate is).
+            let kin = match &quartic {
+                Some(q) => {
+                    let [s_m, v_mps, a_mps2, jerk_mps3] = q.eval(t);
+                    Kinematics {
+                        s_m,
+                        v_mps,
+                        a_mps2,
+                        jerk_mps3,
+                    }
+                }
+                None => tr.at(t),
+            };
             if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
                 || !lim.dynamic_ok(kin.a_mps2, kin.jerk_mps3)
             {

@@ -71,6 +71,50 @@ impl Polynomial5 {
     }
 }
 
+/// [`Polynomial5::eval`] of a quartic (`c5 = +0`, as velocity keeping's are) at times
+/// `0 ≤ t < ∞`, with the `c5` terms folded into the coefficients, for loops over samples.
+///
+/// The same bits as `eval`: for such `t` every product with `c5` (`t·c5`, `(t·5)·c5`,
+/// `(t·20)·c5`, `(t·60)·c5`) is `+0`, and `x + (+0)` is `x` for every `x` but `−0`, where it
+/// is `+0`, which is `x + 0.0` again; so each innermost `(k·c4 + …·c5)` is `k·c4 + 0.0`, worked
+/// out once, and every other operation is `eval`'s, on the same operands, in the same order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuarticSampler {
+    /// `c0, c1, c2, c3, c4 + 0`.
+    x: [f64; 5],
+    /// `c1, 2·c2, 3·c3, 4·c4 + 0`.
+    v: [f64; 4],
+    /// `2·c2, 6·c3, 12·c4 + 0`.
+    a: [f64; 3],
+    /// `6·c3, 24·c4 + 0`.
+    j: [f64; 2],
+}
+
+impl QuarticSampler {
+    /// The sampler of `p`, if it is a quartic (`c5` is `+0`, bit for bit).
+    pub fn of(p: &Polynomial5) -> Option<Self> {
+        let c = &p.c;
+        (c[5].to_bits() == 0).then(|| Self {
+            x: [c[0], c[1], c[2], c[3], c[4] + 0.0],
+            v: [c[1], 2.0 * c[2], 3.0 * c[3], 4.0 * c[4] + 0.0],
+            a: [2.0 * c[2], 6.0 * c[3], 12.0 * c[4] + 0.0],
+            j: [6.0 * c[3], 24.0 * c[4] + 0.0],
+        })
+    }
+
+    /// `eval(t)` for `0 ≤ t < ∞` (see the type).
+    #[inline(always)]
+    pub fn eval(&self, t: f64) -> [f64; 4] {
+        let (x, v, a, j) = (&self.x, &self.v, &self.a, &self.j);
+        [
+            x[0] + t * (x[1] + t * (x[2] + t * (x[3] + t * x[4]))),
+            v[0] + t * (v[1] + t * (v[2] + t * v[3])),
+            a[0] + t * (a[1] + t * a[2]),
+            j[0] + t * j[1],
+        ]
+    }
+}
+
 /// A candidate speed trajectory: a polynomial over `[0, T]`, then held at its terminal speed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeedTrajectory {
@@ -189,6 +233,12 @@ impl SpeedTrajectory {
         }
     }
 
+    /// [`QuarticSampler`] of the polynomial part, if it is a quartic: its `eval(t)` is
+    /// [`SpeedTrajectory::at`]'s state for `0 ≤ t ≤ T`, bit for bit.
+    pub fn quartic_sampler(&self) -> Option<QuarticSampler> {
+        QuarticSampler::of(&self.poly)
+    }
+
     /// State at time `t` [s] ≥ 0; beyond `T` the trajectory holds `v(T)` with `a = 0`.
     #[inline]
     pub fn at(&self, t_s: f64) -> Kinematics {
@@ -214,6 +264,45 @@ impl SpeedTrajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quartic_sampler_is_eval_bit_for_bit() {
+        let bits = |x: [f64; 4]| x.map(f64::to_bits);
+        let mut cases = Vec::new();
+        for (v0, a0, v1) in [
+            (20.0, 0.7, 28.0),
+            (0.0, 0.0, 0.0),
+            (-0.0, -0.0, 0.0),
+            (13.9, -1.3, 4.1),
+        ] {
+            for t in [0.4, 1.0, 3.7, 6.0, 8.0] {
+                cases.push(SpeedTrajectory::velocity_keeping(v0, a0, v1, t).poly);
+            }
+        }
+        // Signed zeros where the folding matters (`−0 + (+0)` is `+0`).
+        cases.push(Polynomial5 {
+            c: [0.0, -0.0, -0.0, -0.0, -0.0, 0.0],
+        });
+        cases.push(Polynomial5 {
+            c: [-0.0, 1.0, -0.0, 0.25, -0.0, 0.0],
+        });
+        for p in &cases {
+            let q = QuarticSampler::of(p).unwrap();
+            for k in 0..=200u32 {
+                let t = f64::from(k) * 0.05;
+                assert_eq!(bits(q.eval(t)), bits(p.eval(t)), "{p:?} at {t}");
+            }
+        }
+        // Only quartics whose c5 is +0.
+        let quintic = SpeedTrajectory::following(20.0, 0.3, 60.0, 24.0, 5.0);
+        assert!(quintic.quartic_sampler().is_none());
+        assert!(
+            QuarticSampler::of(&Polynomial5 {
+                c: [0.0, 1.0, 0.0, 0.0, 0.0, -0.0]
+            })
+            .is_none()
+        );
+    }
 
     #[test]
     fn quartic_meets_boundary_conditions() {
