@@ -236,8 +236,13 @@ impl RoadTable {
         let (mut integral, mut variation) = (0.0, 0.0);
         let mut range = (f64::INFINITY, f64::NEG_INFINITY);
         let mut sin_prev = 0.0;
+        // `i as f64` by a counter (one addition, not a 64-bit conversion): the same values,
+        // since `i < n` ≤ the length of a `Vec` filled here, so `i < 2^53`, where every
+        // integer and every sum `i + 1` is exact.
+        let mut i_f64 = 0.0;
         for i in 0..n {
-            let r = cursor.at(start_s_m + i as f64 * spacing_m);
+            let r = cursor.at(start_s_m + i_f64 * spacing_m);
+            i_f64 += 1.0;
             // A comparison rather than `min`: the same bits (a NaN is skipped by both; caps are
             // never −0, a validated preview's limits being > 0).
             if r.cap_mps < lowest_cap_mps {
@@ -656,14 +661,21 @@ impl GapTable {
         self.hull_end.clear();
         for c in constraints {
             let first = self.allowed.len();
-            self.allowed
-                .extend((1..samples + 1).map(|k| c.allowed_front_m(k as f64 * dt_s, following)));
+            // `k as f64` by counters (see `RoadTable::rebuild`: `k ≤ samples`, the length of
+            // `allowed`, so `k < 2^53` and every count is exact).
+            let mut k_f64 = 0.0;
+            self.allowed.extend((1..samples + 1).map(|_| {
+                k_f64 += 1.0;
+                c.allowed_front_m(k_f64 * dt_s, following)
+            }));
             self.coefficients
                 .push(spacing_coefficients(&c.lead, following));
             // Lower hull (monotone chain; the times are ascending).
             let start = self.hull.len();
+            let mut k_f64 = 0.0;
             for k in 1..samples + 1 {
-                let p = (k as f64 * dt_s, self.allowed[first + k - 1]);
+                k_f64 += 1.0;
+                let p = (k_f64 * dt_s, self.allowed[first + k - 1]);
                 while self.hull.len() >= start + 2 {
                     let (a, b) = (
                         self.hull[self.hull.len() - 2],
