@@ -124,7 +124,13 @@ impl<'a> PreviewCursor<'a> {
         let f = if len > 0.0 { (s_m - a.s_m) / len } else { 1.0 };
         let kappa = a.curvature_per_m + (b.curvature_per_m - a.curvature_per_m) * f;
         let grade = a.grade_rad + (b.grade_rad - a.grade_rad) * f;
-        let limit = a.speed_limit_mps.min(b.speed_limit_mps);
+        // `a.min(b)` by one comparison: the same value for a validated preview's limits (> 0:
+        // never NaN, never −0; of two equal ones either has the same bits).
+        let limit = if b.speed_limit_mps < a.speed_limit_mps {
+            b.speed_limit_mps
+        } else {
+            a.speed_limit_mps
+        };
         RoadSample {
             cap_mps: speed_cap_mps(limit, kappa, self.lateral_accel_max_mps2),
             speed_limit_mps: limit,
