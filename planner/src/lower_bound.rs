@@ -31,7 +31,7 @@
 use crate::cost::CostWeights;
 use crate::feasibility::RoadTable;
 use crate::fuel_table::{FuelTable, MinorantCells};
-use crate::params::GRAVITY_MPS2;
+use crate::params::{GRAVITY_MPS2, sample_count_f64, sample_time_s};
 use crate::trajectory::{Polynomial5, SpeedTrajectory};
 
 /// Powers of t summed: `v·a` of a quintic is of degree 4 + 3.
@@ -183,7 +183,8 @@ pub struct BoundContext<'a> {
     pub weights: &'a CostWeights,
     /// Power sums of the sample times.
     pub sums: &'a PowerSums,
-    /// Samples `N` [-] and their spacing `Δt` [s].
+    /// Samples `N` [-], below `2^32` (every count and index of the bounds converts to f64
+    /// through a `u32`, [`crate::params::sample_time_s`]; Eco-Cruise caps `N` there).
     pub samples: usize,
     /// `Δt` [s].
     pub dt_s: f64,
@@ -270,7 +271,7 @@ fn polynomial_lower_bound_g<const NV: usize>(
     let t_end = tr.duration_s();
     // Samples on the polynomial (t_k ≤ T, as the summation decides it), the rest held.
     let k_poly = b.sums.polynomial_samples(t_end, dt, n);
-    let k_hold = (n - k_poly) as f64;
+    let k_hold = sample_count_f64(n - k_poly);
     let v_t = tr.terminal_speed_mps();
     // v, a, j of the polynomial, and v·a (`c5 = 0` for a quartic).
     let v = [c[1], 2.0 * c[2], 3.0 * c[3], 4.0 * c[4], 5.0 * c[5]];
@@ -311,7 +312,7 @@ fn polynomial_lower_bound_g<const NV: usize>(
     };
     // The bound of Γ [g] from the fuel bound `fuel_gs` [g] of the pieces and the magnitude of
     // their terms `fuel_magnitude` [g], with every other term, minus the rounding margin.
-    let horizon_s = n as f64 * dt;
+    let horizon_s = sample_time_s(n, dt);
     let shortfall_m = (b.road.min_cap_mps() * horizon_s - sum_v_all).max(0.0);
     let w = b.weights;
     let total_g = |fuel_gs: f64, fuel_magnitude: f64| {
@@ -331,7 +332,7 @@ fn polynomial_lower_bound_g<const NV: usize>(
         if k_b == k_a {
             continue;
         }
-        let (t_a, t_b) = (k_a as f64 * dt, k_b as f64 * dt);
+        let (t_a, t_b) = (sample_time_s(k_a, dt), sample_time_s(k_b, dt));
         let (a_lo, a_hi) = accel_range_on(poly, t_a, t_b);
         let (v_lo, v_hi) = speed_range_on(poly, t_a, t_b, j_max, (a_lo, a_hi));
         let (v_lo, v_hi) = (v_lo - 1e-6, v_hi + 1e-6);
@@ -353,7 +354,7 @@ fn polynomial_lower_bound_g<const NV: usize>(
         let to_s_m = b.ego_s_m + tr.position_speed(t_b).0;
         let to_integral_m = b.road.sin_integral_to_m(to_s_m);
         let piece = Piece {
-            span_s: (k_b - k_a) as f64 * dt,
+            span_s: sample_time_s(k_b - k_a, dt),
             // One piece over the whole polynomial: the sum already taken for `sum_v_all`.
             sum_v: if k_a == 0 && k_b == k_poly {
                 sum_v_poly
@@ -378,7 +379,7 @@ fn polynomial_lower_bound_g<const NV: usize>(
         // The pieces still to come at the lowest rate of the table (every rate is at least
         // that): enough when that already reaches `prune_at_g`.
         if i < pieces && prune_at_g.is_finite() {
-            let lowest_gs = (n - k_b) as f64 * dt * b.table.min_rate_gps();
+            let lowest_gs = sample_time_s(n - k_b, dt) * b.table.min_rate_gps();
             let total = total_g(fuel_gs + lowest_gs, fuel_magnitude + lowest_gs.abs());
             if let Some(bound) = looser_bound(total, prune_at_g) {
                 return Some(bound);
@@ -394,7 +395,7 @@ fn polynomial_lower_bound_g<const NV: usize>(
         if let Some(bound) = looser_bound(total, prune_at_g) {
             return Some(bound);
         }
-        let t_a = k_poly as f64 * dt;
+        let t_a = sample_time_s(k_poly, dt);
         let piece = Piece {
             span_s: k_hold * dt,
             sum_v: k_hold * dt * v_t,
@@ -452,7 +453,7 @@ pub fn held_tail_lower_bound_g(
     if count == 0 || v_t_mps <= 0.0 {
         return None;
     }
-    let span_s = count as f64 * b.dt_s;
+    let span_s = sample_time_s(count, b.dt_s);
     let piece = Piece {
         span_s,
         sum_v: span_s * v_t_mps,

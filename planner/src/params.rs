@@ -734,8 +734,15 @@ impl PlannerParams {
 /// from a `u32` — the same value as from the `usize`, by a cheaper conversion.
 #[inline(always)]
 pub fn sample_time_s(k: usize, dt_s: f64) -> f64 {
+    sample_count_f64(k) * dt_s
+}
+
+/// `k as f64` for a sample index or count `k < 2^32` (the cap of [`sample_time_s`]): the same
+/// value, converted from a `u32`.
+#[inline(always)]
+pub fn sample_count_f64(k: usize) -> f64 {
     debug_assert!(u32::try_from(k).is_ok(), "sample index {k} ≥ 2^32");
-    f64::from(k as u32) * dt_s
+    f64::from(k as u32)
 }
 
 #[cfg(test)]
