@@ -383,6 +383,7 @@ impl<'a> CruiseContext<'a> {
     /// [`CruiseContext::velocity_keeping_into_same_table`].
     fn fill_velocity_keeping(&self, set: &mut VelocityKeepingSet, keep_minorants: bool) {
         let p = self.params;
+        let lim = SampleLimits::new(&p.limits, self.v0_mps);
         let mut speeds = std::mem::take(&mut set.speeds);
         self.terminal_speeds_into(&mut speeds);
         let h = self.samples as f64 * p.horizon.sample_dt_s;
@@ -401,13 +402,11 @@ impl<'a> CruiseContext<'a> {
                 generated += 1;
                 // Necessary condition: the mean acceleration (v1 − v0)/T lies within bounds.
                 let mean_a = (v1 - self.v0_mps) / t;
-                if mean_a < p.limits.accel_min_mps2 - TOLERANCE
-                    || mean_a > p.limits.accel_max_mps2 + TOLERANCE
-                {
+                if !lim.accel_ok(mean_a) {
                     continue;
                 }
                 let tr = SpeedTrajectory::velocity_keeping(self.v0_mps, self.a0_mps2, v1, t);
-                if !quartic_dynamics_ok(&tr, p) {
+                if !quartic_dynamics_ok(&tr, &lim) {
                     continue;
                 }
                 let (s_end, v_end) = tr.position_speed(h);
@@ -1441,12 +1440,10 @@ struct WeakBoundCounts {
 /// O(1) necessary check of a velocity-keeping quartic's acceleration and jerk over `[0, T]`:
 /// its jerk is linear in `t` (extremes at the ends) and its acceleration quadratic (extremes at
 /// the ends or the vertex).
-fn quartic_dynamics_ok(tr: &SpeedTrajectory, p: &PlannerParams) -> bool {
+fn quartic_dynamics_ok(tr: &SpeedTrajectory, lim: &SampleLimits) -> bool {
     let t_end = tr.duration_s();
     let (k0, k1) = (tr.at(0.0), tr.at(t_end));
-    if !within_dynamic_limits(k0.a_mps2, k0.jerk_mps3, &p.limits)
-        || !within_dynamic_limits(k1.a_mps2, k1.jerk_mps3, &p.limits)
-    {
+    if !lim.dynamic_ok(k0.a_mps2, k0.jerk_mps3) || !lim.dynamic_ok(k1.a_mps2, k1.jerk_mps3) {
         return false;
     }
     // Vertex of a(t): where the (linear) jerk crosses zero.
@@ -1454,7 +1451,7 @@ fn quartic_dynamics_ok(tr: &SpeedTrajectory, p: &PlannerParams) -> bool {
     if j0 * j1 < 0.0 {
         let t_v = t_end * j0 / (j0 - j1);
         let kv = tr.at(t_v);
-        return within_dynamic_limits(kv.a_mps2, 0.0, &p.limits);
+        return lim.dynamic_ok(kv.a_mps2, 0.0);
     }
     true
 }

@@ -847,6 +847,13 @@ impl SampleLimits {
             && jerk_mps3.abs() <= self.jerk_abs_hi_mps3
     }
 
+    /// Whether an acceleration [m/s²] is not outside `[a_min − tol, a_max + tol]` (a NaN
+    /// passes, as it does `a < a_min − tol || a > a_max + tol` negated).
+    #[inline(always)]
+    pub fn accel_ok(&self, a_mps2: f64) -> bool {
+        !(a_mps2 < self.accel_lo_mps2 || a_mps2 > self.accel_hi_mps2)
+    }
+
     /// [`relaxed_cap_mps`] at time `t_s` [s].
     #[inline(always)]
     pub fn relaxed_cap_mps(&self, cap_mps: f64, t_s: f64) -> f64 {
