@@ -13,7 +13,7 @@ use crate::cost::{
 };
 use crate::feasibility::{
     GapConstraint, GapTable, LeadPrediction, LeadSource, PreviewCursor, RoadTable,
-    STANDSTILL_SPEED_TOLERANCE_MPS, TOLERANCE, relaxed_cap_mps, required_gap_m, stop_line_lead,
+    STANDSTILL_SPEED_TOLERANCE_MPS, SampleLimits, TOLERANCE, required_gap_m, stop_line_lead,
     within_dynamic_limits,
 };
 use crate::following_memo::{FollowingCost, FollowingMemo};
@@ -24,7 +24,7 @@ use crate::lower_bound::{
 };
 use crate::observation::{LaneObservation, Observation};
 use crate::params::{PlannerParams, sample_time_s};
-use crate::trajectory::SpeedTrajectory;
+use crate::trajectory::{Kinematics, SpeedTrajectory};
 use crate::visit_order::VisitOrder;
 use serde::{Deserialize, Serialize};
 
@@ -383,6 +383,7 @@ impl<'a> CruiseContext<'a> {
     /// [`CruiseContext::velocity_keeping_into_same_table`].
     fn fill_velocity_keeping(&self, set: &mut VelocityKeepingSet, keep_minorants: bool) {
         let p = self.params;
+        let lim = SampleLimits::new(&p.limits, self.v0_mps);
         let mut speeds = std::mem::take(&mut set.speeds);
         self.terminal_speeds_into(&mut speeds);
         let h = self.samples as f64 * p.horizon.sample_dt_s;
@@ -401,13 +402,11 @@ impl<'a> CruiseContext<'a> {
                 generated += 1;
                 // Necessary condition: the mean acceleration (v1 − v0)/T lies within bounds.
                 let mean_a = (v1 - self.v0_mps) / t;
-                if mean_a < p.limits.accel_min_mps2 - TOLERANCE
-                    || mean_a > p.limits.accel_max_mps2 + TOLERANCE
-                {
+                if !lim.accel_ok(mean_a) {
                     continue;
                 }
                 let tr = SpeedTrajectory::velocity_keeping(self.v0_mps, self.a0_mps2, v1, t);
-                if !quartic_dynamics_ok(&tr, p) {
+                if !quartic_dynamics_ok(&tr, &lim) {
                     continue;
                 }
                 let (s_end, v_end) = tr.position_speed(h);
@@ -934,6 +933,7 @@ impl<'a> CruiseContext<'a> {
         minorants: &mut MinorantMemo,
     ) -> Option<CostBreakdown> {
         let p = self.params;
+        let lim = SampleLimits::new(&p.limits, self.v0_mps);
         let (dt, n) = (p.horizon.sample_dt_s, self.samples);
         let ego_s = self.obs.ego.s_m;
         let (next_k, mut acc, mut v_end, mut cap_end, known_lb_g, bounded) = match *memo {
@@ -1062,13 +1062,13 @@ impl<'a> CruiseContext<'a> {
             }
             let kin = tr.at(t);
             if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
-                || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+                || !lim.dynamic_ok(kin.a_mps2, kin.jerk_mps3)
             {
                 *memo = FollowingCost::RoadInfeasible;
                 return None;
             }
             let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
-            if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+            if kin.v_mps > lim.relaxed_cap_mps(cap, t) + TOLERANCE {
                 *memo = FollowingCost::RoadInfeasible;
                 return None;
             }
@@ -1108,7 +1108,7 @@ impl<'a> CruiseContext<'a> {
             }
             let (s_m, _) = tr.position_speed(t);
             let (cap, sin_grade) = self.road.at(ego_s + s_m);
-            if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+            if v_t > lim.relaxed_cap_mps(cap, t) + TOLERANCE {
                 *memo = FollowingCost::RoadInfeasible;
                 return None;
             }
@@ -1172,15 +1172,15 @@ impl<'a> CruiseContext<'a> {
             return SampleCheck::Feasible;
         }
         let p = self.params;
+        let lim = SampleLimits::new(&p.limits, self.v0_mps);
         let t = sample_time_s(k, p.horizon.sample_dt_s);
         let kin = tr.at(t);
-        if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
-            || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+        if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS || !lim.dynamic_ok(kin.a_mps2, kin.jerk_mps3)
         {
             return SampleCheck::Road;
         }
         let (cap, _) = self.road.at(self.obs.ego.s_m + kin.s_m);
-        if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+        if kin.v_mps > lim.relaxed_cap_mps(cap, t) + TOLERANCE {
             SampleCheck::Road
         } else if gaps.satisfied(k, kin.s_m, kin.v_mps) {
             SampleCheck::Feasible
@@ -1203,6 +1203,7 @@ impl<'a> CruiseContext<'a> {
         minorants: &mut MinorantMemo,
     ) -> Summation {
         let p = self.params;
+        let lim = SampleLimits::new(&p.limits, self.v0_mps);
         let (dt, n) = (p.horizon.sample_dt_s, self.samples);
         let ego_s = self.obs.ego.s_m;
         let t_end = tr.duration_s();
@@ -1219,6 +1220,7 @@ impl<'a> CruiseContext<'a> {
         let mut acc = pc.acc;
         let (mut v_end, mut cap_end) = (pc.v_end_mps, pc.cap_end_mps);
         let mut k = pc.next_k;
+        let quartic = tr.quartic_sampler();
         // The stop test's lower bound of Γ [g]: the sums so far and the terminal cost, and
         // with `rest_g` [g] (a lower bound of the samples after the last summed) added.
         let lower_bound = |acc: &CostAccumulator, rest_g: f64| {
@@ -1232,14 +1234,27 @@ impl<'a> CruiseContext<'a> {
             if t > t_end {
                 break;
             }
-            let kin = tr.at(t);
+            // `t ≤ T` here: the polynomial's state (by the quartic's folded coefficients, the
+            // same bits, when it is one, as every velocity-keeping candidate is).
+            let kin = match &quartic {
+                Some(q) => {
+                    let [s_m, v_mps, a_mps2, jerk_mps3] = q.eval(t);
+                    Kinematics {
+                        s_m,
+                        v_mps,
+                        a_mps2,
+                        jerk_mps3,
+                    }
+                }
+                None => tr.at(t),
+            };
             if kin.v_mps < -STANDSTILL_SPEED_TOLERANCE_MPS
-                || !within_dynamic_limits(kin.a_mps2, kin.jerk_mps3, &p.limits)
+                || !lim.dynamic_ok(kin.a_mps2, kin.jerk_mps3)
             {
                 return Summation::Infeasible;
             }
             let (cap, sin_grade) = self.road.at(ego_s + kin.s_m);
-            if kin.v_mps > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+            if kin.v_mps > lim.relaxed_cap_mps(cap, t) + TOLERANCE {
                 return Summation::Infeasible;
             }
             acc.add(
@@ -1288,7 +1303,7 @@ impl<'a> CruiseContext<'a> {
                 return Summation::Infeasible;
             }
             let (cap, sin_grade) = self.road.at(ego_s + s_m);
-            if v_t > relaxed_cap_mps(cap, self.v0_mps, t, &p.limits) + TOLERANCE {
+            if v_t > lim.relaxed_cap_mps(cap, t) + TOLERANCE {
                 return Summation::Infeasible;
             }
             let rate = self
@@ -1425,12 +1440,10 @@ struct WeakBoundCounts {
 /// O(1) necessary check of a velocity-keeping quartic's acceleration and jerk over `[0, T]`:
 /// its jerk is linear in `t` (extremes at the ends) and its acceleration quadratic (extremes at
 /// the ends or the vertex).
-fn quartic_dynamics_ok(tr: &SpeedTrajectory, p: &PlannerParams) -> bool {
+fn quartic_dynamics_ok(tr: &SpeedTrajectory, lim: &SampleLimits) -> bool {
     let t_end = tr.duration_s();
     let (k0, k1) = (tr.at(0.0), tr.at(t_end));
-    if !within_dynamic_limits(k0.a_mps2, k0.jerk_mps3, &p.limits)
-        || !within_dynamic_limits(k1.a_mps2, k1.jerk_mps3, &p.limits)
-    {
+    if !lim.dynamic_ok(k0.a_mps2, k0.jerk_mps3) || !lim.dynamic_ok(k1.a_mps2, k1.jerk_mps3) {
         return false;
     }
     // Vertex of a(t): where the (linear) jerk crosses zero.
@@ -1438,7 +1451,7 @@ fn quartic_dynamics_ok(tr: &SpeedTrajectory, p: &PlannerParams) -> bool {
     if j0 * j1 < 0.0 {
         let t_v = t_end * j0 / (j0 - j1);
         let kv = tr.at(t_v);
-        return within_dynamic_limits(kv.a_mps2, 0.0, &p.limits);
+        return lim.dynamic_ok(kv.a_mps2, 0.0);
     }
     true
 }

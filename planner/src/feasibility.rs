@@ -124,7 +124,13 @@ impl<'a> PreviewCursor<'a> {
         let f = if len > 0.0 { (s_m - a.s_m) / len } else { 1.0 };
         let kappa = a.curvature_per_m + (b.curvature_per_m - a.curvature_per_m) * f;
         let grade = a.grade_rad + (b.grade_rad - a.grade_rad) * f;
-        let limit = a.speed_limit_mps.min(b.speed_limit_mps);
+        // `a.min(b)` by one comparison: the same value for a validated preview's limits (> 0:
+        // never NaN, never −0; of two equal ones either has the same bits).
+        let limit = if b.speed_limit_mps < a.speed_limit_mps {
+            b.speed_limit_mps
+        } else {
+            a.speed_limit_mps
+        };
         RoadSample {
             cap_mps: speed_cap_mps(limit, kappa, self.lateral_accel_max_mps2),
             speed_limit_mps: limit,
@@ -236,8 +242,13 @@ impl RoadTable {
         let (mut integral, mut variation) = (0.0, 0.0);
         let mut range = (f64::INFINITY, f64::NEG_INFINITY);
         let mut sin_prev = 0.0;
+        // `i as f64` by a counter (one addition, not a 64-bit conversion): the same values,
+        // since `i < n` ≤ the length of a `Vec` filled here, so `i < 2^53`, where every
+        // integer and every sum `i + 1` is exact.
+        let mut i_f64 = 0.0;
         for i in 0..n {
-            let r = cursor.at(start_s_m + i as f64 * spacing_m);
+            let r = cursor.at(start_s_m + i_f64 * spacing_m);
+            i_f64 += 1.0;
             // A comparison rather than `min`: the same bits (a NaN is skipped by both; caps are
             // never −0, a validated preview's limits being > 0).
             if r.cap_mps < lowest_cap_mps {
@@ -656,14 +667,21 @@ impl GapTable {
         self.hull_end.clear();
         for c in constraints {
             let first = self.allowed.len();
-            self.allowed
-                .extend((1..samples + 1).map(|k| c.allowed_front_m(k as f64 * dt_s, following)));
+            // `k as f64` by counters (see `RoadTable::rebuild`: `k ≤ samples`, the length of
+            // `allowed`, so `k < 2^53` and every count is exact).
+            let mut k_f64 = 0.0;
+            self.allowed.extend((1..samples + 1).map(|_| {
+                k_f64 += 1.0;
+                c.allowed_front_m(k_f64 * dt_s, following)
+            }));
             self.coefficients
                 .push(spacing_coefficients(&c.lead, following));
             // Lower hull (monotone chain; the times are ascending).
             let start = self.hull.len();
+            let mut k_f64 = 0.0;
             for k in 1..samples + 1 {
-                let p = (k as f64 * dt_s, self.allowed[first + k - 1]);
+                k_f64 += 1.0;
+                let p = (k_f64 * dt_s, self.allowed[first + k - 1]);
                 while self.hull.len() >= start + 2 {
                     let (a, b) = (
                         self.hull[self.hull.len() - 2],
@@ -781,22 +799,72 @@ impl GapTable {
 /// Acceleration and jerk limits, `a ∈ [a_min, a_max]`, `|j| ≤ j_max`.
 #[inline]
 pub fn within_dynamic_limits(a_mps2: f64, jerk_mps3: f64, limits: &LimitParams) -> bool {
-    a_mps2 >= limits.accel_min_mps2 - TOLERANCE
-        && a_mps2 <= limits.accel_max_mps2 + TOLERANCE
-        && jerk_mps3.abs() <= limits.jerk_max_mps3 + TOLERANCE
+    SampleLimits::new(limits, 0.0).dynamic_ok(a_mps2, jerk_mps3)
 }
 
 /// Effective speed cap at time `t` [s]: `v_cap`, relaxed to a descent at `|a_min|/2` from an
 /// initial speed already above it.
 #[inline]
 pub fn relaxed_cap_mps(cap_mps: f64, ego_v0_mps: f64, t_s: f64, limits: &LimitParams) -> f64 {
-    let descent_mps = ego_v0_mps + 0.5 * limits.accel_min_mps2 * t_s;
-    // `cap.max(descent)` by one comparison (a NaN cap gives the descent, as `max` does; the
-    // descent of a finite state is never NaN).
-    if cap_mps >= descent_mps {
-        cap_mps
-    } else {
-        descent_mps
+    SampleLimits::new(limits, ego_v0_mps).relaxed_cap_mps(cap_mps, t_s)
+}
+
+/// The per-sample road checks' thresholds ([`within_dynamic_limits`], [`relaxed_cap_mps`]),
+/// worked out once for a loop over samples: the same expressions of the same operands, so
+/// the same bits (`v0 + 0.5·a_min·t` is `v0 + (0.5·a_min)·t`, evaluated left to right).
+#[derive(Debug, Clone, Copy)]
+pub struct SampleLimits {
+    /// `a_min − TOLERANCE` [m/s²].
+    accel_lo_mps2: f64,
+    /// `a_max + TOLERANCE` [m/s²].
+    accel_hi_mps2: f64,
+    /// `j_max + TOLERANCE` [m/s³].
+    jerk_abs_hi_mps3: f64,
+    /// `0.5·a_min` [m/s²].
+    half_accel_min_mps2: f64,
+    /// The ego's initial speed [m/s] (the start of the relaxed cap's descent).
+    ego_v0_mps: f64,
+}
+
+impl SampleLimits {
+    /// The thresholds of `limits` for an ego starting at `ego_v0_mps` [m/s].
+    #[inline(always)]
+    pub fn new(limits: &LimitParams, ego_v0_mps: f64) -> Self {
+        Self {
+            accel_lo_mps2: limits.accel_min_mps2 - TOLERANCE,
+            accel_hi_mps2: limits.accel_max_mps2 + TOLERANCE,
+            jerk_abs_hi_mps3: limits.jerk_max_mps3 + TOLERANCE,
+            half_accel_min_mps2: 0.5 * limits.accel_min_mps2,
+            ego_v0_mps,
+        }
+    }
+
+    /// [`within_dynamic_limits`].
+    #[inline(always)]
+    pub fn dynamic_ok(&self, a_mps2: f64, jerk_mps3: f64) -> bool {
+        a_mps2 >= self.accel_lo_mps2
+            && a_mps2 <= self.accel_hi_mps2
+            && jerk_mps3.abs() <= self.jerk_abs_hi_mps3
+    }
+
+    /// Whether an acceleration [m/s²] is not outside `[a_min − tol, a_max + tol]` (a NaN
+    /// passes, as it does `a < a_min − tol || a > a_max + tol` negated).
+    #[inline(always)]
+    pub fn accel_ok(&self, a_mps2: f64) -> bool {
+        !(a_mps2 < self.accel_lo_mps2 || a_mps2 > self.accel_hi_mps2)
+    }
+
+    /// [`relaxed_cap_mps`] at time `t_s` [s].
+    #[inline(always)]
+    pub fn relaxed_cap_mps(&self, cap_mps: f64, t_s: f64) -> f64 {
+        let descent_mps = self.ego_v0_mps + self.half_accel_min_mps2 * t_s;
+        // `cap.max(descent)` by one comparison (a NaN cap gives the descent, as `max` does; the
+        // descent of a finite state is never NaN).
+        if cap_mps >= descent_mps {
+            cap_mps
+        } else {
+            descent_mps
+        }
     }
 }
 
