@@ -768,6 +768,27 @@ mod tests {
         (ego_s, road, w)
     }
 
+    /// The bounds' context of a case: `n` samples of `dt` [s], the ego at `ego_s_m` [m].
+    fn context<'a>(
+        table: &'a FuelTable,
+        road: &'a RoadTable,
+        weights: &'a CostWeights,
+        sums: &'a PowerSums,
+        n: usize,
+        dt: f64,
+        ego_s_m: f64,
+    ) -> BoundContext<'a> {
+        BoundContext {
+            table,
+            road,
+            weights,
+            sums,
+            samples: n,
+            dt_s: dt,
+            ego_s_m,
+        }
+    }
+
     #[test]
     fn bound_never_exceeds_the_summed_gamma_and_is_tight() {
         let table = synthetic_fuel_table();
@@ -778,15 +799,7 @@ mod tests {
         let (mut checked, mut gap_sum, mut weak_gap_sum) = (0usize, 0.0, 0.0);
         for case in 0..400 {
             let (ego_s, road, w) = random_road(&mut rng, &table, case);
-            let b = BoundContext {
-                table: &table,
-                road: &road,
-                weights: &w,
-                sums: &sums,
-                samples: n,
-                dt_s: dt,
-                ego_s_m: ego_s,
-            };
+            let b = context(&table, &road, &w, &sums, n, dt, ego_s);
             let v0 = rng.range(0.0, 35.0);
             let tr = SpeedTrajectory::velocity_keeping(
                 v0,
@@ -832,15 +845,7 @@ mod tests {
         let (mut looser, mut tight) = (0usize, 0usize);
         for case in 0..600 {
             let (ego_s, road, w) = random_road(&mut rng, &table, case);
-            let b = BoundContext {
-                table: &table,
-                road: &road,
-                weights: &w,
-                sums: &sums,
-                samples: n,
-                dt_s: dt,
-                ego_s_m: ego_s,
-            };
+            let b = context(&table, &road, &w, &sums, n, dt, ego_s);
             let v0 = rng.range(2.0, 35.0);
             let t = [4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0][case % 7];
             let v1 = (v0 + rng.range(-8.0, 6.0)).max(0.0);
@@ -913,15 +918,7 @@ mod tests {
         let (mut checked, mut gap_one, mut gap_pieces) = (0usize, 0.0, 0.0);
         for case in 0..600 {
             let (ego_s, road, w) = random_road(&mut rng, &table, case);
-            let b = BoundContext {
-                table: &table,
-                road: &road,
-                weights: &w,
-                sums: &sums,
-                samples: n,
-                dt_s: dt,
-                ego_s_m: ego_s,
-            };
+            let b = context(&table, &road, &w, &sums, n, dt, ego_s);
             let v0 = rng.range(2.0, 35.0);
             let t = [4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0][case % 7];
             let v1 = (v0 + rng.range(-8.0, 6.0)).max(0.0);
@@ -968,15 +965,7 @@ mod tests {
         let (mut checked, mut gap_sum, mut tail_sum) = (0usize, 0.0, 0.0);
         for case in 0..400 {
             let (ego_s, road, w) = random_road(&mut rng, &table, case);
-            let b = BoundContext {
-                table: &table,
-                road: &road,
-                weights: &w,
-                sums: &sums,
-                samples: n,
-                dt_s: dt,
-                ego_s_m: ego_s,
-            };
+            let b = context(&table, &road, &w, &sums, n, dt, ego_s);
             let v_t = rng.range(0.5, 40.0);
             let k = (rng.range(0.0, 99.0) as usize).min(n - 1);
             let from = ego_s + rng.range(0.0, 100.0);
