@@ -82,6 +82,29 @@ impl CellIndex {
         }
         p
     }
+
+    /// [`Self::partition_point`], tried first at `hint` (a split found before: a vehicle's
+    /// from the last step, as vehicles only move forward) and at the split after it, then by
+    /// the grid. The split of a sorted slice is unique, so any `hint` gives the same answer;
+    /// a poor one (`u32::MAX`, a stale or another vehicle's) costs only the grid's lookup.
+    /// Always inlined: the two tests in line are the point.
+    #[inline(always)]
+    pub(crate) fn partition_point_near(&self, keys: &[f64], s: f64, hint: u32) -> usize {
+        let h = hint as usize;
+        let at_or_before = |x: f64| x <= s;
+        // `k` is a split if `keys[k]` is past `s` (or there is none).
+        let past = |k: usize| keys.get(k).is_none_or(|&x| !at_or_before(x));
+        if h <= keys.len() && (h == 0 || at_or_before(keys[h - 1])) {
+            if past(h) {
+                return h;
+            }
+            // `keys[h] <= s`: `h + 1 <= keys.len()`.
+            if past(h + 1) {
+                return h + 1;
+            }
+        }
+        self.partition_point(keys, s)
+    }
 }
 
 #[cfg(test)]
@@ -89,7 +112,7 @@ mod tests {
     use super::CellIndex;
 
     #[test]
-    fn equals_the_binary_search_for_every_position() {
+    fn equals_the_binary_search_for_every_position_and_hint() {
         // Uneven keys (clusters, wide gaps) and positions on and between them, outside, ±∞.
         let mut x = 0x9e37_79b9_7f4a_7c15_u64;
         for len in 0..30 {
@@ -113,11 +136,16 @@ mod tests {
                 probes.push(s2 as f64);
             }
             for s in probes {
-                assert_eq!(
-                    index.partition_point(&keys, s),
-                    keys.partition_point(|&k| k <= s),
-                    "{keys:?} {s}"
-                );
+                let want = keys.partition_point(|&k| k <= s);
+                assert_eq!(index.partition_point(&keys, s), want, "{keys:?} {s}");
+                // Every hint, in range or not, gives the same split.
+                for hint in (0..keys.len() as u32 + 3).chain([u32::MAX]) {
+                    assert_eq!(
+                        index.partition_point_near(&keys, s, hint),
+                        want,
+                        "{keys:?} {s} hint {hint}"
+                    );
+                }
             }
         }
     }

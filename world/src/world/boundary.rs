@@ -193,6 +193,14 @@ impl World {
             i += 1;
             keep
         });
+        // The route hints of the vehicles that were there at the last lookups (the rest have
+        // none yet), as the vehicles.
+        let mut i = 0;
+        self.route_hints.retain(|_| {
+            let keep = !remove.get(i).copied().unwrap_or(false);
+            i += 1;
+            keep
+        });
         for list in &mut self.lanes {
             list.retain_mut(|j| {
                 let m = new_index[*j as usize];

@@ -137,6 +137,10 @@ pub struct World {
     /// Scratch: per vehicle, the largest acceleration it can get behind any leader this step
     /// (`World::free_accel_bound` at its `v0`), for the bounds of the lane-change decisions.
     free_bound: Vec<f64>,
+    /// Per vehicle, where its lookups of the route fell in the last step
+    /// (`route_index::RouteHint`; kept in line with `vehicles` by [`World::compact`], a vehicle added
+    /// since has none). Only a starting guess: any values give the same answers.
+    route_hints: Vec<route_index::RouteHint>,
     /// Scratch: vehicles to remove this step.
     remove: Vec<bool>,
     /// The traffic window (`window.rs`); `None`: the whole route is simulated.
@@ -224,6 +228,7 @@ impl World {
             lane_s: Vec::new(),
             lane_hint: Vec::new(),
             free_bound: Vec::new(),
+            route_hints: Vec::new(),
             remove: Vec::new(),
             window: window.map(|p| {
                 window::WindowState::new(p, map.ego_start.s_m, map.max_lanes() as usize, seed)

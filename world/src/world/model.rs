@@ -2,7 +2,7 @@
 //! (lane ends, signals), IDM or scripted acceleration.
 
 use super::World;
-use crate::map::{LaneEnd, LaneInterval, Map, Segment, SignalState, VehicleKind};
+use crate::map::{LaneEnd, LaneInterval, Map, Segment, Signal, SignalState, VehicleKind};
 use crate::traffic::{Vehicle, idm, power};
 
 /// A leader as the car-following model sees it.
@@ -23,8 +23,14 @@ impl World {
     /// Always inlined (see [`Self::follow_accel`]): once per vehicle and step.
     #[inline(always)]
     pub(crate) fn desired_speed(&self, v: &Vehicle, s: f64) -> f64 {
+        self.desired_speed_in(v, s, self.route.segment_index_at(s))
+    }
+
+    /// [`Self::desired_speed`] with `k` the index of the segment containing `s`
+    /// (`RouteIndex::segment_index_at(s)`, found by the caller). Always inlined, as it.
+    #[inline(always)]
+    pub(crate) fn desired_speed_in(&self, v: &Vehicle, s: f64, k: usize) -> f64 {
         let p = &self.params;
-        let k = self.route.segment_index_at(s);
         let seg = &self.map.segments[k];
         let mut v0 = v.desired_speed_factor * seg.speed_limit_mps;
         if let Some(next) = self.map.segments.get(k + 1) {
@@ -84,7 +90,19 @@ impl World {
         v: &Vehicle,
         states: Option<&[SignalState]>,
     ) -> Option<Lead> {
-        let (i, g) = self.route.next_signal(&self.map, v.s_m)?;
+        self.signal_obstacle_of(v, self.route.next_signal(&self.map, v.s_m), states)
+    }
+
+    /// [`Self::signal_obstacle_with`] with `next` the next signal ahead of `v` and its index
+    /// (`RouteIndex::next_signal(map, v.s_m)`, found by the caller). Always inlined, as it.
+    #[inline(always)]
+    pub(crate) fn signal_obstacle_of(
+        &self,
+        v: &Vehicle,
+        next: Option<(usize, &Signal)>,
+        states: Option<&[SignalState]>,
+    ) -> Option<Lead> {
+        let (i, g) = next?;
         let d = g.stop_line_m - v.s_m;
         if d > OBSTACLE_LOOKAHEAD_M {
             return None;

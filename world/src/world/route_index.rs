@@ -2,6 +2,8 @@
 //! a position and the next signal ahead of it, each by a [`CellIndex`] over a contiguous copy of
 //! the positions. The answers are those of `Map::segment_index_at` and of a binary search of
 //! `Map::signals` (the same split of the same sorted positions); only the search is cheaper.
+//! Per vehicle, the splits of the last step are kept as the next step's first guesses
+//! ([`RouteHint`]; vehicles only move forward, so nearly always right or one off).
 
 use crate::map::{CellIndex, Map, Signal};
 
@@ -35,6 +37,33 @@ impl RouteIndex {
         i.min(self.segment_ends_m.len() - 1)
     }
 
+    /// [`Self::segment_index_at`] with `hint` the split found before (`CellIndex::
+    /// partition_point_near`: any value gives the same answer), updated to this one.
+    #[inline(always)]
+    pub(super) fn segment_index_near(&self, s: f64, hint: &mut u32) -> usize {
+        let i = self
+            .segment_cells
+            .partition_point_near(&self.segment_ends_m, s, *hint);
+        *hint = i as u32;
+        i.min(self.segment_ends_m.len() - 1)
+    }
+
+    /// [`Self::next_signal`] with `hint` the split found before (any value gives the same
+    /// answer), updated to this one.
+    #[inline(always)]
+    pub(super) fn next_signal_near<'m>(
+        &self,
+        map: &'m Map,
+        s: f64,
+        hint: &mut u32,
+    ) -> Option<(usize, &'m Signal)> {
+        let i = self
+            .stop_line_cells
+            .partition_point_near(&self.stop_lines_m, s, *hint);
+        *hint = i as u32;
+        map.signals.get(i).map(|g| (i, g))
+    }
+
     /// The first signal of `map` whose stop line is strictly ahead of `s`
     /// (`map.signals.partition_point(|g| g.stop_line_m <= s)`).
     /// With its index in `map.signals`.
@@ -42,4 +71,23 @@ impl RouteIndex {
         let i = self.stop_line_cells.partition_point(&self.stop_lines_m, s);
         map.signals.get(i).map(|g| (i, g))
     }
+}
+
+/// Where a vehicle's position fell among the segment ends and the stop lines in the last step
+/// (`World::route_hints`): the starting guesses of its lookups in the next (any values give
+/// the same answers).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct RouteHint {
+    /// Split among the segment ends (`RouteIndex::segment_index_near`).
+    pub segment: u32,
+    /// Split among the stop lines (`RouteIndex::next_signal_near`).
+    pub signal: u32,
+}
+
+impl RouteHint {
+    /// No guess (a vehicle new since the last lookups): the grid's lookup.
+    pub const NONE: RouteHint = RouteHint {
+        segment: u32::MAX,
+        signal: u32::MAX,
+    };
 }

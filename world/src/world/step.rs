@@ -4,6 +4,7 @@
 use super::interval_sweep::IntervalSweep;
 use super::model::Lead;
 use super::prune::OldFollowerBound;
+use super::route_index::RouteHint;
 use super::{World, WorldError};
 use crate::Ego;
 use crate::map::{LaneEnd, LaneInterval};
@@ -137,21 +138,29 @@ impl World {
     // Out of line (see `Self::compute_accelerations`).
     #[inline(never)]
     fn compute_desired_speeds(&mut self) {
+        // Each vehicle's segment and next signal looked up first where they were in the last
+        // step (`RouteIndex::segment_index_near`: the same answers from any hint; a vehicle
+        // new since then has none).
+        let mut hints = std::mem::take(&mut self.route_hints);
+        hints.resize(self.vehicles.len(), RouteHint::NONE);
         let mut v0 = std::mem::take(&mut self.v0);
         v0.clear();
-        v0.extend(self.vehicles.iter().map(|v| self.desired_speed(v, v.s_m)));
+        v0.extend(self.vehicles.iter().zip(hints.iter_mut()).map(|(v, h)| {
+            let k = self.route.segment_index_near(v.s_m, &mut h.segment);
+            self.desired_speed_in(v, v.s_m, k)
+        }));
         self.v0 = v0;
         let mut states = std::mem::take(&mut self.signal_states);
         super::model::signal_states(&self.map, self.t_s, &mut states);
         let mut signal = std::mem::take(&mut self.signal_lead);
         signal.clear();
-        signal.extend(
-            self.vehicles
-                .iter()
-                .map(|v| self.signal_obstacle_with(v, Some(&states))),
-        );
+        signal.extend(self.vehicles.iter().zip(hints.iter_mut()).map(|(v, h)| {
+            let next = self.route.next_signal_near(&self.map, v.s_m, &mut h.signal);
+            self.signal_obstacle_of(v, next, Some(&states))
+        }));
         self.signal_lead = signal;
         self.signal_states = states;
+        self.route_hints = hints;
     }
 
     /// Leader (first at or ahead of `s`) and follower (last behind `s`) in `lane`, skipping
