@@ -391,8 +391,8 @@ impl World {
     }
 
     /// The change of vehicle `i` in `dir` up to the own acceleration behind the target lane's
-    /// leader, or `None` when it is surely not taken: no lane there, no room, or (`SHORTCUTS`)
-    /// an early rejection of `prune.rs` — nearly every direction ends here (Map A heavy: about
+    /// leader, or `None` when it is surely not taken: no room, (`SHORTCUTS`) an early
+    /// rejection of `prune.rs`, or no lane there (tested last: the lookup costs most) — nearly every direction ends here (Map A heavy: about
     /// 1 in 10 goes on to [`Self::lane_change_score`]).
     #[inline(always)]
     fn lane_change_candidate<const SHORTCUTS: bool>(
@@ -415,7 +415,6 @@ impl World {
         {
             return None;
         }
-        let tiv = self.open_target_stretch(v, target, d.here, d.mandatory)?;
         let slot = if target < lane { 0 } else { 2 };
         let (new_leader, new_follower) = self.neighbours(target, v.s_m, i, d.hint[slot]);
         let lead_after = self.lead_for(new_leader, v.s_m);
@@ -439,6 +438,9 @@ impl World {
         {
             return None;
         }
+        // The target lane's stretch (a binary search) only for the few directions left: each
+        // test above and this one only rejects, so their order never changes the answer.
+        let tiv = self.open_target_stretch(v, target, d.here, d.mandatory)?;
         Some(Candidate {
             target,
             tiv,
