@@ -91,6 +91,10 @@ impl World {
         let mut acc = std::mem::take(&mut self.acc);
         acc.clear();
         acc.resize(self.vehicles.len(), f64::INFINITY);
+        // The per-vehicle slices cut to one length: one bounds check serves all of them.
+        let n = self.vehicles.len();
+        let (vehicles, v0s, signals) = (&self.vehicles[..n], &self.v0[..n], &self.signal_lead[..n]);
+        let acc_n = &mut acc[..n];
         for (lane, list) in self.lanes.iter().enumerate() {
             let ego = self.ego.filter(|e| e.occupies(lane as u8));
             let ego_rank = ego.map_or(usize::MAX, |e| {
@@ -98,7 +102,7 @@ impl World {
             });
             let mut stretches = IntervalSweep::new(self.map.lane_intervals(lane as u8));
             for (k, &i) in list.iter().enumerate() {
-                let v = &self.vehicles[i as usize];
+                let v = &vehicles[i as usize];
                 let here = stretches.at(v.s_m);
                 let lead = match ego {
                     Some(e) if k + 1 == ego_rank => Some(Lead {
@@ -107,7 +111,7 @@ impl World {
                     }),
                     _ => match list.get(k + 1) {
                         Some(&j) => {
-                            let l = &self.vehicles[j as usize];
+                            let l = &vehicles[j as usize];
                             Some(Lead {
                                 gap_m: l.rear_m() - v.s_m,
                                 v_mps: l.v_mps,
@@ -118,10 +122,10 @@ impl World {
                         None => self.phantom_lead(v),
                     },
                 };
-                let v0 = self.v0[i as usize];
-                let signal = self.signal_lead[i as usize];
+                let v0 = v0s[i as usize];
+                let signal = signals[i as usize];
                 let a = self.accel_in_lane_with_signal(v, v0, lane as u8, here, lead, signal);
-                let slot = &mut acc[i as usize];
+                let slot = &mut acc_n[i as usize];
                 if a < *slot {
                     *slot = a;
                 }
