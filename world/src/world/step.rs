@@ -309,12 +309,14 @@ impl World {
         self.lane_s.resize_with(self.lanes.len(), Vec::new);
         self.lane_hint.clear();
         self.lane_hint.resize(vs.len(), [0; 3]);
+        // Both cut to one length: one bounds check serves both.
+        let (vs, hints) = (&vs[..], &mut self.lane_hint[..vs.len()]);
         for (keys, list) in self.lane_s.iter_mut().zip(&self.lanes) {
             keys.clear();
+            keys.extend(list.iter().map(|&j| vs[j as usize].s_m));
             // Own lane: the entry's index (its split but for equal keys before it).
             for (k, &j) in list.iter().enumerate() {
-                keys.push(vs[j as usize].s_m);
-                self.lane_hint[j as usize][1] = k as u32;
+                hints[j as usize][1] = k as u32;
             }
         }
         let n = self.lanes.len();
