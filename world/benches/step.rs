@@ -5,7 +5,10 @@
 //! ```text
 //! cargo bench -p multicruise-world --bench step                        # criterion, then the plain run
 //! cargo bench -p multicruise-world --bench step -- --plain [WARMUP] [STEPS]   # plain run only
+//! cargo bench -p multicruise-world --bench step -- --plain [WARMUP] [STEPS] --window
 //! ```
+//! `--window`: the world of `World::with_window` with the default `TrafficWindow` (the
+//! harness's `--traffic-window on`), default traffic parameters, instead of the whole route.
 //! The plain run steps `WARMUP` steps (default 600: the initial population settles), then
 //! `STEPS` measured steps (default 1000) inside `measured_steps`, and prints the wall time per
 //! step, the vehicles per step and the digest of the final state (`common::digest`: every
@@ -29,18 +32,24 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use criterion::{BatchSize, Criterion};
-use multicruise_world::{Ego, Map, TrafficPresets, World};
+use multicruise_world::{Ego, Map, TrafficParams, TrafficPresets, TrafficWindow, World};
 
 /// Step \[s\].
 const DT_S: f64 = 0.1;
 
 /// Map A heavy, seed 1, after `warmup` steps with the synthetic ego; the ego as last handed in.
-fn warmed_world(warmup: usize) -> (Map, World, Ego) {
+/// `window`: the default traffic window around the ego instead of the whole route.
+fn warmed_world(warmup: usize, window: bool) -> (Map, World, Ego) {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../maps");
     let map = Map::load(dir.join("map_a.toml")).expect("maps/map_a.toml");
     let presets = TrafficPresets::load(dir.join("traffic.toml")).expect("maps/traffic.toml");
     let preset = presets.get("heavy").expect("preset heavy");
-    let mut world = World::new(&map, &preset, 1);
+    let mut world = if window {
+        let w = Some(TrafficWindow::default());
+        World::with_window(&map, &preset, 1, TrafficParams::default(), w).expect("window")
+    } else {
+        World::new(&map, &preset, 1)
+    };
     let mut ego = digest::start_ego(&map);
     for _ in 0..warmup {
         digest::advance_start_ego(&map, &mut ego);
@@ -59,8 +68,8 @@ fn measured_steps(map: &Map, world: &mut World, ego: &mut Ego, steps: usize) {
 }
 
 /// The plain run: wall time per step, vehicles per step, final-state digest.
-fn plain(warmup: usize, steps: usize) {
-    let (map, mut world, mut ego) = warmed_world(warmup);
+fn plain(warmup: usize, steps: usize, window: bool) {
+    let (map, mut world, mut ego) = warmed_world(warmup, window);
     let updates0 = world.stats().vehicle_updates;
     let t0 = Instant::now();
     measured_steps(&map, &mut world, &mut ego, steps);
@@ -70,9 +79,10 @@ fn plain(warmup: usize, steps: usize) {
     digest::hash_state(&world, &mut h);
     digest::hash_stats(&world, &mut h);
     println!(
-        "map_a heavy seed 1, warm-up {warmup} steps, {steps} measured steps of {DT_S} s: \
+        "map_a heavy seed 1{}, warm-up {warmup} steps, {steps} measured steps of {DT_S} s: \
          {:.1} µs per step, {:.1} vehicles per step, {:.1} ns per vehicle update, \
          final-state digest {:016x}",
+        if window { ", traffic window" } else { "" },
         wall_s * 1e6 / steps as f64,
         updates as f64 / steps as f64,
         wall_s * 1e9 / updates.max(1) as f64,
@@ -82,7 +92,7 @@ fn plain(warmup: usize, steps: usize) {
 
 /// Criterion: 100 steps from the warmed-up state (cloned for every batch).
 fn bench_steps(c: &mut Criterion) {
-    let (map, world, ego) = warmed_world(600);
+    let (map, world, ego) = warmed_world(600, false);
     c.bench_function("world_map_a_heavy_100_steps", |b| {
         b.iter_batched(
             || (world.clone(), ego),
@@ -96,18 +106,21 @@ fn bench_steps(c: &mut Criterion) {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let window = args.iter().any(|a| a == "--window");
+    args.retain(|a| a != "--window");
     if let Some(i) = args.iter().position(|a| a == "--plain") {
         let num = |k: usize, default: usize| {
             args.get(i + k).map_or(default, |s| {
-                s.parse().expect("--plain [WARMUP] [STEPS]: integers")
+                s.parse()
+                    .expect("--plain [WARMUP] [STEPS] [--window]: integers")
             })
         };
-        plain(num(1, 600), num(2, 1000));
+        plain(num(1, 600), num(2, 1000), window);
         return;
     }
     let mut c = Criterion::default().configure_from_args();
     bench_steps(&mut c);
     c.final_summary();
-    plain(600, 1000);
+    plain(600, 1000, false);
 }
