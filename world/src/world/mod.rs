@@ -121,9 +121,10 @@ pub struct World {
     signal_states: Vec<crate::map::SignalState>,
     /// The segment and next-signal lookups of the step (`route_index.rs`).
     route: route_index::RouteIndex,
-    /// Per segment of the map, the desired speed [m/s] up to which no curve there lowers it
-    /// (`model::curve_free_speed_mps`; the map and the parameters never change in a world).
-    curve_free_speed_mps: Vec<f64>,
+    /// Per segment of the map, what the desired speed reads of it: limits, end, and the
+    /// desired speed up to which no curve there lowers it (`model::SegmentSpeeds`; the map and
+    /// the parameters never change in a world).
+    segment_speeds: Vec<model::SegmentSpeeds>,
     /// Scratch: per lane, the front positions \[m\] of the vehicles in `lanes` (same order),
     /// mirrored while lane changes are decided so that the neighbour searches read one
     /// contiguous array instead of the vehicles.
@@ -197,11 +198,7 @@ impl World {
             o.apply(&mut params);
         }
         let lanes = vec![Vec::new(); map.max_lanes() as usize];
-        let curve_free_speed_mps = map
-            .segments
-            .iter()
-            .map(|seg| model::curve_free_speed_mps(seg, params.lateral_accel_max_mps2))
-            .collect();
+        let segment_speeds = model::segment_speeds(map, params.lateral_accel_max_mps2);
         let mut w = World {
             map: map.clone(),
             params,
@@ -224,7 +221,7 @@ impl World {
             signal_lead: Vec::new(),
             signal_states: Vec::new(),
             route: route_index::RouteIndex::new(map),
-            curve_free_speed_mps,
+            segment_speeds,
             lane_s: Vec::new(),
             lane_hint: Vec::new(),
             free_bound: Vec::new(),

@@ -31,20 +31,20 @@ impl World {
     #[inline(always)]
     pub(crate) fn desired_speed_in(&self, v: &Vehicle, s: f64, k: usize) -> f64 {
         let p = &self.params;
-        let seg = &self.map.segments[k];
-        let mut v0 = v.desired_speed_factor * seg.speed_limit_mps;
-        if let Some(next) = self.map.segments.get(k + 1) {
-            let v0n = v.desired_speed_factor * next.speed_limit_mps;
-            if v0n < v0 {
-                let d = (seg.end_m - s).max(0.0);
-                v0 = v0.min((v0n * v0n + 2.0 * p.anticipation_decel_mps2 * d).sqrt());
-            }
+        let row = &self.segment_speeds[k];
+        let mut v0 = v.desired_speed_factor * row.limit_mps;
+        // After the last segment `next_limit_mps` is NaN: the test is false, as with no next.
+        let v0n = v.desired_speed_factor * row.next_limit_mps;
+        if v0n < v0 {
+            let d = (row.end_m - s).max(0.0);
+            v0 = v0.min((v0n * v0n + 2.0 * p.anticipation_decel_mps2 * d).sqrt());
         }
         // No curve of the segment can lower v0 (see `curve_free_speed_mps`): the lookups below
         // would leave it as it is.
-        if v0 <= self.curve_free_speed_mps[k] {
+        if v0 <= row.curve_free_mps {
             return v0.min(v.max_speed_mps);
         }
+        let seg = &self.map.segments[k];
         let local = s - seg.start_m;
         let ahead = (local + v.v_mps * p.curvature_preview_s).min(seg.length_m());
         let kappa = seg
@@ -267,6 +267,34 @@ impl World {
         }
         a
     }
+}
+
+/// What [`World::desired_speed`] reads of one segment, side by side (`World::segment_speeds`,
+/// by segment index): one lookup instead of three in the once-per-vehicle pass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct SegmentSpeeds {
+    /// The segment's speed limit [m/s].
+    limit_mps: f64,
+    /// The next segment's speed limit [m/s]; NaN for the last segment (no next).
+    next_limit_mps: f64,
+    /// The segment's end \[m\].
+    end_m: f64,
+    /// [`curve_free_speed_mps`] of the segment [m/s].
+    curve_free_mps: f64,
+}
+
+/// Every segment's [`SegmentSpeeds`] of `map`, in route order.
+pub(super) fn segment_speeds(map: &Map, lateral_accel_max_mps2: f64) -> Vec<SegmentSpeeds> {
+    let segs = &map.segments;
+    segs.iter()
+        .enumerate()
+        .map(|(k, seg)| SegmentSpeeds {
+            limit_mps: seg.speed_limit_mps,
+            next_limit_mps: segs.get(k + 1).map_or(f64::NAN, |n| n.speed_limit_mps),
+            end_m: seg.end_m,
+            curve_free_mps: curve_free_speed_mps(seg, lateral_accel_max_mps2),
+        })
+        .collect()
 }
 
 /// The state of every signal of `map` at `t_s` \[s\], in the order of `Map::signals`.
