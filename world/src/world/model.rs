@@ -2,7 +2,7 @@
 //! (lane ends, signals), IDM or scripted acceleration.
 
 use super::World;
-use crate::map::{LaneEnd, LaneInterval, Map, Segment, Signal, SignalState, VehicleKind};
+use crate::map::{LaneEnd, LaneInterval, Map, Segment, SignalState, VehicleKind};
 use crate::traffic::{Vehicle, idm, power};
 
 /// A leader as the car-following model sees it.
@@ -90,26 +90,28 @@ impl World {
         v: &Vehicle,
         states: Option<&[SignalState]>,
     ) -> Option<Lead> {
-        self.signal_obstacle_of(v, self.route.next_signal(&self.map, v.s_m), states)
+        let next = self.route.next_signal(&self.map, v.s_m);
+        self.signal_obstacle_of(v, next.map(|(i, g)| (i, g.stop_line_m)), states)
     }
 
-    /// [`Self::signal_obstacle_with`] with `next` the next signal ahead of `v` and its index
-    /// (`RouteIndex::next_signal(map, v.s_m)`, found by the caller). Always inlined, as it.
+    /// [`Self::signal_obstacle_with`] with `next` the index in `Map::signals` of the next
+    /// signal ahead of `v` and its stop line \[m\] (`RouteIndex::next_signal(map, v.s_m)`,
+    /// found by the caller). Always inlined, as it.
     #[inline(always)]
     pub(crate) fn signal_obstacle_of(
         &self,
         v: &Vehicle,
-        next: Option<(usize, &Signal)>,
+        next: Option<(usize, f64)>,
         states: Option<&[SignalState]>,
     ) -> Option<Lead> {
-        let (i, g) = next?;
-        let d = g.stop_line_m - v.s_m;
+        let (i, stop_line_m) = next?;
+        let d = stop_line_m - v.s_m;
         if d > OBSTACLE_LOOKAHEAD_M {
             return None;
         }
         let state = match states {
             Some(states) => states[i],
-            None => g.plan.state_at(self.t_s).0,
+            None => self.map.signals[i].plan.state_at(self.t_s).0,
         };
         let limit = match state {
             SignalState::Green => return None,

@@ -50,18 +50,15 @@ impl RouteIndex {
 
     /// [`Self::next_signal`] with `hint` the split found before (any value gives the same
     /// answer), updated to this one.
+    /// The signal's index in `Map::signals` with its stop line's position \[m\] (read from
+    /// the contiguous copy here).
     #[inline(always)]
-    pub(super) fn next_signal_near<'m>(
-        &self,
-        map: &'m Map,
-        s: f64,
-        hint: &mut u32,
-    ) -> Option<(usize, &'m Signal)> {
+    pub(super) fn next_signal_near(&self, s: f64, hint: &mut u32) -> Option<(usize, f64)> {
         let i = self
             .stop_line_cells
             .partition_point_near(&self.stop_lines_m, s, *hint);
         *hint = i as u32;
-        map.signals.get(i).map(|g| (i, g))
+        self.stop_lines_m.get(i).map(|&x| (i, x))
     }
 
     /// The first signal of `map` whose stop line is strictly ahead of `s`

@@ -159,7 +159,7 @@ impl World {
         let mut signal = std::mem::take(&mut self.signal_lead);
         signal.clear();
         signal.extend(self.vehicles.iter().zip(hints.iter_mut()).map(|(v, h)| {
-            let next = self.route.next_signal_near(&self.map, v.s_m, &mut h.signal);
+            let next = self.route.next_signal_near(v.s_m, &mut h.signal);
             self.signal_obstacle_of(v, next, Some(&states))
         }));
         self.signal_lead = signal;
