@@ -121,9 +121,10 @@ pub struct World {
     signal_states: Vec<crate::map::SignalState>,
     /// The segment and next-signal lookups of the step (`route_index.rs`).
     route: route_index::RouteIndex,
-    /// Per segment of the map, the desired speed [m/s] up to which no curve there lowers it
-    /// (`model::curve_free_speed_mps`; the map and the parameters never change in a world).
-    curve_free_speed_mps: Vec<f64>,
+    /// Per segment of the map, what the desired speed reads of it: limits, end, and the
+    /// desired speed up to which no curve there lowers it (`model::SegmentSpeeds`; the map and
+    /// the parameters never change in a world).
+    segment_speeds: Vec<model::SegmentSpeeds>,
     /// Scratch: per lane, the front positions \[m\] of the vehicles in `lanes` (same order),
     /// mirrored while lane changes are decided so that the neighbour searches read one
     /// contiguous array instead of the vehicles.
@@ -137,6 +138,10 @@ pub struct World {
     /// Scratch: per vehicle, the largest acceleration it can get behind any leader this step
     /// (`World::free_accel_bound` at its `v0`), for the bounds of the lane-change decisions.
     free_bound: Vec<f64>,
+    /// Per vehicle, where its lookups of the route fell in the last step
+    /// (`route_index::RouteHint`; kept in line with `vehicles` by [`World::compact`], a vehicle added
+    /// since has none). Only a starting guess: any values give the same answers.
+    route_hints: Vec<route_index::RouteHint>,
     /// Scratch: vehicles to remove this step.
     remove: Vec<bool>,
     /// The traffic window (`window.rs`); `None`: the whole route is simulated.
@@ -193,11 +198,7 @@ impl World {
             o.apply(&mut params);
         }
         let lanes = vec![Vec::new(); map.max_lanes() as usize];
-        let curve_free_speed_mps = map
-            .segments
-            .iter()
-            .map(|seg| model::curve_free_speed_mps(seg, params.lateral_accel_max_mps2))
-            .collect();
+        let segment_speeds = model::segment_speeds(map, params.lateral_accel_max_mps2);
         let mut w = World {
             map: map.clone(),
             params,
@@ -220,10 +221,11 @@ impl World {
             signal_lead: Vec::new(),
             signal_states: Vec::new(),
             route: route_index::RouteIndex::new(map),
-            curve_free_speed_mps,
+            segment_speeds,
             lane_s: Vec::new(),
             lane_hint: Vec::new(),
             free_bound: Vec::new(),
+            route_hints: Vec::new(),
             remove: Vec::new(),
             window: window.map(|p| {
                 window::WindowState::new(p, map.ego_start.s_m, map.max_lanes() as usize, seed)

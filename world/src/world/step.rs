@@ -4,6 +4,7 @@
 use super::interval_sweep::IntervalSweep;
 use super::model::Lead;
 use super::prune::OldFollowerBound;
+use super::route_index::RouteHint;
 use super::{World, WorldError};
 use crate::Ego;
 use crate::map::{LaneEnd, LaneInterval};
@@ -90,6 +91,10 @@ impl World {
         let mut acc = std::mem::take(&mut self.acc);
         acc.clear();
         acc.resize(self.vehicles.len(), f64::INFINITY);
+        // The per-vehicle slices cut to one length: one bounds check serves all of them.
+        let n = self.vehicles.len();
+        let (vehicles, v0s, signals) = (&self.vehicles[..n], &self.v0[..n], &self.signal_lead[..n]);
+        let acc_n = &mut acc[..n];
         for (lane, list) in self.lanes.iter().enumerate() {
             let ego = self.ego.filter(|e| e.occupies(lane as u8));
             let ego_rank = ego.map_or(usize::MAX, |e| {
@@ -97,7 +102,7 @@ impl World {
             });
             let mut stretches = IntervalSweep::new(self.map.lane_intervals(lane as u8));
             for (k, &i) in list.iter().enumerate() {
-                let v = &self.vehicles[i as usize];
+                let v = &vehicles[i as usize];
                 let here = stretches.at(v.s_m);
                 let lead = match ego {
                     Some(e) if k + 1 == ego_rank => Some(Lead {
@@ -106,7 +111,7 @@ impl World {
                     }),
                     _ => match list.get(k + 1) {
                         Some(&j) => {
-                            let l = &self.vehicles[j as usize];
+                            let l = &vehicles[j as usize];
                             Some(Lead {
                                 gap_m: l.rear_m() - v.s_m,
                                 v_mps: l.v_mps,
@@ -117,10 +122,10 @@ impl World {
                         None => self.phantom_lead(v),
                     },
                 };
-                let v0 = self.v0[i as usize];
-                let signal = self.signal_lead[i as usize];
+                let v0 = v0s[i as usize];
+                let signal = signals[i as usize];
                 let a = self.accel_in_lane_with_signal(v, v0, lane as u8, here, lead, signal);
-                let slot = &mut acc[i as usize];
+                let slot = &mut acc_n[i as usize];
                 if a < *slot {
                     *slot = a;
                 }
@@ -137,21 +142,29 @@ impl World {
     // Out of line (see `Self::compute_accelerations`).
     #[inline(never)]
     fn compute_desired_speeds(&mut self) {
+        // Each vehicle's segment and next signal looked up first where they were in the last
+        // step (`RouteIndex::segment_index_near`: the same answers from any hint; a vehicle
+        // new since then has none).
+        let mut hints = std::mem::take(&mut self.route_hints);
+        hints.resize(self.vehicles.len(), RouteHint::NONE);
         let mut v0 = std::mem::take(&mut self.v0);
         v0.clear();
-        v0.extend(self.vehicles.iter().map(|v| self.desired_speed(v, v.s_m)));
+        v0.extend(self.vehicles.iter().zip(hints.iter_mut()).map(|(v, h)| {
+            let k = self.route.segment_index_near(v.s_m, &mut h.segment);
+            self.desired_speed_in(v, v.s_m, k)
+        }));
         self.v0 = v0;
         let mut states = std::mem::take(&mut self.signal_states);
         super::model::signal_states(&self.map, self.t_s, &mut states);
         let mut signal = std::mem::take(&mut self.signal_lead);
         signal.clear();
-        signal.extend(
-            self.vehicles
-                .iter()
-                .map(|v| self.signal_obstacle_with(v, Some(&states))),
-        );
+        signal.extend(self.vehicles.iter().zip(hints.iter_mut()).map(|(v, h)| {
+            let next = self.route.next_signal_near(v.s_m, &mut h.signal);
+            self.signal_obstacle_of(v, next, Some(&states))
+        }));
         self.signal_lead = signal;
         self.signal_states = states;
+        self.route_hints = hints;
     }
 
     /// Leader (first at or ahead of `s`) and follower (last behind `s`) in `lane`, skipping
@@ -296,12 +309,14 @@ impl World {
         self.lane_s.resize_with(self.lanes.len(), Vec::new);
         self.lane_hint.clear();
         self.lane_hint.resize(vs.len(), [0; 3]);
+        // Both cut to one length: one bounds check serves both.
+        let (vs, hints) = (&vs[..], &mut self.lane_hint[..vs.len()]);
         for (keys, list) in self.lane_s.iter_mut().zip(&self.lanes) {
             keys.clear();
+            keys.extend(list.iter().map(|&j| vs[j as usize].s_m));
             // Own lane: the entry's index (its split but for equal keys before it).
             for (k, &j) in list.iter().enumerate() {
-                keys.push(vs[j as usize].s_m);
-                self.lane_hint[j as usize][1] = k as u32;
+                hints[j as usize][1] = k as u32;
             }
         }
         let n = self.lanes.len();
@@ -382,8 +397,8 @@ impl World {
     }
 
     /// The change of vehicle `i` in `dir` up to the own acceleration behind the target lane's
-    /// leader, or `None` when it is surely not taken: no lane there, no room, or (`SHORTCUTS`)
-    /// an early rejection of `prune.rs` — nearly every direction ends here (Map A heavy: about
+    /// leader, or `None` when it is surely not taken: no room, (`SHORTCUTS`) an early
+    /// rejection of `prune.rs`, or no lane there (tested last: the lookup costs most) — nearly every direction ends here (Map A heavy: about
     /// 1 in 10 goes on to [`Self::lane_change_score`]).
     #[inline(always)]
     fn lane_change_candidate<const SHORTCUTS: bool>(
@@ -406,7 +421,6 @@ impl World {
         {
             return None;
         }
-        let tiv = self.open_target_stretch(v, target, d.here, d.mandatory)?;
         let slot = if target < lane { 0 } else { 2 };
         let (new_leader, new_follower) = self.neighbours(target, v.s_m, i, d.hint[slot]);
         let lead_after = self.lead_for(new_leader, v.s_m);
@@ -430,6 +444,9 @@ impl World {
         {
             return None;
         }
+        // The target lane's stretch (a binary search) only for the few directions left: each
+        // test above and this one only rejects, so their order never changes the answer.
+        let tiv = self.open_target_stretch(v, target, d.here, d.mandatory)?;
         Some(Candidate {
             target,
             tiv,
