@@ -143,6 +143,8 @@ struct Axis {
     inv_step: f64,
     /// `n − 1` as f64.
     last_index: f64,
+    /// `n − 2` as f64 (the last cell's index).
+    last_cell: f64,
 }
 
 impl Axis {
@@ -156,6 +158,7 @@ impl Axis {
             first: values[0],
             inv_step: if uniform { 1.0 / step } else { 0.0 },
             last_index: (n - 1) as f64,
+            last_cell: (n - 2) as f64,
             values,
         }
     }
@@ -168,9 +171,11 @@ impl Axis {
             let u = ((x - self.first) * self.inv_step)
                 .max(0.0)
                 .min(self.last_index);
-            // u ∈ [0, n − 1] here: the narrow conversion is exact and cheaper.
-            let i = (u as u32 as usize).min(self.values.len() - 2);
-            (i, u - i as f64)
+            // u ∈ [0, n − 1] here: `⌊min(u, n − 2)⌋` is `min(⌊u⌋, n − 2)` (n − 2 is an
+            // integer), by one comparison before the narrow conversion (exact and cheaper)
+            // instead of one after it; `f64::from` of the `u32` is `i as f64`.
+            let i = u.min(self.last_cell) as u32;
+            (i as usize, u - f64::from(i))
         } else {
             self.locate_search(x)
         }
