@@ -1440,20 +1440,35 @@ struct WeakBoundCounts {
 /// O(1) necessary check of a velocity-keeping quartic's acceleration and jerk over `[0, T]`:
 /// its jerk is linear in `t` (extremes at the ends) and its acceleration quadratic (extremes at
 /// the ends or the vertex).
+///
+/// At `t = 0` the state's acceleration and jerk are `2c2 + 0·(…)` and `6c3 + 0·(…)`; they are
+/// taken as `2c2` and `6c3` ([`quartic_start_accel_jerk`]), which gives the same outcome.
 fn quartic_dynamics_ok(tr: &SpeedTrajectory, lim: &SampleLimits) -> bool {
     let t_end = tr.duration_s();
-    let (k0, k1) = (tr.at(0.0), tr.at(t_end));
-    if !lim.dynamic_ok(k0.a_mps2, k0.jerk_mps3) || !lim.dynamic_ok(k1.a_mps2, k1.jerk_mps3) {
+    let (a0, j0) = quartic_start_accel_jerk(tr);
+    let k1 = tr.at(t_end);
+    if !lim.dynamic_ok(a0, j0) || !lim.dynamic_ok(k1.a_mps2, k1.jerk_mps3) {
         return false;
     }
     // Vertex of a(t): where the (linear) jerk crosses zero.
-    let (j0, j1) = (k0.jerk_mps3, k1.jerk_mps3);
+    let j1 = k1.jerk_mps3;
     if j0 * j1 < 0.0 {
         let t_v = t_end * j0 / (j0 - j1);
         let kv = tr.at(t_v);
         return lim.dynamic_ok(kv.a_mps2, 0.0);
     }
     true
+}
+
+/// Acceleration [m/s²] and jerk [m/s³] of a quartic at `t = 0` for [`quartic_dynamics_ok`]:
+/// `(2c2, 6c3)`. [`SpeedTrajectory::at`]`(0)` adds `0·(…)` to each: `±0` when the bracket is
+/// finite, which changes no comparison (nor `|·|`); the bracket is infinite or NaN only if
+/// `6c3`, `12c4` or `24c4` is, and then the check fails either way — `6c3` by the jerk here,
+/// `12c4` or `24c4` (`24c4` is infinite whenever `12c4` is) by the jerk at `T`, `6c3 +
+/// T·(24c4 + 0)`, which is then infinite or NaN.
+fn quartic_start_accel_jerk(tr: &SpeedTrajectory) -> (f64, f64) {
+    let c = &tr.polynomial().c;
+    (2.0 * c[2], 6.0 * c[3])
 }
 
 #[cfg(test)]
@@ -1469,6 +1484,65 @@ mod tests {
             a_mps2,
             length_m: 4.5,
         })
+    }
+
+    /// `quartic_dynamics_ok` as it was before the start state came from the coefficients: with
+    /// the state [`SpeedTrajectory::at`] gives at `t = 0`.
+    fn quartic_dynamics_ok_by_eval(tr: &SpeedTrajectory, lim: &SampleLimits) -> bool {
+        let t_end = tr.duration_s();
+        let (k0, k1) = (tr.at(0.0), tr.at(t_end));
+        if !lim.dynamic_ok(k0.a_mps2, k0.jerk_mps3) || !lim.dynamic_ok(k1.a_mps2, k1.jerk_mps3) {
+            return false;
+        }
+        let (j0, j1) = (k0.jerk_mps3, k1.jerk_mps3);
+        if j0 * j1 < 0.0 {
+            let t_v = t_end * j0 / (j0 - j1);
+            return lim.dynamic_ok(tr.at(t_v).a_mps2, 0.0);
+        }
+        true
+    }
+
+    #[test]
+    fn quartic_start_state_from_coefficients_gives_the_same_check() {
+        let lim = SampleLimits::new(&PlannerParams::default().limits, 20.0);
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = |lo: f64, hi: f64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut passed, mut failed) = (0, 0);
+        let extremes = [0.0, -0.0, 1e-300, 1e300, f64::MAX, -f64::MAX, f64::INFINITY, f64::NAN];
+        for case in 0..20_000 {
+            let (v0, a0, v1, t) = if case % 4 == 0 {
+                // Values whose coefficients overflow, vanish or are not finite.
+                let pick = |u: f64| extremes[(u * extremes.len() as f64) as usize];
+                (
+                    pick(uniform(0.0, 1.0)),
+                    uniform(-3.0, 2.0),
+                    pick(uniform(0.0, 1.0)),
+                    [1e-300, 1e-160, 0.5, 1e160][(uniform(0.0, 4.0)) as usize],
+                )
+            } else {
+                (
+                    uniform(0.0, 40.0),
+                    uniform(-4.0, 3.0),
+                    uniform(0.0, 40.0),
+                    uniform(0.5, 12.0),
+                )
+            };
+            let tr = SpeedTrajectory::velocity_keeping(v0, a0, v1, t);
+            let ok = quartic_dynamics_ok(&tr, &lim);
+            assert_eq!(ok, quartic_dynamics_ok_by_eval(&tr, &lim), "{v0} {a0} {v1} {t}");
+            if ok {
+                passed += 1;
+            } else {
+                failed += 1;
+            }
+        }
+        // Both outcomes occur often enough for the comparison to mean something.
+        assert!(passed > 2_000 && failed > 2_000, "{passed} passed, {failed} failed");
     }
 
     /// Three lanes with a lead each on the bench's curved, graded road, the ego at `v0` [m/s]
