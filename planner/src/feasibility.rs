@@ -119,23 +119,55 @@ impl<'a> PreviewCursor<'a> {
         while self.idx + 2 < n && p[self.idx + 1].s_m <= s_m {
             self.idx += 1;
         }
-        let (a, b) = (&p[self.idx], &p[self.idx + 1]);
-        let len = b.s_m - a.s_m;
-        let f = if len > 0.0 { (s_m - a.s_m) / len } else { 1.0 };
-        let kappa = a.curvature_per_m + (b.curvature_per_m - a.curvature_per_m) * f;
-        let grade = a.grade_rad + (b.grade_rad - a.grade_rad) * f;
-        // `a.min(b)` by one comparison: the same value for a validated preview's limits (> 0:
-        // never NaN, never −0; of two equal ones either has the same bits).
-        let limit = if b.speed_limit_mps < a.speed_limit_mps {
-            b.speed_limit_mps
-        } else {
-            a.speed_limit_mps
-        };
-        RoadSample {
-            cap_mps: speed_cap_mps(limit, kappa, self.lateral_accel_max_mps2),
-            speed_limit_mps: limit,
-            // Grades are small: sin θ ≈ θ − θ³/6 (error < 1e-7 for |θ| ≤ 0.1 rad).
-            sin_grade: grade - grade * grade * grade / 6.0,
+        let segment = Segment::new(&p[self.idx], &p[self.idx + 1]);
+        segment.at(s_m, self.lateral_accel_max_mps2)
+    }
+
+    /// `f(i, self.at(start + i·spacing))` for `i = 0, 1, …, count − 1` in order (`spacing > 0`
+    /// [m], `start` [m] finite), by one walk over the preview's segments: the same samples, bit
+    /// for bit, without `at`'s search and end checks per sample. The positions do not
+    /// decrease, so `at` never restarts its search there; it interpolates over the last
+    /// segment that starts at or before the position, which is the segment the walk is on.
+    pub fn for_each_ahead(
+        &mut self,
+        start_s_m: f64,
+        spacing_m: f64,
+        count: usize,
+        mut f: impl FnMut(usize, RoadSample),
+    ) {
+        let p = self.points;
+        let n = p.len();
+        // `i as f64` by a counter (exact: `i < count`, the length of a buffer, so below 2^53).
+        let (mut i, mut i_f64) = (0, 0.0);
+        let position = |i_f64: f64| start_s_m + i_f64 * spacing_m;
+        // At or before the first point (every sample of a single point).
+        let first = self.point(&p[0]);
+        while i < count && (n == 1 || position(i_f64) <= p[0].s_m) {
+            f(i, first);
+            (i, i_f64) = (i + 1, i_f64 + 1.0);
+        }
+        if n == 1 {
+            return;
+        }
+        // Within the preview: segment `j` holds the positions in `[s_j, s_{j+1})` (an empty one
+        // when two points share a position, which `at` skips too).
+        for j in 0..n - 1 {
+            let segment = Segment::new(&p[j], &p[j + 1]);
+            let end_s_m = p[j + 1].s_m;
+            while i < count {
+                let s_m = position(i_f64);
+                if s_m >= end_s_m {
+                    break;
+                }
+                f(i, segment.at(s_m, self.lateral_accel_max_mps2));
+                (i, i_f64) = (i + 1, i_f64 + 1.0);
+            }
+        }
+        // At or beyond the last point.
+        let last = self.point(&p[n - 1]);
+        while i < count {
+            f(i, last);
+            i += 1;
         }
     }
 
@@ -148,6 +180,58 @@ impl<'a> PreviewCursor<'a> {
             ),
             speed_limit_mps: p.speed_limit_mps,
             sin_grade: p.grade_rad.sin(),
+        }
+    }
+}
+
+/// The stretch between two consecutive preview points, interpolated linearly
+/// ([`PreviewCursor`]); its differences and lower speed limit are worked out once.
+#[derive(Debug, Clone, Copy)]
+struct Segment {
+    /// Start position [m], curvature [1/m] and grade [rad].
+    s_m: f64,
+    curvature_per_m: f64,
+    grade_rad: f64,
+    /// `s_b − s_a` [m], `κ_b − κ_a` [1/m], `θ_b − θ_a` [rad].
+    len_m: f64,
+    d_curvature_per_m: f64,
+    d_grade_rad: f64,
+    /// The lower of the two speed limits [m/s].
+    limit_mps: f64,
+}
+
+impl Segment {
+    #[inline(always)]
+    fn new(a: &PreviewPoint, b: &PreviewPoint) -> Self {
+        Self {
+            s_m: a.s_m,
+            curvature_per_m: a.curvature_per_m,
+            grade_rad: a.grade_rad,
+            len_m: b.s_m - a.s_m,
+            d_curvature_per_m: b.curvature_per_m - a.curvature_per_m,
+            d_grade_rad: b.grade_rad - a.grade_rad,
+            // `a.min(b)` by one comparison: the same value for a validated preview's limits
+            // (> 0: never NaN, never −0; of two equal ones either has the same bits).
+            limit_mps: if b.speed_limit_mps < a.speed_limit_mps {
+                b.speed_limit_mps
+            } else {
+                a.speed_limit_mps
+            },
+        }
+    }
+
+    /// The road at `s` [m] on the segment (`f = 1` when it has no length).
+    #[inline(always)]
+    fn at(&self, s_m: f64, lateral_accel_max_mps2: f64) -> RoadSample {
+        let len = self.len_m;
+        let f = if len > 0.0 { (s_m - self.s_m) / len } else { 1.0 };
+        let kappa = self.curvature_per_m + self.d_curvature_per_m * f;
+        let grade = self.grade_rad + self.d_grade_rad * f;
+        RoadSample {
+            cap_mps: speed_cap_mps(self.limit_mps, kappa, lateral_accel_max_mps2),
+            speed_limit_mps: self.limit_mps,
+            // Grades are small: sin θ ≈ θ − θ³/6 (error < 1e-7 for |θ| ≤ 0.1 rad).
+            sin_grade: grade - grade * grade * grade / 6.0,
         }
     }
 }
@@ -242,13 +326,8 @@ impl RoadTable {
         let (mut integral, mut variation) = (0.0, 0.0);
         let mut range = (f64::INFINITY, f64::NEG_INFINITY);
         let mut sin_prev = 0.0;
-        // `i as f64` by a counter (one addition, not a 64-bit conversion): the same values,
-        // since `i < n` ≤ the length of a `Vec` filled here, so `i < 2^53`, where every
-        // integer and every sum `i + 1` is exact.
-        let mut i_f64 = 0.0;
-        for i in 0..n {
-            let r = cursor.at(start_s_m + i_f64 * spacing_m);
-            i_f64 += 1.0;
+        // The road at `start + i·spacing` (`PreviewCursor::at` there, in one walk).
+        cursor.for_each_ahead(start_s_m, spacing_m, n, |i, r| {
             // A comparison rather than `min`: the same bits (a NaN is skipped by both; caps are
             // never −0, a validated preview's limits being > 0).
             if r.cap_mps < lowest_cap_mps {
@@ -271,7 +350,7 @@ impl RoadTable {
             self.sin_integral_m.push(integral);
             self.sin_variation.push(variation);
             sin_prev = sin_i;
-        }
+        });
         self.sin_range = range;
         // The running minimum's last value is the lowest cap.
         self.min_cap_mps = lowest_cap_mps;
@@ -941,6 +1020,53 @@ mod tests {
         // R = 200 m, a_lat = 2 → 20 m/s.
         assert!((speed_cap_mps(30.0, 1.0 / 200.0, 2.0) - 20.0).abs() < 1e-12);
         assert!((speed_cap_mps(30.0, -1.0 / 200.0, 2.0) - 20.0).abs() < 1e-12);
+    }
+
+    /// The cursor's walk ahead gives, bit for bit, what `at` gives at each position: previews
+    /// of one point, of points sharing a position, tables starting before, inside and after the
+    /// preview, spacings that put samples exactly on points.
+    #[test]
+    fn walk_ahead_is_at_bit_for_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let bits = |r: RoadSample| {
+            [r.cap_mps, r.speed_limit_mps, r.sin_grade].map(f64::to_bits)
+        };
+        let mut on_points = 0;
+        for case in 0..400 {
+            let n = 1 + case % 7;
+            let mut s = uniform(-50.0, 50.0).round();
+            let pts: Vec<PreviewPoint> = (0..n)
+                .map(|i| {
+                    // Every third case has points 10 m apart (samples land on them), every
+                    // fifth point repeats the position before it.
+                    if i > 0 && i % 5 != 0 {
+                        s += if case % 3 == 0 { 10.0 } else { uniform(0.5, 80.0) };
+                    }
+                    pt(s, uniform(5.0, 35.0), uniform(-0.02, 0.02), uniform(-0.08, 0.08))
+                })
+                .collect();
+            let start = uniform(-120.0, s + 40.0).round();
+            let spacing = [0.5, 1.0, 2.5, uniform(0.1, 7.0)][case % 4];
+            let count = 1 + (uniform(0.0, 300.0) as usize);
+            let mut expected = PreviewCursor::new(&pts, 2.0);
+            let mut seen = 0;
+            PreviewCursor::new(&pts, 2.0).for_each_ahead(start, spacing, count, |i, r| {
+                assert_eq!(i, seen, "case {case}");
+                let s_i = start + i as f64 * spacing;
+                on_points += usize::from(pts.iter().any(|p| p.s_m == s_i));
+                assert_eq!(bits(r), bits(expected.at(s_i)), "case {case}, sample {i}");
+                seen += 1;
+            });
+            assert_eq!(seen, count, "case {case}");
+        }
+        // Samples exactly on points, where the walk changes segment, occur.
+        assert!(on_points > 100, "{on_points}");
     }
 
     #[test]
