@@ -354,14 +354,16 @@ impl RoadTable {
         self.sin_range = range;
         // The running minimum's last value is the lowest cap.
         self.min_cap_mps = lowest_cap_mps;
+        // Backwards: a sample ends its run unless the next one equals it (`!=` is `!(==)`).
         self.run_end.clear();
-        self.run_end.resize(n, 0);
-        for i in (0..n).rev() {
-            self.run_end[i] = if i + 1 < n && self.samples[i + 1] == self.samples[i] {
-                self.run_end[i + 1]
-            } else {
-                i
-            };
+        self.run_end.resize(n, n - 1);
+        let mut end = n - 1;
+        let pairs = self.samples.windows(2).zip(self.run_end.iter_mut());
+        for (i, (pair, run_end)) in pairs.enumerate().rev() {
+            if pair[1] != pair[0] {
+                end = i;
+            }
+            *run_end = end;
         }
         self.start_s_m = start_s_m;
         self.inv_spacing = 1.0 / spacing_m;
@@ -1067,6 +1069,37 @@ mod tests {
         }
         // Samples exactly on points, where the walk changes segment, occur.
         assert!(on_points > 100, "{on_points}");
+    }
+
+    /// `uniform_over` is `Some` exactly when every sample from the one at or before `s_a` to
+    /// the one at or after `s_b` is the same (the runs the table keeps).
+    #[test]
+    fn uniform_stretches_are_those_of_equal_samples() {
+        // Flat stretches and a curve between them, a limit drop, a grade at the end.
+        let pts = [
+            pt(0.0, 30.0, 0.0, 0.0),
+            pt(40.0, 30.0, 0.0, 0.0),
+            pt(60.0, 30.0, 0.01, 0.0),
+            pt(80.0, 30.0, 0.0, 0.0),
+            pt(120.0, 20.0, 0.0, 0.0),
+            pt(160.0, 20.0, 0.0, 0.03),
+        ];
+        let t = RoadTable::new(&pts, 2.0, 0.0, 200.0, 1.0);
+        let n = t.samples.len();
+        let (mut some, mut none) = (0, 0);
+        for a in 0..n {
+            for b in a..n {
+                let expected = t.samples[a..=b].iter().all(|x| *x == t.samples[a]);
+                let got = t.uniform_over(a as f64, b as f64);
+                assert_eq!(got.is_some(), expected, "{a}..={b}");
+                if expected {
+                    some += 1;
+                } else {
+                    none += 1;
+                }
+            }
+        }
+        assert!(some > 1000 && none > 1000, "{some} {none}");
     }
 
     #[test]
