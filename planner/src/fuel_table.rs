@@ -141,6 +141,8 @@ struct Axis {
     first: f64,
     /// `1 / step` when the axis is uniformly spaced (within 1e-9 relative), else 0.
     inv_step: f64,
+    /// Last value.
+    last: f64,
     /// `n − 1` as f64.
     last_index: f64,
     /// `n − 2` as f64 (the last cell's index).
@@ -156,6 +158,7 @@ impl Axis {
             .all(|w| ((w[1] - w[0]) - step).abs() <= 1e-9 * step.abs().max(1.0));
         Self {
             first: values[0],
+            last: values[n - 1],
             inv_step: if uniform { 1.0 / step } else { 0.0 },
             last_index: (n - 1) as f64,
             last_cell: (n - 2) as f64,
@@ -545,15 +548,10 @@ impl FuelTable {
         a_lo: f64,
         a_hi: f64,
     ) -> Option<MinorantCells> {
-        let (sv, sa) = (&self.speeds.values, &self.accels.values);
-        let inside = |x: f64, lo: f64, hi: f64, axis: &[f64]| {
-            x.is_finite()
-                && hi.is_finite()
-                && lo <= hi
-                && lo >= axis[0]
-                && hi <= axis[axis.len() - 1]
-        };
-        if !inside(v_lo, v_lo, v_hi, sv) || !inside(a_lo, a_lo, a_hi, sa) {
+        // Within the grid, whose ends are finite: that excludes infinite and NaN ends too (a
+        // NaN fails every comparison, −∞ the first, +∞ the last or, as `lo`, `lo ≤ hi`).
+        let inside = |lo: f64, hi: f64, axis: &Axis| lo <= hi && lo >= axis.first && hi <= axis.last;
+        if !inside(v_lo, v_hi, &self.speeds) || !inside(a_lo, a_hi, &self.accels) {
             return None;
         }
         let cell = |axis: &Axis, x: f64| axis.locate(x).0 as u32;
@@ -683,6 +681,34 @@ mod tests {
         assert!((t.rate_gps(100.0, 0.0) - t.rate_gps(20.0, 0.0)).abs() < 1e-12);
         assert!((t.rate_gps(-5.0, -9.0) - t.rate_gps(0.0, -1.0)).abs() < 1e-12);
         assert!(t.rate_gps(f64::NAN, 0.0).is_finite());
+    }
+
+    /// A box has cells only within the grid: every end finite, `lo ≤ hi`, inside both axes.
+    #[test]
+    fn minorant_cells_only_for_boxes_within_the_grid() {
+        let t = small();
+        let (inf, nan) = (f64::INFINITY, f64::NAN);
+        let ends = [-inf, -1.5, -1.0, -0.0, 0.0, 0.5, 1.0, 10.0, 20.0, 20.5, inf, nan];
+        let on = |x: f64, lo: f64, hi: f64| x.is_finite() && x >= lo && x <= hi;
+        let mut inside = 0;
+        for v_lo in ends {
+            for v_hi in ends {
+                for a_lo in ends {
+                    for a_hi in ends {
+                        let expected = on(v_lo, 0.0, 20.0)
+                            && on(v_hi, 0.0, 20.0)
+                            && v_lo <= v_hi
+                            && on(a_lo, -1.0, 1.0)
+                            && on(a_hi, -1.0, 1.0)
+                            && a_lo <= a_hi;
+                        let cells = t.minorant_cells(v_lo, v_hi, a_lo, a_hi);
+                        assert_eq!(cells.is_some(), expected, "{v_lo} {v_hi} {a_lo} {a_hi}");
+                        inside += usize::from(expected);
+                    }
+                }
+            }
+        }
+        assert!(inside > 100, "{inside}");
     }
 
     #[test]
