@@ -12,6 +12,7 @@
 //! linearly by the end of the horizon rather than at once.
 
 use crate::observation::{PreviewPoint, SignalObservation, SignalState};
+use crate::grid_index::{IndexCap, floor_index};
 use crate::params::{FollowingParams, LimitParams};
 
 /// Tolerance on constraint checks, absorbing rounding [same unit as the constraint].
@@ -264,10 +265,10 @@ pub struct RoadTable {
     /// Lowest and highest `sin θ` of all samples [-].
     sin_range: (f64, f64),
     spacing_m: f64,
-    /// `(n − 2) as f64` and `(n − 1) as f64` of the `n` samples (conversions [`RoadTable::at`]
-    /// and the index lookups would otherwise make per call).
-    last_interval: f64,
-    last_index: f64,
+    /// The last interval's index `n − 2` and the last sample's `n − 1` of the `n` samples
+    /// (conversions [`RoadTable::at`] and the index lookups would otherwise make per call).
+    last_interval: IndexCap,
+    last_index: IndexCap,
     /// The cap at each preview point [m/s] ([`RoadTable::tabulate_point_caps`]).
     point_caps_mps: Vec<f64>,
 }
@@ -369,8 +370,8 @@ impl RoadTable {
         self.inv_spacing = 1.0 / spacing_m;
         self.spacing_m = spacing_m;
         // n ≥ 2.
-        self.last_interval = (n - 2) as f64;
-        self.last_index = (n - 1) as f64;
+        self.last_interval = IndexCap::new(n - 2);
+        self.last_index = IndexCap::new(n - 1);
     }
 
     /// Route position of the first sample [m].
@@ -398,7 +399,8 @@ impl RoadTable {
             let end = (n - 1) as f64 * self.spacing_m;
             return self.sin_integral_m[n - 1] + (x - end).max(0.0) * self.samples[n - 1].1;
         }
-        let i = u as u32 as usize;
+        // u ∈ [0, n − 1) here: `⌊u⌋ ≤ n − 2`, by one conversion (`grid_index`).
+        let i = floor_index(u, self.last_interval) as usize;
         let f = u - i as f64;
         let (a, b) = (self.samples[i].1, self.samples[i + 1].1);
         let sin_s = a + (b - a) * f;
@@ -424,22 +426,19 @@ impl RoadTable {
     /// Index of the sample at or before `s` [m] (`⌊·⌋`), clamped into the table.
     #[inline(always)]
     fn floor_index(&self, s_m: f64) -> usize {
-        // `min` before the conversion: the same index as clamping `⌊u⌋`, with a cheap
-        // in-range conversion (u ≥ 0, NaN mapped to 0 by `max`), as in [`RoadTable::at`].
-        ((s_m - self.start_s_m) * self.inv_spacing)
-            .max(0.0)
-            .min(self.last_index) as u32 as usize
+        // The clamp before the conversion: the same index as clamping `⌊u⌋` (NaN mapped to 0),
+        // by one conversion (`grid_index`), as in [`RoadTable::at`].
+        floor_index((s_m - self.start_s_m) * self.inv_spacing, self.last_index) as usize
     }
 
     /// Index of the sample at or after `s` [m] (`⌈·⌉`), clamped into the table.
     #[inline(always)]
     fn ceil_index(&self, s_m: f64) -> usize {
-        let u = ((s_m - self.start_s_m) * self.inv_spacing)
-            .max(0.0)
-            .min(self.last_index);
+        let u_raw = (s_m - self.start_s_m) * self.inv_spacing;
+        let u = u_raw.max(0.0).min(self.last_index.get());
         // `⌈u⌉` for u ∈ [0, last] without the library call: the truncation, plus one below a
         // fraction.
-        let i = u as u32;
+        let i = floor_index(u_raw, self.last_index);
         (i + u32::from(f64::from(i) < u)) as usize
     }
 
@@ -470,10 +469,11 @@ impl RoadTable {
         if n < 2 {
             return self.samples[0];
         }
-        let u = ((s_m - self.start_s_m) * self.inv_spacing).max(0.0);
-        // `min` before the conversion: the same index as `min(⌊u⌋, n − 2)`, with a cheap
-        // in-range conversion (u ≥ 0, NaN mapped to 0 by `max`).
-        let i = u.min(self.last_interval) as u32;
+        let u_raw = (s_m - self.start_s_m) * self.inv_spacing;
+        let u = u_raw.max(0.0);
+        // The clamp before the conversion: the same index as `min(⌊u⌋, n − 2)` (NaN mapped to
+        // 0 by `max`), by one conversion (`grid_index`).
+        let i = floor_index(u_raw, self.last_interval);
         // `f64::from` of the `u32`: the value of `i as f64`, by a cheaper conversion.
         let f = (u - f64::from(i)).min(1.0);
         let i = i as usize;

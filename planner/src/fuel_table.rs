@@ -17,6 +17,7 @@
 //! (every speed with every acceleration, each once), with at least two distinct speeds and two
 //! distinct accelerations. Speeds and fuel rates must be finite and ≥ 0, accelerations finite.
 
+use crate::grid_index::{IndexCap, floor_index};
 use crate::params::GRAVITY_MPS2;
 use thiserror::Error;
 
@@ -145,8 +146,8 @@ struct Axis {
     last: f64,
     /// `n − 1` as f64.
     last_index: f64,
-    /// `n − 2` as f64 (the last cell's index).
-    last_cell: f64,
+    /// The last cell's index `n − 2`.
+    last_cell: IndexCap,
 }
 
 impl Axis {
@@ -161,7 +162,7 @@ impl Axis {
             last: values[n - 1],
             inv_step: if uniform { 1.0 / step } else { 0.0 },
             last_index: (n - 1) as f64,
-            last_cell: (n - 2) as f64,
+            last_cell: IndexCap::new(n - 2),
             values,
         }
     }
@@ -171,13 +172,11 @@ impl Axis {
     fn locate(&self, x: f64) -> (usize, f64) {
         if self.inv_step > 0.0 {
             // Uniform grid: no search, no division; `max` maps NaN to 0.
-            let u = ((x - self.first) * self.inv_step)
-                .max(0.0)
-                .min(self.last_index);
-            // u ∈ [0, n − 1] here: `⌊min(u, n − 2)⌋` is `min(⌊u⌋, n − 2)` (n − 2 is an
-            // integer), by one comparison before the narrow conversion (exact and cheaper)
-            // instead of one after it; `f64::from` of the `u32` is `i as f64`.
-            let i = u.min(self.last_cell) as u32;
+            let u_raw = (x - self.first) * self.inv_step;
+            let u = u_raw.max(0.0).min(self.last_index);
+            // The cell `min(⌊u⌋, n − 2)`: `⌊clamp(u_raw, 0, n − 2)⌋` (n − 2 is an integer), by
+            // one conversion (`grid_index`); `f64::from` of the `u32` is `i as f64`.
+            let i = floor_index(u_raw, self.last_cell);
             (i as usize, u - f64::from(i))
         } else {
             self.locate_search(x)

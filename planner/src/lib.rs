@@ -25,6 +25,7 @@ pub mod eco_cruise;
 pub mod feasibility;
 pub mod following_memo;
 pub mod fuel_table;
+pub mod grid_index;
 pub mod lane_change;
 pub mod lane_selection;
 pub mod lower_bound;
