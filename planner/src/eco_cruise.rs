@@ -1513,7 +1513,16 @@ mod tests {
             lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
         };
         let (mut passed, mut failed) = (0, 0);
-        let extremes = [0.0, -0.0, 1e-300, 1e300, f64::MAX, -f64::MAX, f64::INFINITY, f64::NAN];
+        let extremes = [
+            0.0,
+            -0.0,
+            1e-300,
+            1e300,
+            f64::MAX,
+            -f64::MAX,
+            f64::INFINITY,
+            f64::NAN,
+        ];
         for case in 0..20_000 {
             let (v0, a0, v1, t) = if case % 4 == 0 {
                 // Values whose coefficients overflow, vanish or are not finite.
@@ -1534,7 +1543,11 @@ mod tests {
             };
             let tr = SpeedTrajectory::velocity_keeping(v0, a0, v1, t);
             let ok = quartic_dynamics_ok(&tr, &lim);
-            assert_eq!(ok, quartic_dynamics_ok_by_eval(&tr, &lim), "{v0} {a0} {v1} {t}");
+            assert_eq!(
+                ok,
+                quartic_dynamics_ok_by_eval(&tr, &lim),
+                "{v0} {a0} {v1} {t}"
+            );
             if ok {
                 passed += 1;
             } else {
@@ -1542,7 +1555,10 @@ mod tests {
             }
         }
         // Both outcomes occur often enough for the comparison to mean something.
-        assert!(passed > 2_000 && failed > 2_000, "{passed} passed, {failed} failed");
+        assert!(
+            passed > 2_000 && failed > 2_000,
+            "{passed} passed, {failed} failed"
+        );
     }
 
     /// Three lanes with a lead each on the bench's curved, graded road, the ego at `v0` [m/s]

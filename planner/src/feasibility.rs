@@ -11,8 +11,8 @@
 //! of `|a_min|`; a gap already shorter than `s0 + τ·v` at t = 0 (a cut-in) must be restored
 //! linearly by the end of the horizon rather than at once.
 
-use crate::observation::{PreviewPoint, SignalObservation, SignalState};
 use crate::grid_index::{IndexCap, floor_index};
+use crate::observation::{PreviewPoint, SignalObservation, SignalState};
 use crate::params::{FollowingParams, LimitParams};
 
 /// Tolerance on constraint checks, absorbing rounding [same unit as the constraint].
@@ -225,7 +225,11 @@ impl Segment {
     #[inline(always)]
     fn at(&self, s_m: f64, lateral_accel_max_mps2: f64) -> RoadSample {
         let len = self.len_m;
-        let f = if len > 0.0 { (s_m - self.s_m) / len } else { 1.0 };
+        let f = if len > 0.0 {
+            (s_m - self.s_m) / len
+        } else {
+            1.0
+        };
         let kappa = self.curvature_per_m + self.d_curvature_per_m * f;
         let grade = self.grade_rad + self.d_grade_rad * f;
         RoadSample {
@@ -1036,9 +1040,7 @@ mod tests {
             state ^= state << 17;
             lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
         };
-        let bits = |r: RoadSample| {
-            [r.cap_mps, r.speed_limit_mps, r.sin_grade].map(f64::to_bits)
-        };
+        let bits = |r: RoadSample| [r.cap_mps, r.speed_limit_mps, r.sin_grade].map(f64::to_bits);
         let mut on_points = 0;
         for case in 0..400 {
             let n = 1 + case % 7;
@@ -1048,9 +1050,18 @@ mod tests {
                     // Every third case has points 10 m apart (samples land on them), every
                     // fifth point repeats the position before it.
                     if i > 0 && i % 5 != 0 {
-                        s += if case % 3 == 0 { 10.0 } else { uniform(0.5, 80.0) };
+                        s += if case % 3 == 0 {
+                            10.0
+                        } else {
+                            uniform(0.5, 80.0)
+                        };
                     }
-                    pt(s, uniform(5.0, 35.0), uniform(-0.02, 0.02), uniform(-0.08, 0.08))
+                    pt(
+                        s,
+                        uniform(5.0, 35.0),
+                        uniform(-0.02, 0.02),
+                        uniform(-0.08, 0.08),
+                    )
                 })
                 .collect();
             let start = uniform(-120.0, s + 40.0).round();

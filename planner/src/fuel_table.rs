@@ -549,7 +549,8 @@ impl FuelTable {
     ) -> Option<MinorantCells> {
         // Within the grid, whose ends are finite: that excludes infinite and NaN ends too (a
         // NaN fails every comparison, −∞ the first, +∞ the last or, as `lo`, `lo ≤ hi`).
-        let inside = |lo: f64, hi: f64, axis: &Axis| lo <= hi && lo >= axis.first && hi <= axis.last;
+        let inside =
+            |lo: f64, hi: f64, axis: &Axis| lo <= hi && lo >= axis.first && hi <= axis.last;
         if !inside(v_lo, v_hi, &self.speeds) || !inside(a_lo, a_hi, &self.accels) {
             return None;
         }
@@ -687,7 +688,9 @@ mod tests {
     fn minorant_cells_only_for_boxes_within_the_grid() {
         let t = small();
         let (inf, nan) = (f64::INFINITY, f64::NAN);
-        let ends = [-inf, -1.5, -1.0, -0.0, 0.0, 0.5, 1.0, 10.0, 20.0, 20.5, inf, nan];
+        let ends = [
+            -inf, -1.5, -1.0, -0.0, 0.0, 0.5, 1.0, 10.0, 20.0, 20.5, inf, nan,
+        ];
         let on = |x: f64, lo: f64, hi: f64| x.is_finite() && x >= lo && x <= hi;
         let mut inside = 0;
         for v_lo in ends {

@@ -41,7 +41,15 @@ mod tests {
 
     #[test]
     fn floor_index_is_the_saturating_conversion_of_the_clamped_coordinate() {
-        let caps = [0usize, 1, 7, 654, u32::MAX as usize - 1, u32::MAX as usize, usize::MAX];
+        let caps = [
+            0usize,
+            1,
+            7,
+            654,
+            u32::MAX as usize - 1,
+            u32::MAX as usize,
+            usize::MAX,
+        ];
         let specials = [
             f64::NAN,
             f64::INFINITY,
