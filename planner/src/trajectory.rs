@@ -175,6 +175,7 @@ impl SpeedTrajectory {
 
     /// Highest speed [m/s] over `[0, T]`: at an end or where the acceleration (a quadratic
     /// or linear in `t` for these families) vanishes.
+    #[inline]
     pub fn max_speed_until_end_mps(&self) -> f64 {
         let c = &self.poly.c;
         let t_end = self.duration_s;
