@@ -395,6 +395,7 @@ impl RoadTable {
 
     /// `∫ sin θ ds` [m] of the interpolated road from the start of the table to `s` [m]
     /// (`s` ≥ start; beyond the end the last sample holds, as in [`RoadTable::at`]).
+    #[inline(always)]
     pub fn sin_integral_to_m(&self, s_m: f64) -> f64 {
         let n = self.samples.len();
         let x = (s_m - self.start_s_m).max(0.0);
