@@ -227,18 +227,13 @@ impl MinorantCells {
     /// A slot in `[0, 2^bits)` by a multiplicative hash of the cells (for a direct-mapped
     /// cache; `1 ≤ bits ≤ 32`).
     pub fn slot(&self, bits: u32) -> usize {
-        let mut h = 0u64;
-        for x in [
-            self.centre[0],
-            self.centre[1],
-            self.speed[0],
-            self.speed[1],
-            self.accel[0],
-            self.accel[1],
-        ] {
-            h = (h ^ u64::from(x)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-        }
-        (h >> (64 - bits)) as usize
+        // The cells in pairs, each pair one 64-bit word, three multiplications (the slot only
+        // spreads boxes over the cache: a lookup compares every cell).
+        let pair = |a: u32, b: u32| u64::from(a) | (u64::from(b) << 32);
+        let h = pair(self.centre[0], self.centre[1]).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            ^ pair(self.speed[0], self.speed[1]).wrapping_mul(0xc2b2_ae3d_27d4_eb4f)
+            ^ pair(self.accel[0], self.accel[1]).wrapping_mul(0x1656_67b1_9e37_79f9);
+        (h.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> (64 - bits)) as usize
     }
 }
 
