@@ -17,6 +17,7 @@
 //! (every speed with every acceleration, each once), with at least two distinct speeds and two
 //! distinct accelerations. Speeds and fuel rates must be finite and ≥ 0, accelerations finite.
 
+use crate::grid_index::{IndexCap, floor_index};
 use crate::params::GRAVITY_MPS2;
 use thiserror::Error;
 
@@ -141,8 +142,12 @@ struct Axis {
     first: f64,
     /// `1 / step` when the axis is uniformly spaced (within 1e-9 relative), else 0.
     inv_step: f64,
+    /// Last value.
+    last: f64,
     /// `n − 1` as f64.
     last_index: f64,
+    /// The last cell's index `n − 2`.
+    last_cell: IndexCap,
 }
 
 impl Axis {
@@ -154,8 +159,10 @@ impl Axis {
             .all(|w| ((w[1] - w[0]) - step).abs() <= 1e-9 * step.abs().max(1.0));
         Self {
             first: values[0],
+            last: values[n - 1],
             inv_step: if uniform { 1.0 / step } else { 0.0 },
             last_index: (n - 1) as f64,
+            last_cell: IndexCap::new(n - 2),
             values,
         }
     }
@@ -165,12 +172,12 @@ impl Axis {
     fn locate(&self, x: f64) -> (usize, f64) {
         if self.inv_step > 0.0 {
             // Uniform grid: no search, no division; `max` maps NaN to 0.
-            let u = ((x - self.first) * self.inv_step)
-                .max(0.0)
-                .min(self.last_index);
-            // u ∈ [0, n − 1] here: the narrow conversion is exact and cheaper.
-            let i = (u as u32 as usize).min(self.values.len() - 2);
-            (i, u - i as f64)
+            let u_raw = (x - self.first) * self.inv_step;
+            let u = u_raw.max(0.0).min(self.last_index);
+            // The cell `min(⌊u⌋, n − 2)`: `⌊clamp(u_raw, 0, n − 2)⌋` (n − 2 is an integer), by
+            // one conversion (`grid_index`); `f64::from` of the `u32` is `i as f64`.
+            let i = floor_index(u_raw, self.last_cell);
+            (i as usize, u - f64::from(i))
         } else {
             self.locate_search(x)
         }
@@ -220,18 +227,13 @@ impl MinorantCells {
     /// A slot in `[0, 2^bits)` by a multiplicative hash of the cells (for a direct-mapped
     /// cache; `1 ≤ bits ≤ 32`).
     pub fn slot(&self, bits: u32) -> usize {
-        let mut h = 0u64;
-        for x in [
-            self.centre[0],
-            self.centre[1],
-            self.speed[0],
-            self.speed[1],
-            self.accel[0],
-            self.accel[1],
-        ] {
-            h = (h ^ u64::from(x)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-        }
-        (h >> (64 - bits)) as usize
+        // The cells in pairs, each pair one 64-bit word, three multiplications (the slot only
+        // spreads boxes over the cache: a lookup compares every cell).
+        let pair = |a: u32, b: u32| u64::from(a) | (u64::from(b) << 32);
+        let h = pair(self.centre[0], self.centre[1]).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            ^ pair(self.speed[0], self.speed[1]).wrapping_mul(0xc2b2_ae3d_27d4_eb4f)
+            ^ pair(self.accel[0], self.accel[1]).wrapping_mul(0x1656_67b1_9e37_79f9);
+        (h.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> (64 - bits)) as usize
     }
 }
 
@@ -540,15 +542,11 @@ impl FuelTable {
         a_lo: f64,
         a_hi: f64,
     ) -> Option<MinorantCells> {
-        let (sv, sa) = (&self.speeds.values, &self.accels.values);
-        let inside = |x: f64, lo: f64, hi: f64, axis: &[f64]| {
-            x.is_finite()
-                && hi.is_finite()
-                && lo <= hi
-                && lo >= axis[0]
-                && hi <= axis[axis.len() - 1]
-        };
-        if !inside(v_lo, v_lo, v_hi, sv) || !inside(a_lo, a_lo, a_hi, sa) {
+        // Within the grid, whose ends are finite: that excludes infinite and NaN ends too (a
+        // NaN fails every comparison, −∞ the first, +∞ the last or, as `lo`, `lo ≤ hi`).
+        let inside =
+            |lo: f64, hi: f64, axis: &Axis| lo <= hi && lo >= axis.first && hi <= axis.last;
+        if !inside(v_lo, v_hi, &self.speeds) || !inside(a_lo, a_hi, &self.accels) {
             return None;
         }
         let cell = |axis: &Axis, x: f64| axis.locate(x).0 as u32;
@@ -678,6 +676,36 @@ mod tests {
         assert!((t.rate_gps(100.0, 0.0) - t.rate_gps(20.0, 0.0)).abs() < 1e-12);
         assert!((t.rate_gps(-5.0, -9.0) - t.rate_gps(0.0, -1.0)).abs() < 1e-12);
         assert!(t.rate_gps(f64::NAN, 0.0).is_finite());
+    }
+
+    /// A box has cells only within the grid: every end finite, `lo ≤ hi`, inside both axes.
+    #[test]
+    fn minorant_cells_only_for_boxes_within_the_grid() {
+        let t = small();
+        let (inf, nan) = (f64::INFINITY, f64::NAN);
+        let ends = [
+            -inf, -1.5, -1.0, -0.0, 0.0, 0.5, 1.0, 10.0, 20.0, 20.5, inf, nan,
+        ];
+        let on = |x: f64, lo: f64, hi: f64| x.is_finite() && x >= lo && x <= hi;
+        let mut inside = 0;
+        for v_lo in ends {
+            for v_hi in ends {
+                for a_lo in ends {
+                    for a_hi in ends {
+                        let expected = on(v_lo, 0.0, 20.0)
+                            && on(v_hi, 0.0, 20.0)
+                            && v_lo <= v_hi
+                            && on(a_lo, -1.0, 1.0)
+                            && on(a_hi, -1.0, 1.0)
+                            && a_lo <= a_hi;
+                        let cells = t.minorant_cells(v_lo, v_hi, a_lo, a_hi);
+                        assert_eq!(cells.is_some(), expected, "{v_lo} {v_hi} {a_lo} {a_hi}");
+                        inside += usize::from(expected);
+                    }
+                }
+            }
+        }
+        assert!(inside > 100, "{inside}");
     }
 
     #[test]
