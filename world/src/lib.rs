@@ -35,6 +35,6 @@ pub use map::{Map, MapError, MapOverrideError, SegmentKind, VehicleKind};
 pub use rng::Rng;
 pub use traffic::{TrafficParams, TrafficPreset, TrafficPresets};
 pub use world::{
-    DEFAULT_STEP_S, MAX_WINDOW_M, Sink, Source, SourceKind, SpawnSpec, TrafficWindow, World,
-    WorldError, WorldStats,
+    DEFAULT_STEP_S, MAX_WINDOW_M, Sink, Source, SourceKind, SpawnSpec, TrafficExtremes,
+    TrafficWindow, World, WorldError, WorldStats,
 };

@@ -367,3 +367,44 @@ fn bad_step_and_ego_are_errors_not_panics() {
     );
     assert!(w.spawn(car(3, 10.0, 1.0)).is_err());
 }
+
+#[test]
+fn the_vehicles_with_a_front_and_the_extremes_are_those_of_every_vehicle() {
+    // Heavy traffic with lane changes (a lane drop on Map A): the filtered listing gives the
+    // views of `vehicles()` whose front passes the filter, in the same order, and the extremes
+    // are the fold over all of them, at every step.
+    let map =
+        Map::load(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../maps/map_a.toml")).unwrap();
+    let heavy = presets().get("heavy").unwrap();
+    let mut w = World::new(&map, &heavy, 3);
+    let mut changing_seen = 0;
+    for k in 0..300 {
+        if k > 0 {
+            w.step(DT, None).unwrap();
+        }
+        let (lo, hi) = (1000.0 + 37.0 * f64::from(k), 1400.0 + 41.0 * f64::from(k));
+        let inside = |s: f64| lo < s && s < hi;
+        let want: Vec<_> = w.vehicles().filter(|v| inside(v.s_m)).collect();
+        let got: Vec<_> = w.vehicles_with_front(inside).collect();
+        assert!(!want.is_empty(), "step {k}");
+        assert_eq!(got, want, "step {k}");
+        changing_seen += got.iter().filter(|v| v.from_lane.is_some()).count();
+        let e = w.traffic_extremes();
+        let v_min = w.vehicles().map(|v| v.v_mps).fold(f64::INFINITY, f64::min);
+        let v_max = w
+            .vehicles()
+            .map(|v| v.v_mps)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let len_max = w.vehicles().map(|v| v.length_m).fold(0.0, f64::max);
+        assert_eq!(
+            (e.v_min_mps.to_bits(), e.v_max_mps.to_bits()),
+            (v_min.to_bits(), v_max.to_bits()),
+            "step {k}"
+        );
+        assert_eq!(e.length_max_m.to_bits(), len_max.to_bits(), "step {k}");
+    }
+    assert!(
+        changing_seen > 0,
+        "no lane change listed: the test lost its point"
+    );
+}

@@ -392,7 +392,7 @@ impl CoSimulation<'_> {
         };
         // Only the vehicles that can change the figures (the same figures as all of them).
         let window = safety.fronts_that_matter_m(&ego_box, traffic.bounds());
-        let near = traffic.extrapolated_within(since_tick_s, window);
+        let near = traffic.extrapolated_within(&self.world, since_tick_s, window);
         if safety.check(t, &ego_box, near) {
             let c = safety.collisions.last().cloned().expect("just recorded");
             fig.collisions = safety.collisions.clone();
@@ -537,8 +537,9 @@ impl CoSimulation<'_> {
         };
         let vehicles = self
             .world
-            .vehicles()
-            .filter(|v| range.contains(v.s_m - ego.s_m, p.sensor_behind_m, p.sensor_ahead_m))
+            .vehicles_with_front(|s_m| {
+                range.contains(s_m - ego.s_m, p.sensor_behind_m, p.sensor_ahead_m)
+            })
             .map(|v| TrafficVehicleMsg {
                 id: v.id.0,
                 kind: kind_name(v.kind),
@@ -604,11 +605,9 @@ impl CoSimulation<'_> {
             },
             color: ROAD_COLOR,
         });
-        for v in self
-            .world
-            .vehicles()
-            .filter(|v| range.contains(v.s_m - ego.s_m, p.sensor_behind_m, p.sensor_ahead_m))
-        {
+        for v in self.world.vehicles_with_front(|s_m| {
+            range.contains(s_m - ego.s_m, p.sensor_behind_m, p.sensor_ahead_m)
+        }) {
             let color = if v.scripted {
                 SCRIPTED_COLOR
             } else if v.kind == VehicleKind::Truck {

@@ -23,6 +23,7 @@ use crate::rng::Rng;
 use crate::traffic::{TrafficParams, TrafficPreset, Vehicle, VehicleId};
 
 pub use boundary::{Sink, Source, SourceKind};
+pub use queries::TrafficExtremes;
 pub use window::{MAX_WINDOW_M, TrafficWindow};
 
 /// Mixed into the seed for the driver-noise stream.

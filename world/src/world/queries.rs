@@ -7,6 +7,27 @@ use crate::traffic::{Neighbour, Vehicle, VehicleView};
 
 /// Smooth lateral progress of a lane change over normalised time τ ∈ [0, 1] (quintic with zero
 /// velocity and acceleration at both ends).
+/// Bounds over every traffic vehicle ([`World::traffic_extremes`]); folded with `f64::min` and
+/// `f64::max`, so a NaN is passed over.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrafficExtremes {
+    /// The slowest speed [m/s] (+∞ with no vehicle).
+    pub v_min_mps: f64,
+    /// The fastest speed [m/s] (−∞ with no vehicle).
+    pub v_max_mps: f64,
+    /// The longest length \[m\] (0 with no vehicle).
+    pub length_max_m: f64,
+}
+
+impl TrafficExtremes {
+    /// The bounds of no vehicle at all.
+    pub const NONE: Self = Self {
+        v_min_mps: f64::INFINITY,
+        v_max_mps: f64::NEG_INFINITY,
+        length_max_m: 0.0,
+    };
+}
+
 fn quintic_progress(tau: f64) -> f64 {
     let t = tau.clamp(0.0, 1.0);
     t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
@@ -122,6 +143,30 @@ impl World {
     /// Every traffic vehicle, in id order (for logging).
     pub fn vehicles(&self) -> impl Iterator<Item = VehicleView> + '_ {
         self.vehicles.iter().map(|v| self.view(v))
+    }
+
+    /// The traffic vehicles whose front bumper position \[m\] satisfies `keep`, in id order:
+    /// [`World::vehicles`] filtered on `s_m`, without building the views of the others.
+    pub fn vehicles_with_front<'a>(
+        &'a self,
+        keep: impl Fn(f64) -> bool + 'a,
+    ) -> impl Iterator<Item = VehicleView> + 'a {
+        self.vehicles
+            .iter()
+            .filter(move |v| keep(v.s_m))
+            .map(|v| self.view(v))
+    }
+
+    /// The slowest and fastest speed and the longest length of the traffic vehicles, in one
+    /// pass over the speeds and lengths only.
+    pub fn traffic_extremes(&self) -> TrafficExtremes {
+        let mut e = TrafficExtremes::NONE;
+        for v in &self.vehicles {
+            e.v_min_mps = e.v_min_mps.min(v.v_mps);
+            e.v_max_mps = e.v_max_mps.max(v.v_mps);
+            e.length_max_m = e.length_max_m.max(v.length_m);
+        }
+        e
     }
 
     /// Number of traffic vehicles.
