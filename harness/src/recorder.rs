@@ -103,12 +103,17 @@ const EXACT_POWERS_OF_TEN: [f64; 23] = [
 ];
 
 /// [`round_significant`] in floating point, where it provably gives the same value as the
-/// decimal text (`None` elsewhere: a value near a rounding tie or a decade's edge, or with a
-/// power of ten beyond 10^22). `|x|` is scaled by one exact power of ten to a mantissa `m` in
-/// `[10^(d−1), 10^d)`: one rounding, an error below 10^d · 2^−53 (1.2e-9 for 7 digits), so
-/// unless `m` is within 1e-6 of a tie, `m.round()` is the integer that the exact decimal
-/// rounding gives. That integer (below 2^53) times or over the exact power is one correctly
-/// rounded operation: the `f64` nearest to the decimal, which is what parsing its text gives.
+/// decimal text (`None` elsewhere: a value at a rounding tie, a mantissa outside its decade
+/// (`log10` a decade off), or a power of ten beyond 10^22). `|x|` is scaled by one exact power
+/// of ten to a mantissa `m` (one correctly rounded operation, so monotonic; its exact value
+/// `m*`). Every `n + ½` and the decade's ends `10^(d−1)`, `10^d` are exact `f64`s for
+/// `d ≤ 15`, so `m` lies on the same side of each as `m*` or on it: unless `m` is a tie,
+/// `m.round()` is the integer that the exact decimal rounding of `m*` gives (up to `10^d`
+/// where `m*` rounds into the next decade, the same value). At the lower end, `m = 10^(d−1)`
+/// may stand for an `m*` just below it (the decade below, error at most `10^(d−1)·2^−53`,
+/// under 0.012): that rounds to `10^(d−1)` too, the grid there being 0.1. That integer (below
+/// 2^53) times or over the exact power is one correctly rounded operation: the `f64` nearest
+/// to the decimal, which is what parsing its text gives.
 fn fast_round_significant(x: f64, digits: u32) -> Option<f64> {
     if digits > 15 {
         return None;
@@ -126,8 +131,8 @@ fn fast_round_significant(x: f64, digits: u32) -> Option<f64> {
         EXACT_POWERS_OF_TEN[digits as usize - 1],
         EXACT_POWERS_OF_TEN[digits as usize],
     );
-    // A log10 a decade off, or a mantissa at a decade's edge: the exact path.
-    if !(m >= low + 1.0 && m < high - 1.0) {
+    // A log10 a decade off: the exact path.
+    if !(m >= low && m < high) {
         return None;
     }
     let n = m.round();
@@ -495,6 +500,15 @@ mod tests {
         let mut values = vec![
             0.125, 2.5, 0.5, 1.5e-7, 999_999.5, 99_999.95, 1e22, 1e23, 9.999_995,
         ];
+        // Every decade's edge and its neighbouring floats (1.0, 0.1, 1e6 … are the colours,
+        // quaternions and sizes of every /scene cube), and just below the next decade.
+        for e in -30..=30 {
+            for edge in [10f64.powi(e), 9.999_999_999_5 * 10f64.powi(e - 1)] {
+                for ulps in -3i64..=3 {
+                    values.push(f64::from_bits((edge.to_bits() as i64 + ulps) as u64));
+                }
+            }
+        }
         for _ in 0..200_000 {
             let r = next();
             let mantissa = (r >> 11) as f64 / (1u64 << 53) as f64;
