@@ -198,8 +198,17 @@ fn encode<T: Serialize>(message: &T, float_digits: Option<u32>) -> serde_json::R
 }
 
 /// `message` as JSON into `out` (cleared first), numbers rounded to `float_digits` significant
-/// digits if given.
-fn encode_into<T: Serialize>(
+/// digits if given: what every channel records.
+pub fn encode_json<T: Serialize + ?Sized>(
+    out: &mut Vec<u8>,
+    message: &T,
+    float_digits: Option<u32>,
+) -> serde_json::Result<()> {
+    encode_into(out, message, float_digits)
+}
+
+/// [`encode_json`].
+fn encode_into<T: Serialize + ?Sized>(
     out: &mut Vec<u8>,
     message: &T,
     float_digits: Option<u32>,
@@ -368,6 +377,21 @@ impl Recorder {
         time_s: f64,
         message: &T,
     ) -> Result<(), RecordError> {
+        self.write_json_with(channel, time_s, |out, float_digits| {
+            encode_into(out, message, float_digits)
+        })
+    }
+
+    /// [`Recorder::write`] of a message whose JSON `encode` writes itself into the buffer it
+    /// is given (empty), with the channel's significant digits (`None`: exact); it must write
+    /// what [`encode_json`] would. Called only when the channel's decimation lets the message
+    /// through.
+    pub fn write_json_with(
+        &mut self,
+        channel: Channel,
+        time_s: f64,
+        encode: impl FnOnce(&mut Vec<u8>, Option<u32>) -> serde_json::Result<()>,
+    ) -> Result<(), RecordError> {
         let mut float_digits = None;
         if let Some(gate) = self.gates.get_mut(&channel.id) {
             let t_ns = log_time_ns(time_s);
@@ -378,7 +402,8 @@ impl Recorder {
             float_digits = gate.float_digits;
         }
         let mut data = std::mem::take(&mut self.buffer);
-        let encoded = encode_into(&mut data, message, float_digits);
+        data.clear();
+        let encoded = encode(&mut data, float_digits);
         let result = encoded
             .map_err(|source| RecordError::Encode {
                 path: self.path.clone(),

@@ -30,6 +30,7 @@ use super::odometer::Odometer;
 use super::params::{CoSimParams, RecordRange};
 use super::pose::RoadPose;
 use super::safety::{Footprint, SafetyMonitor};
+use super::scene_json::write_scene;
 use super::traffic_snapshot::TrafficSnapshot;
 use crate::fmu::pedal_driver::PedalDriverParams;
 use crate::fmu::{FmuError, Signal, VehicleModel};
@@ -637,7 +638,7 @@ impl CoSimulation<'_> {
                 unused: UnusedPrimitives::default(),
             }],
         };
-        rec.write(ch.scene, t, &scene)?;
+        rec.write_json_with(ch.scene, t, |out, digits| write_scene(out, &scene, digits))?;
         Ok(())
     }
 }

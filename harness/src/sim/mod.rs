@@ -14,6 +14,7 @@ pub mod oriented_box;
 pub mod params;
 pub mod pose;
 pub mod safety;
+pub mod scene_json;
 pub mod traffic_snapshot;
 
 pub use master::{CoSimulation, RunError, RunFigures};
