@@ -30,6 +30,7 @@ use super::odometer::Odometer;
 use super::params::{CoSimParams, RecordRange};
 use super::pose::RoadPose;
 use super::safety::{Footprint, SafetyMonitor};
+use super::scene_json::write_scene;
 use super::traffic_snapshot::TrafficSnapshot;
 use crate::fmu::pedal_driver::PedalDriverParams;
 use crate::fmu::{FmuError, Signal, VehicleModel};
@@ -392,7 +393,7 @@ impl CoSimulation<'_> {
         };
         // Only the vehicles that can change the figures (the same figures as all of them).
         let window = safety.fronts_that_matter_m(&ego_box, traffic.bounds());
-        let near = traffic.extrapolated_within(since_tick_s, window);
+        let near = traffic.extrapolated_within(&self.world, since_tick_s, window);
         if safety.check(t, &ego_box, near) {
             let c = safety.collisions.last().cloned().expect("just recorded");
             fig.collisions = safety.collisions.clone();
@@ -537,8 +538,9 @@ impl CoSimulation<'_> {
         };
         let vehicles = self
             .world
-            .vehicles()
-            .filter(|v| range.contains(v.s_m - ego.s_m, p.sensor_behind_m, p.sensor_ahead_m))
+            .vehicles_with_front(|s_m| {
+                range.contains(s_m - ego.s_m, p.sensor_behind_m, p.sensor_ahead_m)
+            })
             .map(|v| TrafficVehicleMsg {
                 id: v.id.0,
                 kind: kind_name(v.kind),
@@ -604,11 +606,9 @@ impl CoSimulation<'_> {
             },
             color: ROAD_COLOR,
         });
-        for v in self
-            .world
-            .vehicles()
-            .filter(|v| range.contains(v.s_m - ego.s_m, p.sensor_behind_m, p.sensor_ahead_m))
-        {
+        for v in self.world.vehicles_with_front(|s_m| {
+            range.contains(s_m - ego.s_m, p.sensor_behind_m, p.sensor_ahead_m)
+        }) {
             let color = if v.scripted {
                 SCRIPTED_COLOR
             } else if v.kind == VehicleKind::Truck {
@@ -638,7 +638,7 @@ impl CoSimulation<'_> {
                 unused: UnusedPrimitives::default(),
             }],
         };
-        rec.write(ch.scene, t, &scene)?;
+        rec.write_json_with(ch.scene, t, |out, digits| write_scene(out, &scene, digits))?;
         Ok(())
     }
 }
