@@ -414,8 +414,12 @@ impl World {
             Direction::Left if (lane as usize) + 1 < self.lanes.len() => lane + 1,
             _ => return None,
         };
-        // Work skipped, decisions unchanged: see `prune.rs`.
+        // Work skipped, decisions unchanged: see `prune.rs`. To the left only: to the right
+        // the keep-right bias lifts the bound above zero (Map A heavy: it rejected none of
+        // 813 632 directions to the right in 1600 steps, and rejects only, so dropping it
+        // there changes no decision).
         if SHORTCUTS
+            && dir == Direction::Left
             && !d.mandatory
             && self.surely_no_incentive(i, dir, d.own_bound, d.old_bound, d.bias)
         {
