@@ -5,7 +5,7 @@
 //! Per vehicle, the splits of the last step are kept as the next step's first guesses
 //! ([`RouteHint`]; vehicles only move forward, so nearly always right or one off).
 
-use crate::map::{CellIndex, Map, Signal};
+use crate::map::{CellIndex, LaneEnd, LaneInterval, Map, Signal};
 
 /// Positions of the map's segment ends and stop lines with their cell indices (a world's map
 /// never changes, so they are built once).
@@ -17,6 +17,9 @@ pub(super) struct RouteIndex {
     /// Stop-line positions \[m\], in the order of `Map::signals` (ascending).
     stop_lines_m: Vec<f64>,
     stop_line_cells: CellIndex,
+    /// Each lane's stretches that end in a lane drop (`LaneEnd::Drop`), in route order, by
+    /// lane index.
+    drop_stretches: Vec<Vec<LaneInterval>>,
 }
 
 impl RouteIndex {
@@ -28,7 +31,34 @@ impl RouteIndex {
             segment_ends_m,
             stop_line_cells: CellIndex::new(&stop_lines_m),
             stop_lines_m,
+            drop_stretches: map
+                .lane_intervals
+                .iter()
+                .map(|ivs| {
+                    let drops = ivs.iter().filter(|iv| iv.end == LaneEnd::Drop);
+                    drops.copied().collect()
+                })
+                .collect(),
         }
+    }
+
+    /// The stretch of `lane` containing `s` if it ends in a lane drop less than `within_m`
+    /// \[m\] ahead of `s` (`end_m − s < within_m`, the expression of `World::must_leave`), else
+    /// `None`: `map.lane_interval_at(lane, s).filter(|iv| iv.end == LaneEnd::Drop &&
+    /// iv.end_m − s < within_m)`. The same stretch, as a lane's stretches are disjoint
+    /// (`[start_m, end_m)`, in route order): the one containing `s` is the first ending past
+    /// it. No stretch contains a NaN `s`. Without a search: a lane has few drops.
+    #[inline(always)]
+    pub(super) fn drop_stretch_within(
+        &self,
+        lane: u8,
+        s: f64,
+        within_m: f64,
+    ) -> Option<&LaneInterval> {
+        let drops = self.drop_stretches.get(lane as usize)?;
+        drops
+            .iter()
+            .find(|iv| iv.end_m - s < within_m && iv.start_m <= s && s < iv.end_m)
     }
 
     /// `map.segment_index_at(s)`: the segment containing `s`, clamped to the route.

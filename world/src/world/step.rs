@@ -345,8 +345,15 @@ impl World {
     fn choose_lane_change_with<const SHORTCUTS: bool>(&self, i: usize) -> Option<u8> {
         let v = &self.vehicles[i];
         let lane = v.lane;
-        let here = self.map.lane_interval_at(lane, v.s_m)?;
-        let mandatory = self.must_leave(v, here);
+        // The own lane's stretch is looked up (a binary search) only once a direction is
+        // taken (below): it is there only to end the decision when the lane does not exist at
+        // the vehicle, and a stretch making the change mandatory is found without a search.
+        let drop_here = self.route.drop_stretch_within(
+            lane,
+            v.s_m,
+            self.params.mandatory_lane_change_distance_m,
+        );
+        let mandatory = drop_here.is_some();
         let v0 = self.v0[i];
         let hint = self.lane_hint[i];
         // The own lane's follower weighs only in a change to the right (the old follower; its
@@ -357,7 +364,7 @@ impl World {
             None
         };
         let d = Decision {
-            here,
+            drop_here,
             mandatory,
             v0,
             own_now: self.acc[i],
@@ -375,6 +382,14 @@ impl World {
         // its own constant, which cost fewer instructions than the loop (callgrind).
         let right = self.scored_direction::<SHORTCUTS>(i, &d, Direction::Right);
         let left = self.scored_direction::<SHORTCUTS>(i, &d, Direction::Left);
+        // No stretch of the own lane at the vehicle: no change (the directions' answers do not
+        // depend on the stretch but through `mandatory`, false then: no stretch contains `s`).
+        if (right.is_some() || left.is_some())
+            && !mandatory
+            && self.map.lane_interval_at(lane, v.s_m).is_none()
+        {
+            return None;
+        }
         match (right, left) {
             (Some((_, sr)), Some((t, sl))) if sl > sr => Some(t),
             (Some((t, _)), _) => Some(t),
@@ -450,7 +465,7 @@ impl World {
         }
         // The target lane's stretch (a binary search) only for the few directions left: each
         // test above and this one only rejects, so their order never changes the answer.
-        let tiv = self.open_target_stretch(v, target, d.here, d.mandatory)?;
+        let tiv = self.open_target_stretch(v, target, d.drop_here)?;
         Some(Candidate {
             target,
             tiv,
@@ -518,13 +533,6 @@ impl World {
         }
     }
 
-    /// Whether `v` must leave its lane (stretch `here`) now: the lane drops within the
-    /// mandatory lane-change distance.
-    pub(super) fn must_leave(&self, v: &Vehicle, here: &LaneInterval) -> bool {
-        here.end == LaneEnd::Drop
-            && here.end_m - v.s_m < self.params.mandatory_lane_change_distance_m
-    }
-
     /// The keep-right bias \[m/s²\] of `v`'s driver (trucks have their own).
     pub(super) fn keep_right_bias_mps2(&self, v: &Vehicle) -> f64 {
         let p = &self.params;
@@ -536,18 +544,18 @@ impl World {
     }
 
     /// The stretch of `target` into which `v` may change now, if any: trucks keep to their
-    /// lanes (unless `mandatory`); the target lane must exist alongside the whole vehicle and
-    /// not drop soon; a mandatory change must lead to a lane that goes on beyond `here` (the
-    /// own lane's stretch).
+    /// lanes (unless the change is mandatory: `drop_here`, the own lane's stretch that drops
+    /// soon, is some); the target lane must exist alongside the whole vehicle and not drop
+    /// soon; a mandatory change must lead to a lane that goes on beyond `drop_here`.
     #[inline(always)]
     pub(super) fn open_target_stretch(
         &self,
         v: &Vehicle,
         target: u8,
-        here: &LaneInterval,
-        mandatory: bool,
+        drop_here: Option<&LaneInterval>,
     ) -> Option<&LaneInterval> {
         let p = &self.params;
+        let mandatory = drop_here.is_some();
         if !mandatory && v.kind == crate::map::VehicleKind::Truck && target > p.truck_max_lane {
             return None;
         }
@@ -557,7 +565,7 @@ impl World {
         {
             return None;
         }
-        if mandatory && tiv.end_m <= here.end_m {
+        if drop_here.is_some_and(|here| tiv.end_m <= here.end_m) {
             return None;
         }
         Some(tiv)
@@ -663,9 +671,10 @@ impl World {
 /// What the directions of one lane-change decision share (vehicle `i` of
 /// `World::choose_lane_change_with`).
 struct Decision<'m> {
-    /// The own lane's stretch at the vehicle.
-    here: &'m LaneInterval,
-    /// The own lane drops soon: the change is mandatory.
+    /// The own lane's stretch at the vehicle if it drops soon (the mandatory lane-change
+    /// distance, `RouteIndex::drop_stretch_within`), else `None`.
+    drop_here: Option<&'m LaneInterval>,
+    /// `drop_here` is some: the change is mandatory.
     mandatory: bool,
     /// Desired speed [m/s].
     v0: f64,
