@@ -813,6 +813,59 @@ mod tests {
         v
     }
 
+    /// `RouteIndex::drop_stretch_within` (the mandatory test of a decision without the own
+    /// lane's search) gives the stretch that `Map::lane_interval_at` and the drop test give,
+    /// on every shipped map, for every lane (and one past the last), at every stretch's ends,
+    /// at the mandatory distance before each end, one ulp either side of each, on a 3.7 m grid
+    /// and at NaN and ±∞.
+    #[test]
+    fn drop_stretch_equals_the_searched_stretch() {
+        use crate::map::LaneEnd;
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../maps");
+        let d = crate::TrafficParams::default().mandatory_lane_change_distance_m;
+        let mut mandatory = 0;
+        // No shipped map drops a lane: one that drops lanes after long and short stretches.
+        let mut seg = String::new();
+        for (length_m, lanes) in [(500.0, 3), (400.0, 2), (230.7, 3), (1250.0, 1), (80.0, 3)] {
+            seg += &format!(
+                "[[segment]]\nkind = \"highway\"\nlength_m = {length_m}\nlanes = {lanes}\n\
+                 speed_limit_kmh = 100\n"
+            );
+        }
+        let drops = format!("name = \"drops\"\n[ego]\nstart_s_m = 0\n{seg}");
+        let drops = Map::from_toml_str(&drops, "drops.toml").unwrap();
+        let shipped = maps_in(&root)
+            .into_iter()
+            .chain(maps_in(&root.join("disturbed")));
+        let maps = shipped.map(|p| (p.display().to_string(), Map::load(&p).unwrap()));
+        for (path, map) in maps.chain([("drops.toml".to_string(), drops)]) {
+            let route = super::super::route_index::RouteIndex::new(&map);
+            let lanes = map.lane_intervals.len() as u8;
+            let end = map.segments.last().unwrap().end_m;
+            let mut probes = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+            probes.extend((0..=(end / 3.7) as usize + 2).map(|k| k as f64 * 3.7 - 3.7));
+            for iv in map.lane_intervals.iter().flatten() {
+                for x in [iv.start_m, iv.end_m, iv.end_m - d] {
+                    probes.extend([x, x.next_down(), x.next_up()]);
+                }
+            }
+            for lane in 0..=lanes {
+                for &s in &probes {
+                    let want = map
+                        .lane_interval_at(lane, s)
+                        .filter(|iv| iv.end == LaneEnd::Drop && iv.end_m - s < d);
+                    let got = route.drop_stretch_within(lane, s, d);
+                    assert_eq!(got, want, "{path} lane {lane} s {s}");
+                    mandatory += usize::from(got.is_some());
+                }
+            }
+        }
+        assert!(
+            mandatory > 100,
+            "too few positions in a mandatory zone: {mandatory}"
+        );
+    }
+
     /// `World::decide_lane_changes` of the step about to be taken, on a copy of `w`, with each
     /// decision made both with the early rejections (`prune.rs`) and by the full computation:
     /// they must agree. Returns (decisions, changes chosen).
