@@ -356,13 +356,6 @@ impl World {
         let mandatory = drop_here.is_some();
         let v0 = self.v0[i];
         let hint = self.lane_hint[i];
-        // The own lane's follower weighs only in a change to the right (the old follower; its
-        // leader there, only once such a change gets to `lane_change_score`).
-        let old_follower = if lane > 0 {
-            self.follower(lane, v.s_m, i, hint[1])
-        } else {
-            None
-        };
         let d = Decision {
             drop_here,
             mandatory,
@@ -371,12 +364,6 @@ impl World {
             hint,
             bias: self.keep_right_bias_mps2(v),
             own_bound: self.free_bound[i],
-            old_follower,
-            old_bound: if lane > 0 && !mandatory {
-                self.old_follower_bound(old_follower)
-            } else {
-                OldFollowerBound::Unbounded // not read: no discretionary change to the right
-            },
         };
         // Right, then left; written out (not a loop) so that each direction is compiled with
         // its own constant, which cost fewer instructions than the loop (callgrind).
@@ -436,7 +423,7 @@ impl World {
         if SHORTCUTS
             && dir == Direction::Left
             && !d.mandatory
-            && self.surely_no_incentive(i, dir, d.own_bound, d.old_bound, d.bias)
+            && self.surely_no_incentive(i, dir, d.own_bound, OldFollowerBound::Absent, d.bias)
         {
             return None;
         }
@@ -449,6 +436,25 @@ impl World {
         // `accel_in_lane_with_signal` in its two halves: behind the leader, then the lane's
         // end and the signal.
         let (v0_target, own_behind_leader) = self.accel_behind_leader(v, d.v0, target, lead_after);
+        // Unsafe for the vehicle itself (the first test of `surely_rejected_after`, repeated
+        // there): rejected before the own lane's follower is searched.
+        if SHORTCUTS && own_behind_leader < -self.params.mobil.safe_decel_mps2 {
+            return None;
+        }
+        // The own lane's follower weighs only in a change to the right (the old follower; its
+        // leader there, only once such a change gets to `lane_change_score`).
+        let (old_follower, old_bound) = match dir {
+            Direction::Right => {
+                let o = self.follower(v.lane, v.s_m, i, d.hint[1]);
+                let bound = if d.mandatory {
+                    OldFollowerBound::Unbounded // not read: no discretionary change
+                } else {
+                    self.old_follower_bound(o)
+                };
+                (o, bound)
+            }
+            Direction::Left => (None, OldFollowerBound::Absent),
+        };
         // Work skipped, decisions unchanged (`prune.rs`, `surely_rejected_after`): unsafe for
         // the vehicle itself, or no incentive whatever the followers do, with the leader alone
         // (an upper bound of the own acceleration).
@@ -456,7 +462,7 @@ impl World {
             && self.surely_rejected_after(
                 &d.accels(own_behind_leader),
                 dir,
-                d.old_bound,
+                old_bound,
                 d.bias,
                 d.mandatory,
             )
@@ -472,6 +478,8 @@ impl World {
             new_follower,
             v0_target,
             own_behind_leader,
+            old_follower,
+            old_bound,
         })
     }
 
@@ -499,7 +507,7 @@ impl World {
         ));
         // Work skipped, decisions unchanged (`prune.rs`, `surely_rejected_after`), now with
         // the obstacles.
-        if SHORTCUTS && self.surely_rejected_after(&acc, dir, d.old_bound, d.bias, d.mandatory) {
+        if SHORTCUTS && self.surely_rejected_after(&acc, dir, c.old_bound, d.bias, d.mandatory) {
             return None;
         }
         if let Some(f) = c.new_follower {
@@ -518,7 +526,7 @@ impl World {
             ));
         }
         // Only a change to the right weighs the old follower (`mobil::incentive`).
-        if let Some(o) = d.old_follower.filter(|_| dir == Direction::Right) {
+        if let Some(o) = c.old_follower.filter(|_| dir == Direction::Right) {
             acc.old_follower_now = self.agent_acc_now(o);
             let old_leader = self.neighbours(v.lane, v.s_m, i, d.hint[1]).0;
             acc.old_follower_after =
@@ -686,10 +694,6 @@ struct Decision<'m> {
     bias: f64,
     /// [`World::free_accel_bound`] [m/s²].
     own_bound: f64,
-    /// The own lane's follower (searched only with a lane to the right).
-    old_follower: Option<Agent>,
-    /// The old follower's bound for the early rejections.
-    old_bound: OldFollowerBound,
 }
 
 impl Decision<'_> {
@@ -716,6 +720,10 @@ struct Candidate<'m> {
     v0_target: f64,
     /// Own acceleration behind the target lane's leader alone [m/s²].
     own_behind_leader: f64,
+    /// The own lane's follower (the old follower; searched only for a change to the right).
+    old_follower: Option<Agent>,
+    /// The old follower's bound for the early rejections (`Absent` to the left).
+    old_bound: OldFollowerBound,
 }
 
 /// For each entry `j` of `list` (positions `keys`, ascending), `hints[j][slot]` = where its
