@@ -82,6 +82,8 @@ impl World {
     /// Whether a discretionary change of vehicle `i` in `dir` surely has no positive incentive.
     /// `own_bound`: [`Self::free_accel_bound`] of the vehicle; `old`: its old follower's bound
     /// ([`Self::old_follower_bound`]); `bias`: its keep-right bias \[m/s²\].
+    /// The step asks it for changes to the left only (`World::lane_change_candidate`): to the
+    /// right the keep-right bias lifts the bound above zero (sixth round, `README.md`).
     pub(super) fn surely_no_incentive(
         &self,
         i: usize,
