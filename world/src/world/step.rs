@@ -345,36 +345,38 @@ impl World {
     fn choose_lane_change_with<const SHORTCUTS: bool>(&self, i: usize) -> Option<u8> {
         let v = &self.vehicles[i];
         let lane = v.lane;
-        let here = self.map.lane_interval_at(lane, v.s_m)?;
-        let mandatory = self.must_leave(v, here);
+        // The own lane's stretch is looked up (a binary search) only once a direction is
+        // taken (below): it is there only to end the decision when the lane does not exist at
+        // the vehicle, and a stretch making the change mandatory is found without a search.
+        let drop_here = self.route.drop_stretch_within(
+            lane,
+            v.s_m,
+            self.params.mandatory_lane_change_distance_m,
+        );
+        let mandatory = drop_here.is_some();
         let v0 = self.v0[i];
         let hint = self.lane_hint[i];
-        // The own lane's follower weighs only in a change to the right (the old follower; its
-        // leader there, only once such a change gets to `lane_change_score`).
-        let old_follower = if lane > 0 {
-            self.follower(lane, v.s_m, i, hint[1])
-        } else {
-            None
-        };
         let d = Decision {
-            here,
+            drop_here,
             mandatory,
             v0,
             own_now: self.acc[i],
             hint,
             bias: self.keep_right_bias_mps2(v),
             own_bound: self.free_bound[i],
-            old_follower,
-            old_bound: if lane > 0 && !mandatory {
-                self.old_follower_bound(old_follower)
-            } else {
-                OldFollowerBound::Unbounded // not read: no discretionary change to the right
-            },
         };
         // Right, then left; written out (not a loop) so that each direction is compiled with
         // its own constant, which cost fewer instructions than the loop (callgrind).
         let right = self.scored_direction::<SHORTCUTS>(i, &d, Direction::Right);
         let left = self.scored_direction::<SHORTCUTS>(i, &d, Direction::Left);
+        // No stretch of the own lane at the vehicle: no change (the directions' answers do not
+        // depend on the stretch but through `mandatory`, false then: no stretch contains `s`).
+        if (right.is_some() || left.is_some())
+            && !mandatory
+            && self.map.lane_interval_at(lane, v.s_m).is_none()
+        {
+            return None;
+        }
         match (right, left) {
             (Some((_, sr)), Some((t, sl))) if sl > sr => Some(t),
             (Some((t, _)), _) => Some(t),
@@ -414,10 +416,14 @@ impl World {
             Direction::Left if (lane as usize) + 1 < self.lanes.len() => lane + 1,
             _ => return None,
         };
-        // Work skipped, decisions unchanged: see `prune.rs`.
+        // Work skipped, decisions unchanged: see `prune.rs`. To the left only: to the right
+        // the keep-right bias lifts the bound above zero (Map A heavy: it rejected none of
+        // 813 632 directions to the right in 1600 steps, and rejects only, so dropping it
+        // there changes no decision).
         if SHORTCUTS
+            && dir == Direction::Left
             && !d.mandatory
-            && self.surely_no_incentive(i, dir, d.own_bound, d.old_bound, d.bias)
+            && self.surely_no_incentive(i, dir, d.own_bound, OldFollowerBound::Absent, d.bias)
         {
             return None;
         }
@@ -430,6 +436,25 @@ impl World {
         // `accel_in_lane_with_signal` in its two halves: behind the leader, then the lane's
         // end and the signal.
         let (v0_target, own_behind_leader) = self.accel_behind_leader(v, d.v0, target, lead_after);
+        // Unsafe for the vehicle itself (the first test of `surely_rejected_after`, repeated
+        // there): rejected before the own lane's follower is searched.
+        if SHORTCUTS && own_behind_leader < -self.params.mobil.safe_decel_mps2 {
+            return None;
+        }
+        // The own lane's follower weighs only in a change to the right (the old follower; its
+        // leader there, only once such a change gets to `lane_change_score`).
+        let (old_follower, old_bound) = match dir {
+            Direction::Right => {
+                let o = self.follower(v.lane, v.s_m, i, d.hint[1]);
+                let bound = if d.mandatory {
+                    OldFollowerBound::Unbounded // not read: no discretionary change
+                } else {
+                    self.old_follower_bound(o)
+                };
+                (o, bound)
+            }
+            Direction::Left => (None, OldFollowerBound::Absent),
+        };
         // Work skipped, decisions unchanged (`prune.rs`, `surely_rejected_after`): unsafe for
         // the vehicle itself, or no incentive whatever the followers do, with the leader alone
         // (an upper bound of the own acceleration).
@@ -437,7 +462,7 @@ impl World {
             && self.surely_rejected_after(
                 &d.accels(own_behind_leader),
                 dir,
-                d.old_bound,
+                old_bound,
                 d.bias,
                 d.mandatory,
             )
@@ -446,13 +471,15 @@ impl World {
         }
         // The target lane's stretch (a binary search) only for the few directions left: each
         // test above and this one only rejects, so their order never changes the answer.
-        let tiv = self.open_target_stretch(v, target, d.here, d.mandatory)?;
+        let tiv = self.open_target_stretch(v, target, d.drop_here)?;
         Some(Candidate {
             target,
             tiv,
             new_follower,
             v0_target,
             own_behind_leader,
+            old_follower,
+            old_bound,
         })
     }
 
@@ -480,7 +507,7 @@ impl World {
         ));
         // Work skipped, decisions unchanged (`prune.rs`, `surely_rejected_after`), now with
         // the obstacles.
-        if SHORTCUTS && self.surely_rejected_after(&acc, dir, d.old_bound, d.bias, d.mandatory) {
+        if SHORTCUTS && self.surely_rejected_after(&acc, dir, c.old_bound, d.bias, d.mandatory) {
             return None;
         }
         if let Some(f) = c.new_follower {
@@ -499,7 +526,7 @@ impl World {
             ));
         }
         // Only a change to the right weighs the old follower (`mobil::incentive`).
-        if let Some(o) = d.old_follower.filter(|_| dir == Direction::Right) {
+        if let Some(o) = c.old_follower.filter(|_| dir == Direction::Right) {
             acc.old_follower_now = self.agent_acc_now(o);
             let old_leader = self.neighbours(v.lane, v.s_m, i, d.hint[1]).0;
             acc.old_follower_after =
@@ -514,13 +541,6 @@ impl World {
         }
     }
 
-    /// Whether `v` must leave its lane (stretch `here`) now: the lane drops within the
-    /// mandatory lane-change distance.
-    pub(super) fn must_leave(&self, v: &Vehicle, here: &LaneInterval) -> bool {
-        here.end == LaneEnd::Drop
-            && here.end_m - v.s_m < self.params.mandatory_lane_change_distance_m
-    }
-
     /// The keep-right bias \[m/s²\] of `v`'s driver (trucks have their own).
     pub(super) fn keep_right_bias_mps2(&self, v: &Vehicle) -> f64 {
         let p = &self.params;
@@ -532,18 +552,18 @@ impl World {
     }
 
     /// The stretch of `target` into which `v` may change now, if any: trucks keep to their
-    /// lanes (unless `mandatory`); the target lane must exist alongside the whole vehicle and
-    /// not drop soon; a mandatory change must lead to a lane that goes on beyond `here` (the
-    /// own lane's stretch).
+    /// lanes (unless the change is mandatory: `drop_here`, the own lane's stretch that drops
+    /// soon, is some); the target lane must exist alongside the whole vehicle and not drop
+    /// soon; a mandatory change must lead to a lane that goes on beyond `drop_here`.
     #[inline(always)]
     pub(super) fn open_target_stretch(
         &self,
         v: &Vehicle,
         target: u8,
-        here: &LaneInterval,
-        mandatory: bool,
+        drop_here: Option<&LaneInterval>,
     ) -> Option<&LaneInterval> {
         let p = &self.params;
+        let mandatory = drop_here.is_some();
         if !mandatory && v.kind == crate::map::VehicleKind::Truck && target > p.truck_max_lane {
             return None;
         }
@@ -553,7 +573,7 @@ impl World {
         {
             return None;
         }
-        if mandatory && tiv.end_m <= here.end_m {
+        if drop_here.is_some_and(|here| tiv.end_m <= here.end_m) {
             return None;
         }
         Some(tiv)
@@ -659,9 +679,10 @@ impl World {
 /// What the directions of one lane-change decision share (vehicle `i` of
 /// `World::choose_lane_change_with`).
 struct Decision<'m> {
-    /// The own lane's stretch at the vehicle.
-    here: &'m LaneInterval,
-    /// The own lane drops soon: the change is mandatory.
+    /// The own lane's stretch at the vehicle if it drops soon (the mandatory lane-change
+    /// distance, `RouteIndex::drop_stretch_within`), else `None`.
+    drop_here: Option<&'m LaneInterval>,
+    /// `drop_here` is some: the change is mandatory.
     mandatory: bool,
     /// Desired speed [m/s].
     v0: f64,
@@ -673,10 +694,6 @@ struct Decision<'m> {
     bias: f64,
     /// [`World::free_accel_bound`] [m/s²].
     own_bound: f64,
-    /// The own lane's follower (searched only with a lane to the right).
-    old_follower: Option<Agent>,
-    /// The old follower's bound for the early rejections.
-    old_bound: OldFollowerBound,
 }
 
 impl Decision<'_> {
@@ -703,6 +720,10 @@ struct Candidate<'m> {
     v0_target: f64,
     /// Own acceleration behind the target lane's leader alone [m/s²].
     own_behind_leader: f64,
+    /// The own lane's follower (the old follower; searched only for a change to the right).
+    old_follower: Option<Agent>,
+    /// The old follower's bound for the early rejections (`Absent` to the left).
+    old_bound: OldFollowerBound,
 }
 
 /// For each entry `j` of `list` (positions `keys`, ascending), `hints[j][slot]` = where its
@@ -798,6 +819,59 @@ mod tests {
             .collect();
         v.sort();
         v
+    }
+
+    /// `RouteIndex::drop_stretch_within` (the mandatory test of a decision without the own
+    /// lane's search) gives the stretch that `Map::lane_interval_at` and the drop test give,
+    /// on every shipped map, for every lane (and one past the last), at every stretch's ends,
+    /// at the mandatory distance before each end, one ulp either side of each, on a 3.7 m grid
+    /// and at NaN and ±∞.
+    #[test]
+    fn drop_stretch_equals_the_searched_stretch() {
+        use crate::map::LaneEnd;
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../maps");
+        let d = crate::TrafficParams::default().mandatory_lane_change_distance_m;
+        let mut mandatory = 0;
+        // No shipped map drops a lane: one that drops lanes after long and short stretches.
+        let mut seg = String::new();
+        for (length_m, lanes) in [(500.0, 3), (400.0, 2), (230.7, 3), (1250.0, 1), (80.0, 3)] {
+            seg += &format!(
+                "[[segment]]\nkind = \"highway\"\nlength_m = {length_m}\nlanes = {lanes}\n\
+                 speed_limit_kmh = 100\n"
+            );
+        }
+        let drops = format!("name = \"drops\"\n[ego]\nstart_s_m = 0\n{seg}");
+        let drops = Map::from_toml_str(&drops, "drops.toml").unwrap();
+        let shipped = maps_in(&root)
+            .into_iter()
+            .chain(maps_in(&root.join("disturbed")));
+        let maps = shipped.map(|p| (p.display().to_string(), Map::load(&p).unwrap()));
+        for (path, map) in maps.chain([("drops.toml".to_string(), drops)]) {
+            let route = super::super::route_index::RouteIndex::new(&map);
+            let lanes = map.lane_intervals.len() as u8;
+            let end = map.segments.last().unwrap().end_m;
+            let mut probes = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+            probes.extend((0..=(end / 3.7) as usize + 2).map(|k| k as f64 * 3.7 - 3.7));
+            for iv in map.lane_intervals.iter().flatten() {
+                for x in [iv.start_m, iv.end_m, iv.end_m - d] {
+                    probes.extend([x, x.next_down(), x.next_up()]);
+                }
+            }
+            for lane in 0..=lanes {
+                for &s in &probes {
+                    let want = map
+                        .lane_interval_at(lane, s)
+                        .filter(|iv| iv.end == LaneEnd::Drop && iv.end_m - s < d);
+                    let got = route.drop_stretch_within(lane, s, d);
+                    assert_eq!(got, want, "{path} lane {lane} s {s}");
+                    mandatory += usize::from(got.is_some());
+                }
+            }
+        }
+        assert!(
+            mandatory > 100,
+            "too few positions in a mandatory zone: {mandatory}"
+        );
     }
 
     /// `World::decide_lane_changes` of the step about to be taken, on a copy of `w`, with each
