@@ -482,7 +482,10 @@ impl RoadTable {
         // `f64::from` of the `u32`: the value of `i as f64`, by a cheaper conversion.
         let f = (u - f64::from(i)).min(1.0);
         let i = i as usize;
-        let (a, b) = (self.samples[i], self.samples[i + 1]);
+        // The cell's two samples by one bounds check (of the pair's slice).
+        let &[a, b] = &self.samples[i..i + 2] else {
+            unreachable!("a slice of two")
+        };
         (a.0 + (b.0 - a.0) * f, a.1 + (b.1 - a.1) * f)
     }
 }
