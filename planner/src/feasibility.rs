@@ -407,7 +407,9 @@ impl RoadTable {
         // u ∈ [0, n − 1) here: `⌊u⌋ ≤ n − 2`, by one conversion (`grid_index`).
         let i = floor_index(u, self.last_interval) as usize;
         let f = u - i as f64;
-        let (a, b) = (self.samples[i].1, self.samples[i + 1].1);
+        let &[(_, a), (_, b)] = &self.samples[i..i + 2] else {
+            unreachable!("a slice of two")
+        };
         let sin_s = a + (b - a) * f;
         self.sin_integral_m[i] + 0.5 * (a + sin_s) * f * self.spacing_m
     }
