@@ -1088,6 +1088,51 @@ mod tests {
         assert!(on_points > 100, "{on_points}");
     }
 
+    /// `at` and `sin_integral_to_m` read the two samples of the cell the position is in
+    /// (`min(⌊u⌋, n − 2)` and the next, by the pair's slice): bit for bit what indexing the
+    /// two samples of that cell apart gives, at and between the samples, before the start,
+    /// beyond the end and for non-finite positions.
+    #[test]
+    fn cell_lookups_read_the_two_samples_of_the_cell() {
+        let pts = [
+            pt(0.0, 30.0, 0.0, 0.0),
+            pt(35.0, 28.0, 0.004, 0.02),
+            pt(70.0, 30.0, 0.012, -0.03),
+            pt(130.0, 22.0, 0.0, 0.05),
+            pt(190.0, 25.0, 0.002, -0.01),
+        ];
+        let t = RoadTable::new(&pts, 2.0, 3.0, 180.0, 1.5);
+        let n = t.samples.len();
+        let cell = |u: f64| ((u.max(0.0).floor() as usize).min(n - 2), u.max(0.0));
+        let mut positions: Vec<f64> = (-40..=1600).map(|i| 3.0 + 0.1375 * f64::from(i)).collect();
+        positions.extend((0..n).map(|i| 3.0 + 1.5 * i as f64));
+        positions.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0, 1e300]);
+        for &s in &positions {
+            let (i, u) = cell((s - t.start_s_m) * t.inv_spacing);
+            let f = (u - i as f64).min(1.0);
+            let (a, b) = (t.samples[i], t.samples[i + 1]);
+            let expected = (a.0 + (b.0 - a.0) * f, a.1 + (b.1 - a.1) * f);
+            let got = t.at(s);
+            assert_eq!(got.0.to_bits(), expected.0.to_bits(), "cap at {s}");
+            assert_eq!(got.1.to_bits(), expected.1.to_bits(), "sin θ at {s}");
+            let u = (s - t.start_s_m).max(0.0) * t.inv_spacing;
+            if u < (n - 1) as f64 {
+                let (i, _) = cell(u);
+                let f = u - i as f64;
+                let (a, b) = (t.samples[i].1, t.samples[i + 1].1);
+                let expected =
+                    t.sin_integral_m[i] + 0.5 * (a + (a + (b - a) * f)) * f * t.spacing_m;
+                assert_eq!(
+                    t.sin_integral_to_m(s).to_bits(),
+                    expected.to_bits(),
+                    "∫ to {s}"
+                );
+            }
+        }
+        // The table varies, so a lookup of another cell's samples would show.
+        assert!(t.samples.windows(2).filter(|w| w[0] != w[1]).count() > n / 2);
+    }
+
     /// `uniform_over` is `Some` exactly when every sample from the one at or before `s_a` to
     /// the one at or after `s_b` is the same (the runs the table keeps).
     #[test]
