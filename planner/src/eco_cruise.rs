@@ -1505,13 +1505,8 @@ mod tests {
     #[test]
     fn quartic_start_state_from_coefficients_gives_the_same_check() {
         let lim = SampleLimits::new(&PlannerParams::default().limits, 20.0);
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut uniform = |lo: f64, hi: f64| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::testing::XorShift64::new(0x2545_f491_4f6c_dd1d);
+        let mut uniform = |lo: f64, hi: f64| rng.uniform(lo, hi);
         let (mut passed, mut failed) = (0, 0);
         let extremes = [
             0.0,

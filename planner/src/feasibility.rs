@@ -1039,13 +1039,8 @@ mod tests {
     /// preview, spacings that put samples exactly on points.
     #[test]
     fn walk_ahead_is_at_bit_for_bit() {
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut uniform = |lo: f64, hi: f64| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::testing::XorShift64::new(0x9e37_79b9_7f4a_7c15);
+        let mut uniform = |lo: f64, hi: f64| rng.uniform(lo, hi);
         let bits = |r: RoadSample| [r.cap_mps, r.speed_limit_mps, r.sin_grade].map(f64::to_bits);
         let mut on_points = 0;
         for case in 0..400 {

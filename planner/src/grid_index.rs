@@ -69,13 +69,8 @@ mod tests {
             4_294_967_296.0,
             1e300,
         ];
-        let mut state = 0x853c_49e6_748f_ea9bu64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            f64::from_bits(state)
-        };
+        let mut rng = crate::testing::XorShift64::new(0x853c_49e6_748f_ea9b);
+        let mut next = || rng.next_f64_bits();
         for cap in caps {
             let c = IndexCap::new(cap);
             assert_eq!(c.get(), cap.min(u32::MAX as usize) as f64);

@@ -451,3 +451,36 @@ impl<P: Planner> ClosedLoop<P> {
         }
     }
 }
+
+/// A seeded xorshift64 generator for tests that sweep random inputs (Marsaglia's 13/7/17
+/// triple): reproducible, no dependencies, not for anything but test inputs.
+#[derive(Debug, Clone)]
+pub struct XorShift64 {
+    state: u64,
+}
+
+impl XorShift64 {
+    /// A generator from a non-zero seed (zero stays zero forever).
+    pub fn new(seed: u64) -> Self {
+        assert_ne!(seed, 0, "xorshift64 needs a non-zero seed");
+        Self { state: seed }
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.state ^= self.state << 13;
+        self.state ^= self.state >> 7;
+        self.state ^= self.state << 17;
+        self.state
+    }
+
+    /// The next 64 random bits as an f64 (any value: NaN, infinities, subnormals included).
+    pub fn next_f64_bits(&mut self) -> f64 {
+        f64::from_bits(self.next_u64())
+    }
+
+    /// A uniform value in `[lo, hi)` from the next draw's 53 high bits.
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
