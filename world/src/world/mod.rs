@@ -136,9 +136,6 @@ pub struct World {
     /// starting guess of its neighbour searches (`step::partition_point_from`: any guess gives
     /// the same answer).
     lane_hint: Vec<[u32; 3]>,
-    /// Scratch: per vehicle, the largest acceleration it can get behind any leader this step
-    /// (`World::free_accel_bound` at its `v0`), for the bounds of the lane-change decisions.
-    free_bound: Vec<f64>,
     /// Per vehicle, where its lookups of the route fell in the last step
     /// (`route_index::RouteHint`; kept in line with `vehicles` by [`World::compact`], a vehicle added
     /// since has none). Only a starting guess: any values give the same answers.
@@ -225,7 +222,6 @@ impl World {
             segment_speeds,
             lane_s: Vec::new(),
             lane_hint: Vec::new(),
-            free_bound: Vec::new(),
             route_hints: Vec::new(),
             remove: Vec::new(),
             window: window.map(|p| {

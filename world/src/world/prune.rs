@@ -26,23 +26,6 @@ impl World {
         free.max(-self.params.max_decel_mps2)
     }
 
-    /// Fills `free_bound` with every vehicle's [`Self::free_accel_bound`] at its desired speed
-    /// of the step (`v0`), in id order: each is read by the vehicle's own decision and by the
-    /// decision of the vehicle ahead of it, so found once per step, in one pass.
-    // Out of line (see `World::compute_accelerations`).
-    #[inline(never)]
-    pub(super) fn compute_free_bounds(&mut self) {
-        let mut out = std::mem::take(&mut self.free_bound);
-        out.clear();
-        out.extend(
-            self.vehicles
-                .iter()
-                .zip(&self.v0)
-                .map(|(v, &v0)| self.free_accel_bound(v, v0)),
-        );
-        self.free_bound = out;
-    }
-
     /// The largest acceleration \[m/s²\] `follower` can get behind any leader (as
     /// `World::agent_acc_behind`), or `None` when no cheap bound holds (a scripted vehicle).
     /// Always inlined, as [`Self::old_follower_bound`] (fewer instructions, callgrind).
@@ -51,7 +34,8 @@ impl World {
         match follower {
             Agent::Traffic(i) => {
                 let v = &self.vehicles[i];
-                v.scripted.is_none().then(|| self.free_bound[i])
+                v.scripted.is_none()
+                    .then(|| self.free_accel_bound(v, self.v0[i]))
             }
             Agent::Ego => {
                 let e = self.ego?;

@@ -287,7 +287,6 @@ impl World {
             return;
         }
         self.mirror_lane_positions();
-        self.compute_free_bounds();
         for i in 0..self.vehicles.len() {
             let v = &self.vehicles[i];
             if v.scripted.is_some() || v.lane_change.is_some() || v.cooldown_s > 0.0 {
@@ -363,7 +362,6 @@ impl World {
             own_now: self.acc[i],
             hint,
             bias: self.keep_right_bias_mps2(v),
-            own_bound: self.free_bound[i],
         };
         // Right, then left; written out (not a loop) so that each direction is compiled with
         // its own constant, which cost fewer instructions than the loop (callgrind).
@@ -423,7 +421,13 @@ impl World {
         if SHORTCUTS
             && dir == Direction::Left
             && !d.mandatory
-            && self.surely_no_incentive(i, dir, d.own_bound, OldFollowerBound::Absent, d.bias)
+            && self.surely_no_incentive(
+                i,
+                dir,
+                self.free_accel_bound(v, d.v0),
+                OldFollowerBound::Absent,
+                d.bias,
+            )
         {
             return None;
         }
@@ -692,8 +696,6 @@ struct Decision<'m> {
     hint: [u32; 3],
     /// Keep-right bias [m/s²].
     bias: f64,
-    /// [`World::free_accel_bound`] [m/s²].
-    own_bound: f64,
 }
 
 impl Decision<'_> {
@@ -887,7 +889,6 @@ mod tests {
             return (0, 0);
         }
         w.mirror_lane_positions();
-        w.compute_free_bounds();
         let (mut decisions, mut changes) = (0, 0);
         for i in 0..w.vehicles.len() {
             let v = &w.vehicles[i];
