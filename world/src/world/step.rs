@@ -318,18 +318,13 @@ impl World {
                 hints[j as usize][1] = k as u32;
             }
         }
-        let n = self.lanes.len();
-        for lane in 0..n {
-            let list = &self.lanes[lane];
-            let keys = &self.lane_s[lane];
-            // Neighbouring lanes: one merge sweep each. (A vehicle listed here while changing
-            // to another lane gets hints it never reads: it decides no change this step.)
-            if lane > 0 {
-                merge_hints(&mut self.lane_hint, 0, list, keys, &self.lane_s[lane - 1]);
-            }
-            if lane + 1 < n {
-                merge_hints(&mut self.lane_hint, 2, list, keys, &self.lane_s[lane + 1]);
-            }
+        // Each pair of neighbouring lanes: one merge sweep gives both lanes' hints.
+        for lane in 1..self.lanes.len() {
+            merge_hints(
+                &mut self.lane_hint,
+                (&self.lanes[lane - 1], &self.lane_s[lane - 1]),
+                (&self.lanes[lane], &self.lane_s[lane]),
+            );
         }
     }
 
@@ -728,21 +723,32 @@ struct Candidate<'m> {
     old_bound: OldFollowerBound,
 }
 
-/// For each entry `j` of `list` (positions `keys`, ascending), `hints[j][slot]` = where its
-/// position falls in `other_keys` (`partition_point(x < s)`), by one merge sweep.
-fn merge_hints(
-    hints: &mut [[u32; 3]],
-    slot: usize,
-    list: &[u32],
-    keys: &[f64],
-    other_keys: &[f64],
-) {
-    let mut q = 0;
-    for (&j, &s) in list.iter().zip(keys) {
-        while q < other_keys.len() && other_keys[q] < s {
+/// For two neighbouring lanes (`lower` = lane l, `upper` = lane l + 1; each its entries and
+/// their ascending positions), by one merge sweep of both: `hints[j][2]` for each entry `j` of
+/// the lower lane = where its position falls in the upper lane's, `hints[j][0]` for each entry
+/// of the upper lane = where its position falls in the lower lane's (`partition_point(x < s)`;
+/// on equal positions the upper lane's entry is taken first, so its hint is exact and the
+/// lower lane's entry at the same position, in practice the same vehicle changing lanes, which
+/// reads no hint this step, gets one past it). Only starting guesses: any value gives the same
+/// answers (`partition_point_from`).
+fn merge_hints(hints: &mut [[u32; 3]], lower: (&[u32], &[f64]), upper: (&[u32], &[f64])) {
+    let ((la, a), (lb, b)) = (lower, upper);
+    let (na, nb) = (a.len().min(la.len()), b.len().min(lb.len()));
+    let (mut i, mut q) = (0, 0);
+    while i < na && q < nb {
+        if b[q] <= a[i] {
+            hints[lb[q] as usize][0] = i as u32;
             q += 1;
+        } else {
+            hints[la[i] as usize][2] = q as u32;
+            i += 1;
         }
-        hints[j as usize][slot] = q as u32;
+    }
+    for &j in &la[i..na] {
+        hints[j as usize][2] = nb as u32;
+    }
+    for &j in &lb[q..nb] {
+        hints[j as usize][0] = na as u32;
     }
 }
 
