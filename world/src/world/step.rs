@@ -199,6 +199,22 @@ impl World {
         (leader, follower)
     }
 
+    /// The leader half of [`Self::neighbours`] alone (the same answer: the first entry at or
+    /// ahead of `s` other than `skip`, or the ego if it occupies the lane at or ahead of `s`
+    /// and behind that entry). Always inlined (into each direction of a decision).
+    #[inline(always)]
+    pub(super) fn leader(&self, lane: u8, s: f64, skip: usize, hint: u32) -> Option<Agent> {
+        let list = &self.lanes[lane as usize];
+        let p = partition_point_from(&self.lane_s[lane as usize], s, hint as usize);
+        let leader = first_other(&list[p..], skip).map(Agent::Traffic);
+        match self.ego.filter(|e| e.occupies(lane)) {
+            Some(e) if e.s_m >= s && leader.is_none_or(|l| e.s_m < self.agent_s(l)) => {
+                Some(Agent::Ego)
+            }
+            _ => leader,
+        }
+    }
+
     /// The follower half of [`Self::neighbours`] alone (the same answer: the last entry
     /// behind `s` other than `skip`, or the ego if it occupies the lane behind `s` and
     /// ahead of that entry).
@@ -427,7 +443,7 @@ impl World {
             return None;
         }
         let slot = if target < lane { 0 } else { 2 };
-        let (new_leader, new_follower) = self.neighbours(target, v.s_m, i, d.hint[slot]);
+        let new_leader = self.leader(target, v.s_m, i, d.hint[slot]);
         let lead_after = self.lead_for(new_leader, v.s_m);
         if lead_after.is_some_and(|l| l.gap_m <= 0.0) {
             return None;
@@ -474,7 +490,7 @@ impl World {
         Some(Candidate {
             target,
             tiv,
-            new_follower,
+            target_hint: d.hint[slot],
             v0_target,
             own_behind_leader,
             old_follower,
@@ -509,7 +525,7 @@ impl World {
         if SHORTCUTS && self.surely_rejected_after(&acc, dir, c.old_bound, d.bias, d.mandatory) {
             return None;
         }
-        if let Some(f) = c.new_follower {
+        if let Some(f) = self.follower(c.target, v.s_m, i, c.target_hint) {
             let gap = v.rear_m() - self.agent_s(f);
             if gap <= 0.0 {
                 return None;
@@ -711,8 +727,9 @@ struct Candidate<'m> {
     target: u8,
     /// Its stretch at the vehicle.
     tiv: &'m LaneInterval,
-    /// The follower the vehicle would have there.
-    new_follower: Option<Agent>,
+    /// The search hint of the target lane (`World::lane_hint`): its follower (the new
+    /// follower) is searched only in `World::lane_change_score`.
+    target_hint: u32,
     /// Desired speed in the target lane [m/s].
     v0_target: f64,
     /// Own acceleration behind the target lane's leader alone [m/s²].
