@@ -202,25 +202,40 @@ impl World {
     /// The leader half of [`Self::neighbours`] alone (the same answer: the first entry at or
     /// ahead of `s` other than `skip`, or the ego if it occupies the lane at or ahead of `s`
     /// and behind that entry). Always inlined (into each direction of a decision).
+    /// Also returns the split of `s` in the lane (`partition_point`), for
+    /// [`Self::follower_at_split`].
     #[inline(always)]
-    pub(super) fn leader(&self, lane: u8, s: f64, skip: usize, hint: u32) -> Option<Agent> {
+    pub(super) fn leader(
+        &self,
+        lane: u8,
+        s: f64,
+        skip: usize,
+        hint: u32,
+    ) -> (Option<Agent>, usize) {
         let list = &self.lanes[lane as usize];
         let p = partition_point_from(&self.lane_s[lane as usize], s, hint as usize);
         let leader = first_other(&list[p..], skip).map(Agent::Traffic);
-        match self.ego.filter(|e| e.occupies(lane)) {
+        let leader = match self.ego.filter(|e| e.occupies(lane)) {
             Some(e) if e.s_m >= s && leader.is_none_or(|l| e.s_m < self.agent_s(l)) => {
                 Some(Agent::Ego)
             }
             _ => leader,
-        }
+        };
+        (leader, p)
     }
 
     /// The follower half of [`Self::neighbours`] alone (the same answer: the last entry
     /// behind `s` other than `skip`, or the ego if it occupies the lane behind `s` and
     /// ahead of that entry).
     pub(super) fn follower(&self, lane: u8, s: f64, skip: usize, hint: u32) -> Option<Agent> {
-        let list = &self.lanes[lane as usize];
         let p = partition_point_from(&self.lane_s[lane as usize], s, hint as usize);
+        self.follower_at_split(lane, s, skip, p)
+    }
+
+    /// [`Self::follower`] with `p` the split of `s` in the lane (`partition_point(x < s)` of
+    /// its positions, as [`Self::leader`] returns it) instead of a hint.
+    fn follower_at_split(&self, lane: u8, s: f64, skip: usize, p: usize) -> Option<Agent> {
+        let list = &self.lanes[lane as usize];
         let follower = first_other_rev(&list[..p], skip).map(Agent::Traffic);
         match self.ego.filter(|e| e.occupies(lane)) {
             // As in `neighbours`: the ego at or ahead of `s` is no follower.
@@ -443,7 +458,7 @@ impl World {
             return None;
         }
         let slot = if target < lane { 0 } else { 2 };
-        let new_leader = self.leader(target, v.s_m, i, d.hint[slot]);
+        let (new_leader, target_split) = self.leader(target, v.s_m, i, d.hint[slot]);
         let lead_after = self.lead_for(new_leader, v.s_m);
         if lead_after.is_some_and(|l| l.gap_m <= 0.0) {
             return None;
@@ -490,7 +505,7 @@ impl World {
         Some(Candidate {
             target,
             tiv,
-            target_hint: d.hint[slot],
+            target_split,
             v0_target,
             own_behind_leader,
             old_follower,
@@ -525,7 +540,7 @@ impl World {
         if SHORTCUTS && self.surely_rejected_after(&acc, dir, c.old_bound, d.bias, d.mandatory) {
             return None;
         }
-        if let Some(f) = self.follower(c.target, v.s_m, i, c.target_hint) {
+        if let Some(f) = self.follower_at_split(c.target, v.s_m, i, c.target_split) {
             let gap = v.rear_m() - self.agent_s(f);
             if gap <= 0.0 {
                 return None;
@@ -727,9 +742,9 @@ struct Candidate<'m> {
     target: u8,
     /// Its stretch at the vehicle.
     tiv: &'m LaneInterval,
-    /// The search hint of the target lane (`World::lane_hint`): its follower (the new
-    /// follower) is searched only in `World::lane_change_score`.
-    target_hint: u32,
+    /// Where the vehicle's position splits the target lane (`World::leader`): its follower
+    /// (the new follower) is found only in `World::lane_change_score`.
+    target_split: usize,
     /// Desired speed in the target lane [m/s].
     v0_target: f64,
     /// Own acceleration behind the target lane's leader alone [m/s²].
