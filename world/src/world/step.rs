@@ -234,6 +234,7 @@ impl World {
 
     /// [`Self::follower`] with `p` the split of `s` in the lane (`partition_point(x < s)` of
     /// its positions, as [`Self::leader`] returns it) instead of a hint.
+    #[inline(always)]
     fn follower_at_split(&self, lane: u8, s: f64, skip: usize, p: usize) -> Option<Agent> {
         let list = &self.lanes[lane as usize];
         let follower = first_other_rev(&list[..p], skip).map(Agent::Traffic);
