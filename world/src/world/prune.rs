@@ -34,7 +34,8 @@ impl World {
         match follower {
             Agent::Traffic(i) => {
                 let v = &self.vehicles[i];
-                v.scripted.is_none()
+                v.scripted
+                    .is_none()
                     .then(|| self.free_accel_bound(v, self.v0[i]))
             }
             Agent::Ego => {

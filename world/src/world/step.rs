@@ -846,9 +846,32 @@ pub(crate) fn partition_point_from(keys: &[f64], s: f64, hint: usize) -> usize {
 
 #[cfg(test)]
 mod tests {
-    use super::{first_other, first_other_rev, partition_point_from};
+    use super::{first_other, first_other_rev, merge_hints, partition_point_from};
     use crate::{Ego, Map, TrafficPresets, World};
     use std::path::{Path, PathBuf};
+
+    /// `merge_hints` gives each entry its split in the neighbouring lane, exactly but for a
+    /// vehicle listed in both lanes (changing lanes; it reads no hint) in the lower one.
+    #[test]
+    fn merge_hints_are_the_splits() {
+        let (a, b) = ([1.0, 3.0, 5.0, 9.0], [0.5, 2.0, 5.0, 6.0, 7.0, 11.0]);
+        // Vehicle 2 is in both lanes at 5.0.
+        let (la, lb) = ([0u32, 1, 2, 3], [4u32, 5, 2, 6, 7, 8]);
+        let mut hints = vec![[99u32; 3]; 9];
+        merge_hints(&mut hints, (&la, &a), (&lb, &b));
+        for (k, &j) in lb.iter().enumerate() {
+            let split = a.partition_point(|&x| x < b[k]);
+            assert_eq!(hints[j as usize][0] as usize, split, "upper entry {k}");
+        }
+        for (k, &j) in la.iter().enumerate().filter(|&(_, &j)| j != 2) {
+            let split = b.partition_point(|&x| x < a[k]);
+            assert_eq!(hints[j as usize][2] as usize, split, "lower entry {k}");
+        }
+        assert_eq!(
+            hints[2][2], 3,
+            "the vehicle in both lanes: one past its split"
+        );
+    }
 
     /// The shipped maps of `dir` (`*.toml` but `traffic.toml`), sorted.
     fn maps_in(dir: &Path) -> Vec<PathBuf> {
