@@ -199,12 +199,44 @@ impl World {
         (leader, follower)
     }
 
+    /// The leader half of [`Self::neighbours`] alone (the same answer: the first entry at or
+    /// ahead of `s` other than `skip`, or the ego if it occupies the lane at or ahead of `s`
+    /// and behind that entry). Always inlined (into each direction of a decision).
+    /// Also returns the split of `s` in the lane (`partition_point`), for
+    /// [`Self::follower_at_split`].
+    #[inline(always)]
+    pub(super) fn leader(
+        &self,
+        lane: u8,
+        s: f64,
+        skip: usize,
+        hint: u32,
+    ) -> (Option<Agent>, usize) {
+        let list = &self.lanes[lane as usize];
+        let p = partition_point_from(&self.lane_s[lane as usize], s, hint as usize);
+        let leader = first_other(&list[p..], skip).map(Agent::Traffic);
+        let leader = match self.ego.filter(|e| e.occupies(lane)) {
+            Some(e) if e.s_m >= s && leader.is_none_or(|l| e.s_m < self.agent_s(l)) => {
+                Some(Agent::Ego)
+            }
+            _ => leader,
+        };
+        (leader, p)
+    }
+
     /// The follower half of [`Self::neighbours`] alone (the same answer: the last entry
     /// behind `s` other than `skip`, or the ego if it occupies the lane behind `s` and
     /// ahead of that entry).
     pub(super) fn follower(&self, lane: u8, s: f64, skip: usize, hint: u32) -> Option<Agent> {
-        let list = &self.lanes[lane as usize];
         let p = partition_point_from(&self.lane_s[lane as usize], s, hint as usize);
+        self.follower_at_split(lane, s, skip, p)
+    }
+
+    /// [`Self::follower`] with `p` the split of `s` in the lane (`partition_point(x < s)` of
+    /// its positions, as [`Self::leader`] returns it) instead of a hint.
+    #[inline(always)]
+    fn follower_at_split(&self, lane: u8, s: f64, skip: usize, p: usize) -> Option<Agent> {
+        let list = &self.lanes[lane as usize];
         let follower = first_other_rev(&list[..p], skip).map(Agent::Traffic);
         match self.ego.filter(|e| e.occupies(lane)) {
             // As in `neighbours`: the ego at or ahead of `s` is no follower.
@@ -287,7 +319,6 @@ impl World {
             return;
         }
         self.mirror_lane_positions();
-        self.compute_free_bounds();
         for i in 0..self.vehicles.len() {
             let v = &self.vehicles[i];
             if v.scripted.is_some() || v.lane_change.is_some() || v.cooldown_s > 0.0 {
@@ -319,18 +350,13 @@ impl World {
                 hints[j as usize][1] = k as u32;
             }
         }
-        let n = self.lanes.len();
-        for lane in 0..n {
-            let list = &self.lanes[lane];
-            let keys = &self.lane_s[lane];
-            // Neighbouring lanes: one merge sweep each. (A vehicle listed here while changing
-            // to another lane gets hints it never reads: it decides no change this step.)
-            if lane > 0 {
-                merge_hints(&mut self.lane_hint, 0, list, keys, &self.lane_s[lane - 1]);
-            }
-            if lane + 1 < n {
-                merge_hints(&mut self.lane_hint, 2, list, keys, &self.lane_s[lane + 1]);
-            }
+        // Each pair of neighbouring lanes: one merge sweep gives both lanes' hints.
+        for lane in 1..self.lanes.len() {
+            merge_hints(
+                &mut self.lane_hint,
+                (&self.lanes[lane - 1], &self.lane_s[lane - 1]),
+                (&self.lanes[lane], &self.lane_s[lane]),
+            );
         }
     }
 
@@ -363,7 +389,6 @@ impl World {
             own_now: self.acc[i],
             hint,
             bias: self.keep_right_bias_mps2(v),
-            own_bound: self.free_bound[i],
         };
         // Right, then left; written out (not a loop) so that each direction is compiled with
         // its own constant, which cost fewer instructions than the loop (callgrind).
@@ -423,12 +448,18 @@ impl World {
         if SHORTCUTS
             && dir == Direction::Left
             && !d.mandatory
-            && self.surely_no_incentive(i, dir, d.own_bound, OldFollowerBound::Absent, d.bias)
+            && self.surely_no_incentive(
+                i,
+                dir,
+                self.free_accel_bound(v, d.v0),
+                OldFollowerBound::Absent,
+                d.bias,
+            )
         {
             return None;
         }
         let slot = if target < lane { 0 } else { 2 };
-        let (new_leader, new_follower) = self.neighbours(target, v.s_m, i, d.hint[slot]);
+        let (new_leader, target_split) = self.leader(target, v.s_m, i, d.hint[slot]);
         let lead_after = self.lead_for(new_leader, v.s_m);
         if lead_after.is_some_and(|l| l.gap_m <= 0.0) {
             return None;
@@ -475,7 +506,7 @@ impl World {
         Some(Candidate {
             target,
             tiv,
-            new_follower,
+            target_split,
             v0_target,
             own_behind_leader,
             old_follower,
@@ -510,7 +541,7 @@ impl World {
         if SHORTCUTS && self.surely_rejected_after(&acc, dir, c.old_bound, d.bias, d.mandatory) {
             return None;
         }
-        if let Some(f) = c.new_follower {
+        if let Some(f) = self.follower_at_split(c.target, v.s_m, i, c.target_split) {
             let gap = v.rear_m() - self.agent_s(f);
             if gap <= 0.0 {
                 return None;
@@ -692,8 +723,6 @@ struct Decision<'m> {
     hint: [u32; 3],
     /// Keep-right bias [m/s²].
     bias: f64,
-    /// [`World::free_accel_bound`] [m/s²].
-    own_bound: f64,
 }
 
 impl Decision<'_> {
@@ -714,8 +743,9 @@ struct Candidate<'m> {
     target: u8,
     /// Its stretch at the vehicle.
     tiv: &'m LaneInterval,
-    /// The follower the vehicle would have there.
-    new_follower: Option<Agent>,
+    /// Where the vehicle's position splits the target lane (`World::leader`): its follower
+    /// (the new follower) is found only in `World::lane_change_score`.
+    target_split: usize,
     /// Desired speed in the target lane [m/s].
     v0_target: f64,
     /// Own acceleration behind the target lane's leader alone [m/s²].
@@ -726,21 +756,32 @@ struct Candidate<'m> {
     old_bound: OldFollowerBound,
 }
 
-/// For each entry `j` of `list` (positions `keys`, ascending), `hints[j][slot]` = where its
-/// position falls in `other_keys` (`partition_point(x < s)`), by one merge sweep.
-fn merge_hints(
-    hints: &mut [[u32; 3]],
-    slot: usize,
-    list: &[u32],
-    keys: &[f64],
-    other_keys: &[f64],
-) {
-    let mut q = 0;
-    for (&j, &s) in list.iter().zip(keys) {
-        while q < other_keys.len() && other_keys[q] < s {
+/// For two neighbouring lanes (`lower` = lane l, `upper` = lane l + 1; each its entries and
+/// their ascending positions), by one merge sweep of both: `hints[j][2]` for each entry `j` of
+/// the lower lane = where its position falls in the upper lane's, `hints[j][0]` for each entry
+/// of the upper lane = where its position falls in the lower lane's (`partition_point(x < s)`;
+/// on equal positions the upper lane's entry is taken first, so its hint is exact and the
+/// lower lane's entry at the same position, in practice the same vehicle changing lanes, which
+/// reads no hint this step, gets one past it). Only starting guesses: any value gives the same
+/// answers (`partition_point_from`).
+fn merge_hints(hints: &mut [[u32; 3]], lower: (&[u32], &[f64]), upper: (&[u32], &[f64])) {
+    let ((la, a), (lb, b)) = (lower, upper);
+    let (na, nb) = (a.len().min(la.len()), b.len().min(lb.len()));
+    let (mut i, mut q) = (0, 0);
+    while i < na && q < nb {
+        if b[q] <= a[i] {
+            hints[lb[q] as usize][0] = i as u32;
             q += 1;
+        } else {
+            hints[la[i] as usize][2] = q as u32;
+            i += 1;
         }
-        hints[j as usize][slot] = q as u32;
+    }
+    for &j in &la[i..na] {
+        hints[j as usize][2] = nb as u32;
+    }
+    for &j in &lb[q..nb] {
+        hints[j as usize][0] = na as u32;
     }
 }
 
@@ -805,9 +846,32 @@ pub(crate) fn partition_point_from(keys: &[f64], s: f64, hint: usize) -> usize {
 
 #[cfg(test)]
 mod tests {
-    use super::{first_other, first_other_rev, partition_point_from};
+    use super::{first_other, first_other_rev, merge_hints, partition_point_from};
     use crate::{Ego, Map, TrafficPresets, World};
     use std::path::{Path, PathBuf};
+
+    /// `merge_hints` gives each entry its split in the neighbouring lane, exactly but for a
+    /// vehicle listed in both lanes (changing lanes; it reads no hint) in the lower one.
+    #[test]
+    fn merge_hints_are_the_splits() {
+        let (a, b) = ([1.0, 3.0, 5.0, 9.0], [0.5, 2.0, 5.0, 6.0, 7.0, 11.0]);
+        // Vehicle 2 is in both lanes at 5.0.
+        let (la, lb) = ([0u32, 1, 2, 3], [4u32, 5, 2, 6, 7, 8]);
+        let mut hints = vec![[99u32; 3]; 9];
+        merge_hints(&mut hints, (&la, &a), (&lb, &b));
+        for (k, &j) in lb.iter().enumerate() {
+            let split = a.partition_point(|&x| x < b[k]);
+            assert_eq!(hints[j as usize][0] as usize, split, "upper entry {k}");
+        }
+        for (k, &j) in la.iter().enumerate().filter(|&(_, &j)| j != 2) {
+            let split = b.partition_point(|&x| x < a[k]);
+            assert_eq!(hints[j as usize][2] as usize, split, "lower entry {k}");
+        }
+        assert_eq!(
+            hints[2][2], 3,
+            "the vehicle in both lanes: one past its split"
+        );
+    }
 
     /// The shipped maps of `dir` (`*.toml` but `traffic.toml`), sorted.
     fn maps_in(dir: &Path) -> Vec<PathBuf> {
@@ -887,7 +951,6 @@ mod tests {
             return (0, 0);
         }
         w.mirror_lane_positions();
-        w.compute_free_bounds();
         let (mut decisions, mut changes) = (0, 0);
         for i in 0..w.vehicles.len() {
             let v = &w.vehicles[i];
