@@ -132,3 +132,43 @@ fn traffic_presets_have_the_papers_highway_spacings() {
         "{err}"
     );
 }
+
+/// Every preview sample is `road_at` at its position, bit for bit (the preview walks the
+/// segments and profiles forward instead of searching them), on every shipped map, from
+/// starts before, inside and at the end of the route, with steps finer and coarser than the
+/// breakpoint spacing.
+#[test]
+fn preview_samples_equal_road_at_bit_for_bit() {
+    let mut maps = 0;
+    for entry in std::fs::read_dir(maps_dir()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let Ok(map) = Map::load(&path) else { continue };
+        maps += 1;
+        let len = map.length_m();
+        for s0 in [
+            -5.0,
+            0.0,
+            0.3,
+            len * 0.37,
+            len * 0.5 + 0.125,
+            len - 15.0,
+            len,
+        ] {
+            for step in [0.7, 10.0, 33.3, 250.0] {
+                let prev = map.preview(s0, 1200.0, step);
+                assert!(!prev.is_empty());
+                for p in &prev {
+                    let r = map.road_at(p.s_m);
+                    assert_eq!(p.segment, r.segment, "{}: s {}", path.display(), p.s_m);
+                    assert_eq!(p.grade_rad.to_bits(), r.grade_rad.to_bits());
+                    assert_eq!(p.curvature_1pm.to_bits(), r.curvature_1pm.to_bits());
+                    assert_eq!(p, &r);
+                }
+            }
+        }
+    }
+    assert!(maps >= 4, "only {maps} maps read");
+}

@@ -52,6 +52,34 @@ impl Profile {
         v0 + (v1 - v0) * (s - s0) / (s1 - s0)
     }
 
+    /// [`Self::at`] for a caller whose positions never decrease between calls: `cursor` is
+    /// the breakpoint index found the call before (start at 0), walked forward instead of
+    /// searched. Bit for bit the same value as `at(s)` whenever `s` is at or past the position
+    /// of the previous call with the same cursor.
+    #[inline]
+    pub(crate) fn at_walk(&self, s: f64, cursor: &mut usize) -> f64 {
+        let n = self.s_m.len();
+        if n == 0 {
+            return 0.0;
+        }
+        if s <= self.s_m[0] {
+            return self.values[0];
+        }
+        if s >= self.s_m[n - 1] {
+            return self.values[n - 1];
+        }
+        // First breakpoint strictly greater than s (as in `at`); 1 <= i <= n-1 since
+        // s_m[0] < s < s_m[n-1].
+        let mut i = (*cursor).max(1);
+        while self.s_m[i] <= s {
+            i += 1;
+        }
+        *cursor = i;
+        let (s0, s1) = (self.s_m[i - 1], self.s_m[i]);
+        let (v0, v1) = (self.values[i - 1], self.values[i]);
+        v0 + (v1 - v0) * (s - s0) / (s1 - s0)
+    }
+
     /// Largest absolute value over [a, b] (breakpoints inside plus the ends).
     pub fn max_abs_over(&self, a: f64, b: f64) -> f64 {
         let mut m = self.at(a).abs().max(self.at(b).abs());
@@ -77,5 +105,38 @@ mod tests {
         assert_eq!(p.at(400.0), -2.0);
         assert_eq!(Profile::default().at(3.0), 0.0);
         assert_eq!(p.max_abs_over(0.0, 150.0), 2.0);
+    }
+
+    /// `at_walk` over non-decreasing positions gives `at`'s bits, through every interval,
+    /// on breakpoints, before the first and past the last.
+    #[test]
+    fn walk_matches_at_bit_for_bit() {
+        let p = Profile::new(
+            vec![-3.0, 0.0, 0.5, 7.25, 100.0, 100.125, 300.0],
+            vec![0.1, 2.0, -0.3, 1e-3, 4.0, -2.5, -2.0],
+        );
+        for step in [0.01, 0.125, 1.0, 3.7, 60.0, 500.0] {
+            let mut cursor = 0;
+            let mut s = -10.0;
+            while s < 320.0 {
+                assert_eq!(
+                    p.at_walk(s, &mut cursor).to_bits(),
+                    p.at(s).to_bits(),
+                    "s {s}"
+                );
+                // The same position twice keeps the answer.
+                assert_eq!(
+                    p.at_walk(s, &mut cursor).to_bits(),
+                    p.at(s).to_bits(),
+                    "s {s}"
+                );
+                s += step;
+            }
+        }
+        for (bp, _) in p.points() {
+            let mut cursor = 0;
+            assert_eq!(p.at_walk(bp, &mut cursor).to_bits(), p.at(bp).to_bits());
+        }
+        assert_eq!(Profile::default().at_walk(3.0, &mut 0), 0.0);
     }
 }

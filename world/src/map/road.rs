@@ -64,16 +64,21 @@ impl Map {
 
     /// The road sampled every `step_m` over `[s, s + horizon_m]` (both ends included; the last
     /// sample is clamped to the route end). Returns at least one sample; a non-positive or
-    /// non-finite step yields just the sample at `s`.
+    /// non-finite step yields just the sample at `s`. Each sample equals `road_at` at its
+    /// position; the positions never decrease, so a [`RoadWalk`] steps through the segments and
+    /// profiles instead of searching them for every sample.
     pub fn preview(&self, s: f64, horizon_m: f64, step_m: f64) -> Vec<RoadSample> {
         let end = (s + horizon_m.max(0.0)).min(self.length_m()).max(s);
-        let mut out = vec![self.road_at(s)];
+        let first = self.road_at(s);
         if !(step_m.is_finite() && step_m > 0.0) {
-            return out;
+            return vec![first];
         }
         let n = ((end - s) / step_m).ceil() as usize;
+        let mut out = Vec::with_capacity(n + 1);
+        out.push(first);
+        let mut walk = RoadWalk::from(first.segment);
         for k in 1..=n {
-            out.push(self.road_at((s + k as f64 * step_m).min(end)));
+            out.push(walk.road_at(self, (s + k as f64 * step_m).min(end)));
         }
         out
     }
@@ -98,5 +103,52 @@ impl Map {
                 }
             })
             .collect()
+    }
+}
+
+/// [`Map::road_at`] for positions that never decrease: the segment and the breakpoints of its
+/// grade and curvature profiles found for the previous position, walked forward (the same
+/// segment index as the binary search, the same profile values bit for bit).
+struct RoadWalk {
+    /// Segment index of the previous position.
+    segment: usize,
+    /// Grade profile breakpoint cursor (within `segment`).
+    grade: usize,
+    /// Curvature profile breakpoint cursor (within `segment`).
+    curvature: usize,
+}
+
+impl RoadWalk {
+    /// A walk starting at `segment` (the segment of a position at or before the first one).
+    fn from(segment: usize) -> Self {
+        Self {
+            segment,
+            grade: 0,
+            curvature: 0,
+        }
+    }
+
+    /// `map.road_at(s)`, with `s` at or past the previous call's position.
+    fn road_at(&mut self, map: &Map, s: f64) -> RoadPoint {
+        let last = map.segments.len() - 1;
+        let mut segment = self.segment;
+        // `segment_index_at`: the first segment whose end is past `s`, clamped to the last.
+        while segment < last && map.segments[segment].end_m <= s {
+            segment += 1;
+        }
+        if segment != self.segment {
+            *self = Self::from(segment);
+        }
+        let seg = &map.segments[segment];
+        let local = s - seg.start_m;
+        RoadPoint {
+            s_m: s,
+            segment,
+            kind: seg.kind,
+            lanes: seg.lanes,
+            speed_limit_mps: seg.speed_limit_mps,
+            grade_rad: seg.grade_rad.at_walk(local, &mut self.grade),
+            curvature_1pm: seg.curvature_1pm.at_walk(local, &mut self.curvature),
+        }
     }
 }
