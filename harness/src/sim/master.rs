@@ -19,6 +19,7 @@ use multicruise_world::{Ego, SegmentKind, VehicleKind, World};
 
 use super::actuator::Actuator;
 use super::by_kind::BySegmentKind;
+use super::ego_json::{write_ego_state, write_fmu_outputs};
 use super::events::Events;
 use super::invariants::{
     Violation, check_finite, check_on_route, check_signals, check_start, check_step,
@@ -268,7 +269,9 @@ impl CoSimulation<'_> {
                 grade_rad: road.grade_rad,
                 speed_limit_mps: road.speed_limit_mps,
             };
-            rec.write(ch.ego_state, t, &state)?;
+            rec.write_json_with(ch.ego_state, t, |out, digits| {
+                write_ego_state(out, &state, digits)
+            })?;
             let fuel_before_g = fuel_so_far_g(fig);
             self.model.do_step(t, h)?;
             let t1 = (k + 1) as f64 * h;
@@ -516,7 +519,10 @@ impl CoSimulation<'_> {
             }
         }
         if due {
-            rec.write(ch.ego_fmu, t, &FmuOutputsMsg { time_s: t, signals })?;
+            let msg = FmuOutputsMsg { time_s: t, signals };
+            rec.write_json_with(ch.ego_fmu, t, |out, digits| {
+                write_fmu_outputs(out, &msg, digits)
+            })?;
         }
         Ok(())
     }

@@ -3,6 +3,7 @@
 
 pub mod actuator;
 pub mod by_kind;
+pub mod ego_json;
 pub mod events;
 pub mod invariants;
 pub mod lateral;

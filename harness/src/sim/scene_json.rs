@@ -39,6 +39,23 @@ pub fn write_scene(
     Ok(())
 }
 
+/// A number as serde_json writes it through the recorder's formatter
+/// ([`crate::recorder::encode_json`]): `null` when not finite, else rounded to `float_digits`
+/// significant digits (if given) and in the shortest form.
+pub(super) fn write_number(out: &mut Vec<u8>, x: f64, float_digits: Option<u32>) {
+    if !x.is_finite() {
+        out.extend_from_slice(b"null");
+        return;
+    }
+    let rounded = match float_digits {
+        Some(d) => round_significant(x, d),
+        None => x,
+    };
+    CompactFormatter
+        .write_f64(out, rounded)
+        .expect("writing to a Vec cannot fail");
+}
+
 struct SceneWriter<'a> {
     out: &'a mut Vec<u8>,
     float_digits: Option<u32>,
@@ -105,13 +122,7 @@ impl SceneWriter<'_> {
             return;
         }
         let start = self.out.len();
-        let rounded = match self.float_digits {
-            Some(d) => round_significant(x, d),
-            None => x,
-        };
-        CompactFormatter
-            .write_f64(self.out, rounded)
-            .expect("writing to a Vec cannot fail");
+        write_number(self.out, x, self.float_digits);
         self.memo.put(bits, &self.out[start..]);
     }
 
