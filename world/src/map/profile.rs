@@ -35,18 +35,35 @@ impl Profile {
 
     /// The value at distance `s` \[m\] (same frame as the breakpoints).
     pub fn at(&self, s: f64) -> f64 {
-        let n = self.s_m.len();
-        if n == 0 {
-            return 0.0;
-        }
-        if s <= self.s_m[0] {
-            return self.values[0];
-        }
-        if s >= self.s_m[n - 1] {
-            return self.values[n - 1];
+        if let Some(v) = self.outside(s) {
+            return v;
         }
         // First breakpoint strictly greater than s; 1 <= i <= n-1 here.
         let i = self.index.partition_point(&self.s_m, s);
+        self.interpolate(i, s)
+    }
+
+    /// The value where `s` is not strictly inside the breakpoints: 0 without breakpoints, the
+    /// first value at or before the first breakpoint, the last at or past the last; `None`
+    /// strictly inside.
+    #[inline(always)]
+    fn outside(&self, s: f64) -> Option<f64> {
+        let n = self.s_m.len();
+        if n == 0 {
+            return Some(0.0);
+        }
+        if s <= self.s_m[0] {
+            return Some(self.values[0]);
+        }
+        if s >= self.s_m[n - 1] {
+            return Some(self.values[n - 1]);
+        }
+        None
+    }
+
+    /// Linear interpolation at `s` between breakpoints `i - 1` and `i` (1 <= i <= n-1).
+    #[inline(always)]
+    fn interpolate(&self, i: usize, s: f64) -> f64 {
         let (s0, s1) = (self.s_m[i - 1], self.s_m[i]);
         let (v0, v1) = (self.values[i - 1], self.values[i]);
         v0 + (v1 - v0) * (s - s0) / (s1 - s0)
@@ -58,15 +75,8 @@ impl Profile {
     /// of the previous call with the same cursor.
     #[inline]
     pub(crate) fn at_walk(&self, s: f64, cursor: &mut usize) -> f64 {
-        let n = self.s_m.len();
-        if n == 0 {
-            return 0.0;
-        }
-        if s <= self.s_m[0] {
-            return self.values[0];
-        }
-        if s >= self.s_m[n - 1] {
-            return self.values[n - 1];
+        if let Some(v) = self.outside(s) {
+            return v;
         }
         // First breakpoint strictly greater than s (as in `at`); 1 <= i <= n-1 since
         // s_m[0] < s < s_m[n-1].
@@ -75,9 +85,7 @@ impl Profile {
             i += 1;
         }
         *cursor = i;
-        let (s0, s1) = (self.s_m[i - 1], self.s_m[i]);
-        let (v0, v1) = (self.values[i - 1], self.values[i]);
-        v0 + (v1 - v0) * (s - s0) / (s1 - s0)
+        self.interpolate(i, s)
     }
 
     /// Largest absolute value over [a, b] (breakpoints inside plus the ends).

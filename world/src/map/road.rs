@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::{Map, SegmentKind, SignalState};
+use super::{Map, Segment, SegmentKind, SignalState};
 
 /// The road at one position.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -21,6 +21,22 @@ pub struct RoadPoint {
     pub grade_rad: f64,
     /// Curvature [1/m], positive turning left.
     pub curvature_1pm: f64,
+}
+
+impl RoadPoint {
+    /// The point at `s` \[m\] on `seg` (index `segment`), with its profiles' values there.
+    #[inline(always)]
+    fn on(seg: &Segment, segment: usize, s: f64, grade_rad: f64, curvature_1pm: f64) -> Self {
+        Self {
+            s_m: s,
+            segment,
+            kind: seg.kind,
+            lanes: seg.lanes,
+            speed_limit_mps: seg.speed_limit_mps,
+            grade_rad,
+            curvature_1pm,
+        }
+    }
 }
 
 /// One sample of a road preview (same fields as [`RoadPoint`]).
@@ -51,15 +67,8 @@ impl Map {
         let segment = self.segment_index_at(s);
         let seg = &self.segments[segment];
         let local = s - seg.start_m;
-        RoadPoint {
-            s_m: s,
-            segment,
-            kind: seg.kind,
-            lanes: seg.lanes,
-            speed_limit_mps: seg.speed_limit_mps,
-            grade_rad: seg.grade_rad.at(local),
-            curvature_1pm: seg.curvature_1pm.at(local),
-        }
+        let (grade_rad, curvature_1pm) = (seg.grade_rad.at(local), seg.curvature_1pm.at(local));
+        RoadPoint::on(seg, segment, s, grade_rad, curvature_1pm)
     }
 
     /// The road sampled every `step_m` over `[s, s + horizon_m]` (both ends included; the last
@@ -141,14 +150,8 @@ impl RoadWalk {
         }
         let seg = &map.segments[segment];
         let local = s - seg.start_m;
-        RoadPoint {
-            s_m: s,
-            segment,
-            kind: seg.kind,
-            lanes: seg.lanes,
-            speed_limit_mps: seg.speed_limit_mps,
-            grade_rad: seg.grade_rad.at_walk(local, &mut self.grade),
-            curvature_1pm: seg.curvature_1pm.at_walk(local, &mut self.curvature),
-        }
+        let grade_rad = seg.grade_rad.at_walk(local, &mut self.grade);
+        let curvature_1pm = seg.curvature_1pm.at_walk(local, &mut self.curvature);
+        RoadPoint::on(seg, segment, s, grade_rad, curvature_1pm)
     }
 }
